@@ -1,0 +1,77 @@
+//! The one error type of the library.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when a scene is built or run.
+///
+/// Every variant carries a message a user can act on: which parameter, what
+/// value it had and what is allowed. The library never panics on user input;
+/// it returns one of these instead.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Error {
+    /// A parameter is outside its allowed range (non-positive spacing,
+    /// non-finite value, ...).
+    #[error("invalid parameter `{name}` = {value}: {reason}")]
+    InvalidParameter {
+        /// Name of the parameter as it appears in the API.
+        name: &'static str,
+        /// The offending value, formatted.
+        value: String,
+        /// What the parameter must satisfy.
+        reason: String,
+    },
+
+    /// A part the simulation cannot run without was not given to the builder.
+    #[error("missing part: {part} (call `SimulationBuilder::{setter}` before `build`)")]
+    MissingPart {
+        /// What is missing, in words.
+        part: &'static str,
+        /// The builder method that supplies it.
+        setter: &'static str,
+    },
+
+    /// Two parts that are valid on their own cannot be used together.
+    #[error("incompatible parts: {0}")]
+    IncompatibleParts(String),
+
+    /// The particle set is empty, has arrays of different lengths, or holds a
+    /// non-finite or non-physical value.
+    #[error("invalid particle set: {0}")]
+    InvalidParticles(String),
+
+    /// A geometric description (polygon, rectangle, lattice) cannot be used.
+    #[error("invalid geometry: {0}")]
+    InvalidGeometry(String),
+}
+
+/// Shorthand for `std::result::Result<T, sph_fracture::Error>`.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Builds an [`Error::InvalidParameter`] from anything printable.
+    pub(crate) fn invalid(
+        name: &'static str,
+        value: impl std::fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            name,
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn require_positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            name,
+            value,
+            "must be a finite number greater than zero",
+        ))
+    }
+}

@@ -1,0 +1,35 @@
+//! # sph-fracture
+//!
+//! Smoothed particle hydrodynamics (SPH) for elastic solids that crack, with
+//! pseudo-spring bonds, built first for concrete gravity dams under
+//! earthquakes (the Koyna dam, India, 1967).
+//!
+//! All quantities are SI: metres, seconds, kilograms, pascals. Scenes are
+//! two-dimensional (plane strain or plane stress); a "volume" is an area per
+//! metre of thickness (m²) and a "mass" a mass per metre of thickness (kg/m).
+//!
+//! The parts a simulation is built from are traits, so that a scene picks
+//! its kernel and neighbour search (and, as the library grows, its
+//! constitutive and damage models, bond store and time integrator) and the
+//! hot loops are compiled for exactly that choice:
+//!
+//! - [`kernel::Kernel`]: [`kernel::CubicSpline`], [`kernel::WendlandC2`];
+//! - [`neighbour::NeighbourSearch`]: [`neighbour::CellGrid`],
+//!   [`neighbour::BruteForce`];
+//! - geometry: [`geometry::Lattice`] fills a [`geometry::Polygon`], a
+//!   [`geometry::Rectangle`] or a [`geometry::GravityDamSection`];
+//! - [`SimulationBuilder`] checks the parts and their combination and
+//!   returns an [`Error`] a user can act on, before any step is taken.
+
+pub mod error;
+pub mod geometry;
+pub mod kernel;
+pub mod neighbour;
+pub mod particles;
+pub mod simulation;
+pub mod tensor;
+
+pub use error::{Error, Result};
+pub use particles::{ParticleFlags, ParticleInit, Particles};
+pub use simulation::{Simulation, SimulationBuilder};
+pub use tensor::{Principal2, SymTensor2};

@@ -1,0 +1,133 @@
+//! Neighbour search: which particles lie within a radius of each other.
+//!
+//! Every search fills the same [`NeighbourList`]: for each particle `i`, the
+//! indices `j ≠ i` with `|x_i - x_j|² < r²`, sorted ascending. The answer is
+//! therefore canonical: two searches agree exactly or one of them is wrong.
+
+mod brute_force;
+mod cell_grid;
+
+pub use brute_force::BruteForce;
+pub use cell_grid::CellGrid;
+
+use crate::error::Result;
+use glam::DVec2;
+
+/// The pair test every search uses, so that all of them agree to the bit.
+#[inline]
+pub fn within(a: DVec2, b: DVec2, radius_squared: f64) -> bool {
+    (a - b).length_squared() < radius_squared
+}
+
+/// Neighbour lists in compressed sparse row form.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct NeighbourList {
+    /// `offsets[i]..offsets[i + 1]` indexes `indices` for particle `i`;
+    /// `offsets.len() == n + 1`.
+    pub offsets: Vec<usize>,
+    /// Neighbour indices, ascending within each particle's range.
+    pub indices: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// Number of particles the list was built for.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// True when the list covers no particle.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Neighbours of particle `i` (excluding `i` itself).
+    #[inline]
+    pub fn neighbours(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Total number of (directed) pairs: each unordered pair counts twice.
+    pub fn pair_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Mean number of neighbours per particle.
+    pub fn mean_neighbours(&self) -> f64 {
+        if self.is_empty() {
+            0.0
+        } else {
+            self.pair_count() as f64 / self.len() as f64
+        }
+    }
+}
+
+/// A method that finds all neighbours within a radius.
+pub trait NeighbourSearch: Send + Sync {
+    /// Fills `list` with, for each position, the indices of the other
+    /// positions closer than `radius` (m), ascending. Reuses `list`'s memory.
+    ///
+    /// Errors: a non-positive or non-finite radius, a non-finite position, or
+    /// more than `u32::MAX` particles.
+    fn search(&mut self, positions: &[DVec2], radius: f64, list: &mut NeighbourList)
+        -> Result<()>;
+}
+
+/// Checks the arguments every search takes.
+pub(crate) fn check_input(positions: &[DVec2], radius: f64) -> Result<()> {
+    crate::error::require_positive("radius", radius)?;
+    if positions.len() >= u32::MAX as usize {
+        return Err(crate::error::Error::InvalidParticles(format!(
+            "{} particles exceed the u32 index range of the neighbour list",
+            positions.len()
+        )));
+    }
+    if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+        return Err(crate::error::Error::InvalidParticles(format!(
+            "particle {i} has a non-finite position {:?}",
+            positions[i]
+        )));
+    }
+    Ok(())
+}
+
+/// Particles per parallel work item when lists are built in chunks.
+pub(crate) const CHUNK: usize = 2048;
+
+/// Builds a CSR list from a per-particle gather in parallel chunks. `gather`
+/// appends the sorted neighbours of `i` to the vector it is given.
+pub(crate) fn build_chunked<F>(n: usize, list: &mut NeighbourList, gather: F)
+where
+    F: Fn(usize, &mut Vec<u32>) + Sync,
+{
+    use rayon::prelude::*;
+    let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let start = c * CHUNK;
+            let end = (start + CHUNK).min(n);
+            let mut counts = Vec::with_capacity(end - start);
+            let mut idx = Vec::new();
+            for i in start..end {
+                let before = idx.len();
+                gather(i, &mut idx);
+                idx[before..].sort_unstable();
+                counts.push(idx.len() - before);
+            }
+            (counts, idx)
+        })
+        .collect();
+    list.offsets.clear();
+    list.indices.clear();
+    list.offsets.reserve(n + 1);
+    list.indices
+        .reserve(chunks.iter().map(|(_, idx)| idx.len()).sum());
+    list.offsets.push(0);
+    let mut total = 0;
+    for (counts, idx) in chunks {
+        for c in counts {
+            total += c;
+            list.offsets.push(total);
+        }
+        list.indices.extend_from_slice(&idx);
+    }
+}
