@@ -220,8 +220,9 @@ mod tests {
         p.mass.push(1.0);
         assert!(p.validate().unwrap_err().to_string().contains("mass"));
         let mut p = Particles::new();
-        p.push(ParticleInit { density: 0.0, ..one() });
-        assert!(p.validate().unwrap_err().to_string().contains("density"));
+        p.push(one());
+        p.density[0] = -1.0;
+        assert!(p.validate().unwrap_err().to_string().contains("density = -1"));
     }
 
     #[test]

@@ -15,11 +15,10 @@ fn koyna_section_at_half_metre_holds_14547_particles() {
     let exact = dam.area();
     let rel = (area - exact) / exact;
     println!("Koyna dam: particle area {area:.4} m², polygon {exact:.4} m², relative {rel:.2e}");
-    // The cells of nodes just outside the slanted faces are not counted: the
-    // slivers they hold are the only error, a fraction of a cell per metre of
-    // slanted face. Uniform dx² volumes would be 1.3 % high.
-    assert!(rel.abs() < 2e-3, "relative area error {rel}");
-    assert!(area <= exact);
+    // Every bit of the polygon belongs to exactly one site: the clipped
+    // cells tile it, and slivers of outside cells go to a neighbour. Uniform
+    // dx² volumes would instead be 1.3 % high.
+    assert!(rel.abs() < 1e-12, "relative area error {rel}");
 }
 
 #[test]
@@ -38,8 +37,8 @@ fn polygon_sites_are_inside_and_interior_cells_are_full() {
     let sites = Lattice::new(1.0, DVec2::ZERO).unwrap().fill(&dam).unwrap();
     for s in &sites {
         assert!(dam.contains(s.position, 1e-9));
-        assert!(s.area > 0.0 && s.area <= 1.0 + 1e-12);
-        if dam.distance_to_boundary(s.position) > 0.75 {
+        assert!(s.area > 0.0 && s.area <= 2.0);
+        if dam.distance_to_boundary(s.position) > 2.5 {
             assert_relative_eq!(s.area, 1.0, epsilon = 1e-12);
         }
     }

@@ -10,6 +10,18 @@ use serde::{Deserialize, Serialize};
 /// on a shape's boundary.
 pub const BOUNDARY_TOLERANCE: f64 = 1e-9;
 
+/// The 8 lattice neighbours, edge neighbours first so that they win ties.
+const NEIGHBOUR_OFFSETS: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+];
+
 /// A square lattice: nodes at `origin + (i, j) · dx` for all integers `i, j`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Lattice {
@@ -24,7 +36,9 @@ pub struct Lattice {
 pub struct LatticeSite {
     /// Node position (m).
     pub position: DVec2,
-    /// Area (m²) of the node's `dx × dx` cell that lies inside the shape.
+    /// Area (m²) the node represents: the part of its `dx × dx` cell inside
+    /// the shape, plus inside slivers of adjacent cells whose nodes are
+    /// outside (see [`Lattice::fill`]).
     pub area: f64,
 }
 
@@ -42,7 +56,10 @@ impl Lattice {
     /// bottom (y), left to right (x) within a row.
     ///
     /// Each site carries the area of its lattice cell that lies inside the
-    /// shape: `dx²` in the interior, less on the boundary.
+    /// shape (`dx²` in the interior, less on the boundary), plus the inside
+    /// part of any cell whose node lies just outside the shape and has this
+    /// site as its nearest included neighbour. The areas therefore add up to
+    /// the shape's area, so that masses are right along slanted faces.
     pub fn fill(&self, shape: &impl Shape) -> Result<Vec<LatticeSite>> {
         let (lo, hi) = shape.bounding_box();
         let tol = BOUNDARY_TOLERANCE * self.dx;
@@ -57,15 +74,51 @@ impl Lattice {
                 self.dx
             )));
         }
+        // Nodes one cell beyond the box can still have part of their cell
+        // inside the shape (along slanted faces); that area goes to the
+        // nearest included neighbour so that the volumes tile the shape.
+        let (ni, nj) = ((i1 - i0 + 3) as usize, (j1 - j0 + 3) as usize);
+        let node = |i: i64, j: i64| self.origin + DVec2::new(i as f64, j as f64) * self.dx;
+        let mut slot: Vec<Option<u32>> = vec![None; ni * nj];
+        let at = |i: i64, j: i64| (j - j0 + 1) as usize * ni + (i - i0 + 1) as usize;
         let mut sites = Vec::new();
         for j in j0..=j1 {
             for i in i0..=i1 {
-                let p = self.origin + DVec2::new(i as f64, j as f64) * self.dx;
+                let p = node(i, j);
                 if shape.contains(p, tol) {
                     let area = shape.area_in_square(p, self.dx);
                     if area > 0.0 {
+                        slot[at(i, j)] = Some(sites.len() as u32);
                         sites.push(LatticeSite { position: p, area });
                     }
+                }
+            }
+        }
+        for j in (j0 - 1)..=(j1 + 1) {
+            for i in (i0 - 1)..=(i1 + 1) {
+                if slot[at(i, j)].is_some() {
+                    continue;
+                }
+                let p = node(i, j);
+                let area = shape.area_in_square(p, self.dx);
+                if area <= 0.0 {
+                    continue;
+                }
+                let mut best: Option<(f64, u32)> = None;
+                for (di, dj) in NEIGHBOUR_OFFSETS {
+                    let (a, b) = (i + di, j + dj);
+                    if a < i0 - 1 || a > i1 + 1 || b < j0 - 1 || b > j1 + 1 {
+                        continue;
+                    }
+                    if let Some(k) = slot[at(a, b)] {
+                        let d = (sites[k as usize].position - p).length_squared();
+                        if best.is_none_or(|(bd, _)| d < bd) {
+                            best = Some((d, k));
+                        }
+                    }
+                }
+                if let Some((_, k)) = best {
+                    sites[k as usize].area += area;
                 }
             }
         }

@@ -268,9 +268,9 @@ mod tests {
         assert!(Polygon::new(vec![DVec2::ZERO, DVec2::X, DVec2::new(2.0, 0.0)]).is_err());
         let bowtie = vec![
             DVec2::new(0.0, 0.0),
-            DVec2::new(1.0, 1.0),
-            DVec2::new(1.0, 0.0),
-            DVec2::new(0.0, 1.0),
+            DVec2::new(3.0, 0.0),
+            DVec2::new(0.0, 2.0),
+            DVec2::new(2.0, 3.0),
         ];
         let e = Polygon::new(bowtie).unwrap_err().to_string();
         assert!(e.contains("cross"), "{e}");
