@@ -15,7 +15,12 @@ fn koyna_scene() -> Vec<DVec2> {
     let lattice = Lattice::new(0.5, DVec2::ZERO).unwrap();
     let dam = GravityDamSection::koyna().polygon().unwrap();
     let rock = Rectangle::new(DVec2::new(0.0, -30.0), DVec2::new(70.0, 0.0)).unwrap();
-    let mut pts: Vec<DVec2> = lattice.fill(&rock).unwrap().iter().map(|s| s.position).collect();
+    let mut pts: Vec<DVec2> = lattice
+        .fill(&rock)
+        .unwrap()
+        .iter()
+        .map(|s| s.position)
+        .collect();
     pts.extend(
         lattice
             .fill(&dam)

@@ -13,9 +13,10 @@
 //! constitutive and damage models, bond store and time integrator) and the
 //! hot loops are compiled for exactly that choice:
 //!
-//! - [`kernel::Kernel`]: [`kernel::CubicSpline`], [`kernel::WendlandC2`];
-//! - [`neighbour::NeighbourSearch`]: [`neighbour::CellGrid`],
-//!   [`neighbour::BruteForce`];
+//! - kernels ([`kernel::Kernel`]): [`kernel::CubicSpline`],
+//!   [`kernel::WendlandC2`];
+//! - neighbour searches ([`neighbour::NeighbourSearch`]):
+//!   [`neighbour::CellGrid`], [`neighbour::BruteForce`];
 //! - geometry: [`geometry::Lattice`] fills a [`geometry::Polygon`], a
 //!   [`geometry::Rectangle`] or a [`geometry::GravityDamSection`];
 //! - [`SimulationBuilder`] checks the parts and their combination and
@@ -33,3 +34,8 @@ pub use error::{Error, Result};
 pub use particles::{ParticleFlags, ParticleInit, Particles};
 pub use simulation::{Simulation, SimulationBuilder};
 pub use tensor::{Principal2, SymTensor2};
+
+/// The README's usage example, compiled and run as a doc-test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

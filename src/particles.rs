@@ -126,7 +126,9 @@ impl Particles {
 
     /// Indices of the particles of one region.
     pub fn indices_in_region(&self, region: u32) -> Vec<usize> {
-        (0..self.len()).filter(|&i| self.region[i] == region).collect()
+        (0..self.len())
+            .filter(|&i| self.region[i] == region)
+            .collect()
     }
 
     /// Checks the invariants: non-empty, equal array lengths, finite
@@ -222,7 +224,11 @@ mod tests {
         let mut p = Particles::new();
         p.push(one());
         p.density[0] = -1.0;
-        assert!(p.validate().unwrap_err().to_string().contains("density = -1"));
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("density = -1"));
     }
 
     #[test]

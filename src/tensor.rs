@@ -138,10 +138,7 @@ impl SymTensor2 {
     /// In-plane tensor–vector product `A · v` (the `zz` part does not act on
     /// in-plane vectors).
     pub fn dot_vec(&self, v: DVec2) -> DVec2 {
-        DVec2::new(
-            self.xx * v.x + self.xy * v.y,
-            self.xy * v.x + self.yy * v.y,
-        )
+        DVec2::new(self.xx * v.x + self.xy * v.y, self.xy * v.x + self.yy * v.y)
     }
 
     /// In-plane principal values and the direction of the larger one.
@@ -177,14 +174,24 @@ impl SymTensor2 {
 impl Add for SymTensor2 {
     type Output = Self;
     fn add(self, o: Self) -> Self {
-        Self::new(self.xx + o.xx, self.yy + o.yy, self.xy + o.xy, self.zz + o.zz)
+        Self::new(
+            self.xx + o.xx,
+            self.yy + o.yy,
+            self.xy + o.xy,
+            self.zz + o.zz,
+        )
     }
 }
 
 impl Sub for SymTensor2 {
     type Output = Self;
     fn sub(self, o: Self) -> Self {
-        Self::new(self.xx - o.xx, self.yy - o.yy, self.xy - o.xy, self.zz - o.zz)
+        Self::new(
+            self.xx - o.xx,
+            self.yy - o.yy,
+            self.xy - o.xy,
+            self.zz - o.zz,
+        )
     }
 }
 

@@ -106,7 +106,10 @@ fn bad_numbers_are_refused_with_their_value() {
             .neighbour_search(CellGrid::new())
             .build()
             .unwrap_err();
-        assert!(matches!(e, Error::InvalidParameter { name: "dx", .. }), "{e:?}");
+        assert!(
+            matches!(e, Error::InvalidParameter { name: "dx", .. }),
+            "{e:?}"
+        );
     }
     assert!(CubicSpline::new(-1.0, Dimension::Two).is_err());
 }

@@ -24,7 +24,10 @@ fn koyna_section_at_half_metre_holds_14547_particles() {
 #[test]
 fn koyna_foundation_block_holds_8601_particles_and_exact_area() {
     let block = Rectangle::new(DVec2::new(0.0, -30.0), DVec2::new(70.0, 0.0)).unwrap();
-    let sites = Lattice::new(0.5, DVec2::ZERO).unwrap().fill(&block).unwrap();
+    let sites = Lattice::new(0.5, DVec2::ZERO)
+        .unwrap()
+        .fill(&block)
+        .unwrap();
     assert_eq!(sites.len(), 141 * 61);
     assert_eq!(sites.len(), 8_601);
     let area: f64 = sites.iter().map(|s| s.area).sum();

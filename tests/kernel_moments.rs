@@ -52,7 +52,10 @@ fn lattice_moments(k: &impl Kernel, dx: f64) -> Moments {
 }
 
 fn first_moment_error(m: &DMat2) -> f64 {
-    (*m - DMat2::IDENTITY).to_cols_array().iter().fold(0.0_f64, |a, b| a.max(b.abs()))
+    (*m - DMat2::IDENTITY)
+        .to_cols_array()
+        .iter()
+        .fold(0.0_f64, |a, b| a.max(b.abs()))
 }
 
 #[test]
@@ -61,7 +64,11 @@ fn cubic_spline_moments_at_h_1_3_dx() {
         let k = CubicSpline::new(1.3 * dx, Dimension::Two).unwrap();
         let m = lattice_moments(&k, dx);
         let e1 = first_moment_error(&m.first);
-        println!("cubic h=1.3dx: ΣVW-1 = {:.3e}, first moment error {:.3e}", m.zeroth - 1.0, e1);
+        println!(
+            "cubic h=1.3dx: ΣVW-1 = {:.3e}, first moment error {:.3e}",
+            m.zeroth - 1.0,
+            e1
+        );
         assert!((m.zeroth - 1.0 + 5.3e-5).abs() < 1e-6, "ΣVW = {}", m.zeroth);
         assert!(m.gradient.length() * k.smoothing_length() < 1e-12);
         // The first moment is isotropic and 1.05 % high.
@@ -89,18 +96,30 @@ fn cubic_spline_moments_at_seed_neighbourhood_match_closed_form() {
     // Diagonal of the first moment: Σ V x² (-W'(r)/r); edge pairs contribute
     // 2 dx² on each axis, diagonal pairs 4 dx² on each axis.
     let first = dx * dx * (2.0 * dx * dx * (-dw(q1)) / dx + 4.0 * dx * dx * (-dw(q2)) / (q2 * h));
-    assert!((m.zeroth - zeroth).abs() < 1e-12, "{} vs closed form {}", m.zeroth, zeroth);
+    assert!(
+        (m.zeroth - zeroth).abs() < 1e-12,
+        "{} vs closed form {}",
+        m.zeroth,
+        zeroth
+    );
     assert!((m.first.x_axis.x - first).abs() < 1e-12);
     assert!((m.first.y_axis.y - first).abs() < 1e-12);
     assert!(m.first.x_axis.y.abs() < 1e-12 && m.first.y_axis.x.abs() < 1e-12);
     assert!(m.gradient.length() < 1e-12);
 
-    println!("cubic h=0.9dx: ΣVW = {:.4}, first moment diagonal = {:.4}", m.zeroth, first);
+    println!(
+        "cubic h=0.9dx: ΣVW = {:.4}, first moment diagonal = {:.4}",
+        m.zeroth, first
+    );
     // Documented deficit: the zeroth moment is 1.1e-4 low, and the first
     // moment, which scales every stress divergence, is 1.76 % low: an
     // uncorrected scheme on this neighbourhood under-predicts the interior
     // elastic force by that much (stiffness 1.8 % low, frequencies 0.9 %).
-    assert!((m.zeroth - 1.0 + 1.065e-4).abs() < 1e-6, "ΣVW = {}", m.zeroth);
+    assert!(
+        (m.zeroth - 1.0 + 1.065e-4).abs() < 1e-6,
+        "ΣVW = {}",
+        m.zeroth
+    );
     assert!((first - 0.9824).abs() < 1e-4, "first moment = {first}");
 }
 

@@ -7,7 +7,9 @@ use sph_fracture::neighbour::{BruteForce, CellGrid, NeighbourList, NeighbourSear
 fn both(positions: &[DVec2], radius: f64) -> (NeighbourList, NeighbourList) {
     let mut grid = NeighbourList::default();
     let mut brute = NeighbourList::default();
-    CellGrid::new().search(positions, radius, &mut grid).unwrap();
+    CellGrid::new()
+        .search(positions, radius, &mut grid)
+        .unwrap();
     BruteForce.search(positions, radius, &mut brute).unwrap();
     (grid, brute)
 }
@@ -65,7 +67,9 @@ fn bad_input_is_an_error() {
     let e = CellGrid::new().search(&pts, 1.0, &mut list).unwrap_err();
     assert!(e.to_string().contains("particle 1"), "{e}");
     assert!(CellGrid::new().search(&pts[..1], 0.0, &mut list).is_err());
-    assert!(BruteForce.search(&pts[..1], f64::INFINITY, &mut list).is_err());
+    assert!(BruteForce
+        .search(&pts[..1], f64::INFINITY, &mut list)
+        .is_err());
     CellGrid::new().search(&[], 1.0, &mut list).unwrap();
     assert!(list.is_empty());
 }

@@ -47,7 +47,11 @@ impl Lattice {
     pub fn new(dx: f64, origin: DVec2) -> Result<Self> {
         require_positive("dx", dx)?;
         if !origin.is_finite() {
-            return Err(Error::invalid("origin", format!("{origin:?}"), "must be finite"));
+            return Err(Error::invalid(
+                "origin",
+                format!("{origin:?}"),
+                "must be finite",
+            ));
         }
         Ok(Self { dx, origin })
     }
@@ -178,7 +182,10 @@ mod tests {
     #[test]
     fn cell_centred_fill_gives_full_cells() {
         let r = Rectangle::new(DVec2::ZERO, DVec2::new(1.0, 0.2)).unwrap();
-        let sites = Lattice::new(0.1, DVec2::splat(0.05)).unwrap().fill(&r).unwrap();
+        let sites = Lattice::new(0.1, DVec2::splat(0.05))
+            .unwrap()
+            .fill(&r)
+            .unwrap();
         assert_eq!(sites.len(), 20);
         assert!(sites.iter().all(|s| (s.area - 0.01).abs() < 1e-15));
     }

@@ -192,7 +192,9 @@ pub(crate) fn signed_area(v: &[DVec2]) -> f64 {
 
 fn bounding_extent(v: &[DVec2]) -> f64 {
     let lo = v.iter().fold(DVec2::splat(f64::INFINITY), |a, b| a.min(*b));
-    let hi = v.iter().fold(DVec2::splat(f64::NEG_INFINITY), |a, b| a.max(*b));
+    let hi = v
+        .iter()
+        .fold(DVec2::splat(f64::NEG_INFINITY), |a, b| a.max(*b));
     (hi - lo).max_element()
 }
 

@@ -10,12 +10,7 @@ use glam::DVec2;
 pub struct BruteForce;
 
 impl NeighbourSearch for BruteForce {
-    fn search(
-        &mut self,
-        positions: &[DVec2],
-        radius: f64,
-        list: &mut NeighbourList,
-    ) -> Result<()> {
+    fn search(&mut self, positions: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()> {
         check_input(positions, radius)?;
         let r2 = radius * radius;
         build_chunked(positions.len(), list, |i, out| {

@@ -133,7 +133,13 @@ impl CellGrid {
         });
     }
 
-    fn search_sparse(&mut self, positions: &[DVec2], r2: f64, f: GridFrame, list: &mut NeighbourList) {
+    fn search_sparse(
+        &mut self,
+        positions: &[DVec2],
+        r2: f64,
+        f: GridFrame,
+        list: &mut NeighbourList,
+    ) {
         let key = |cx: u64, cy: u64| (cy << 32) | cx;
         positions
             .par_iter()
@@ -164,12 +170,7 @@ impl CellGrid {
 }
 
 impl NeighbourSearch for CellGrid {
-    fn search(
-        &mut self,
-        positions: &[DVec2],
-        radius: f64,
-        list: &mut NeighbourList,
-    ) -> Result<()> {
+    fn search(&mut self, positions: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()> {
         check_input(positions, radius)?;
         if positions.is_empty() {
             list.offsets.clear();

@@ -68,8 +68,7 @@ pub trait NeighbourSearch: Send + Sync {
     ///
     /// Errors: a non-positive or non-finite radius, a non-finite position, or
     /// more than `u32::MAX` particles.
-    fn search(&mut self, positions: &[DVec2], radius: f64, list: &mut NeighbourList)
-        -> Result<()>;
+    fn search(&mut self, positions: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()>;
 }
 
 /// Checks the arguments every search takes.
