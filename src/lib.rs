@@ -23,10 +23,17 @@
 //!   returns an [`Error`] a user can act on, before any step is taken.
 
 pub mod error;
+pub mod formulation;
 pub mod geometry;
+pub mod integrator;
 pub mod kernel;
+pub mod loads;
+pub mod material;
 pub mod neighbour;
+pub(crate) mod parallel;
+pub mod output;
 pub mod particles;
+pub mod scenes;
 pub mod simulation;
 pub mod tensor;
 

@@ -1,0 +1,215 @@
+//! Isotropic linear elasticity in plane strain or plane stress.
+
+use super::Constitutive;
+use crate::error::{require_positive, Error, Result};
+use crate::tensor::SymTensor2;
+use serde::{Deserialize, Serialize};
+
+/// Which 2D idealisation of a 3D body is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum PlaneCondition {
+    /// `ε_zz = 0`, `σ_zz = ν (σ_xx + σ_yy)`: a long body such as a dam
+    /// monolith.
+    Strain,
+    /// `σ_zz = 0`: a thin plate loaded in its plane.
+    Stress,
+}
+
+/// Elastic constants and density of an isotropic material.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ElasticMaterial {
+    /// Young's modulus `E` (Pa).
+    pub young_modulus: f64,
+    /// Poisson's ratio `ν` (dimensionless), in `(-1, 0.5)`.
+    pub poisson_ratio: f64,
+    /// Reference density `ρ0` (kg/m³).
+    pub density: f64,
+}
+
+impl ElasticMaterial {
+    /// Checks `E > 0`, `ρ0 > 0` and `-1 < ν < 0.5`.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("young_modulus", self.young_modulus)?;
+        require_positive("density", self.density)?;
+        let nu = self.poisson_ratio;
+        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(Error::invalid(
+                "poisson_ratio",
+                nu,
+                "must lie strictly between -1 and 0.5",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Shear modulus `G = E / (2 (1 + ν))` (Pa).
+    pub fn shear_modulus(&self) -> f64 {
+        self.young_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+
+    /// Bulk modulus `K = E / (3 (1 - 2ν))` (Pa).
+    pub fn bulk_modulus(&self) -> f64 {
+        self.young_modulus / (3.0 * (1.0 - 2.0 * self.poisson_ratio))
+    }
+
+    /// Lamé's first parameter `λ = E ν / ((1 + ν)(1 - 2ν))` (Pa).
+    pub fn lame_lambda(&self) -> f64 {
+        let nu = self.poisson_ratio;
+        self.young_modulus * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+    }
+}
+
+/// Hooke's law `σ = C : ε` for an isotropic material in plane strain or
+/// plane stress.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LinearElastic {
+    material: ElasticMaterial,
+    plane: PlaneCondition,
+    lambda_plane: f64,
+    shear: f64,
+}
+
+impl LinearElastic {
+    /// Linear elasticity for `material` under `plane`.
+    pub fn new(material: ElasticMaterial, plane: PlaneCondition) -> Result<Self> {
+        material.validate()?;
+        let nu = material.poisson_ratio;
+        let g = material.shear_modulus();
+        // In-plane λ: plane stress replaces λ by 2Gλ/(λ + 2G) = Eν/(1-ν²).
+        let lambda_plane = match plane {
+            PlaneCondition::Strain => material.lame_lambda(),
+            PlaneCondition::Stress => material.young_modulus * nu / (1.0 - nu * nu),
+        };
+        Ok(Self {
+            material,
+            plane,
+            lambda_plane,
+            shear: g,
+        })
+    }
+
+    /// Plane-strain linear elasticity.
+    pub fn plane_strain(material: ElasticMaterial) -> Result<Self> {
+        Self::new(material, PlaneCondition::Strain)
+    }
+
+    /// Plane-stress linear elasticity.
+    pub fn plane_stress(material: ElasticMaterial) -> Result<Self> {
+        Self::new(material, PlaneCondition::Stress)
+    }
+
+    /// The elastic constants.
+    pub fn material(&self) -> &ElasticMaterial {
+        &self.material
+    }
+}
+
+impl Constitutive for LinearElastic {
+    #[inline]
+    fn stress(&self, e: &SymTensor2) -> SymTensor2 {
+        let tr = e.xx + e.yy;
+        let l = self.lambda_plane * tr;
+        let g2 = 2.0 * self.shear;
+        let zz = match self.plane {
+            PlaneCondition::Strain => self.material.lame_lambda() * tr,
+            PlaneCondition::Stress => 0.0,
+        };
+        SymTensor2::new(l + g2 * e.xx, l + g2 * e.yy, g2 * e.xy, zz)
+    }
+
+    fn density(&self) -> f64 {
+        self.material.density
+    }
+
+    fn shear_modulus(&self) -> f64 {
+        self.shear
+    }
+
+    fn bulk_modulus(&self) -> f64 {
+        self.material.bulk_modulus()
+    }
+
+    fn p_wave_modulus(&self) -> f64 {
+        self.lambda_plane + 2.0 * self.shear
+    }
+
+    fn plane(&self) -> PlaneCondition {
+        self.plane
+    }
+
+    fn full_strain(&self, e: &SymTensor2) -> SymTensor2 {
+        let zz = match self.plane {
+            PlaneCondition::Strain => 0.0,
+            PlaneCondition::Stress => {
+                let nu = self.material.poisson_ratio;
+                -nu / (1.0 - nu) * (e.xx + e.yy)
+            }
+        };
+        SymTensor2::new(e.xx, e.yy, e.xy, zz)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn concrete() -> ElasticMaterial {
+        ElasticMaterial {
+            young_modulus: 31.03e9,
+            poisson_ratio: 0.2,
+            density: 2643.0,
+        }
+    }
+
+    #[test]
+    fn plane_strain_has_sigma_zz_nu_times_in_plane_sum() {
+        let m = LinearElastic::plane_strain(concrete()).unwrap();
+        let s = m.stress(&SymTensor2::new(1e-4, -3e-5, 2e-5, 0.0));
+        assert_relative_eq!(s.zz, 0.2 * (s.xx + s.yy), max_relative = 1e-12);
+        assert_relative_eq!(s.xy, 2.0 * m.shear_modulus() * 2e-5, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn plane_stress_uniaxial_stress_gives_e_times_strain() {
+        let m = LinearElastic::plane_stress(concrete()).unwrap();
+        let (e, nu) = (31.03e9, 0.2);
+        // Uniaxial stress: ε_yy = -ν ε_xx.
+        let s = m.stress(&SymTensor2::new(1e-4, -nu * 1e-4, 0.0, 0.0));
+        assert_relative_eq!(s.xx, e * 1e-4, max_relative = 1e-12);
+        assert!(s.yy.abs() < 1e-6 * s.xx);
+        assert_eq!(s.zz, 0.0);
+        let full = m.full_strain(&SymTensor2::new(1e-4, -nu * 1e-4, 0.0, 0.0));
+        assert_relative_eq!(full.zz, -nu * 1e-4, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn koyna_wave_speed_matches_physics_notes() {
+        // PHYSICS.md §6: c_p ≈ 3.61 km/s for the Koyna concrete.
+        let m = LinearElastic::plane_strain(concrete()).unwrap();
+        assert_relative_eq!(m.p_wave_speed(), 3612.0, max_relative = 1e-3);
+    }
+
+    #[test]
+    fn energy_density_of_uniaxial_strain() {
+        let m = LinearElastic::plane_strain(concrete()).unwrap();
+        let e = SymTensor2::new(1e-4, 0.0, 0.0, 0.0);
+        assert_relative_eq!(
+            m.energy_density(&e),
+            0.5 * m.p_wave_modulus() * 1e-8,
+            max_relative = 1e-12
+        );
+    }
+
+    #[test]
+    fn invalid_constants_are_refused() {
+        for nu in [0.5, -1.0, f64::NAN] {
+            let mut c = concrete();
+            c.poisson_ratio = nu;
+            assert!(LinearElastic::plane_strain(c).is_err());
+        }
+        let mut c = concrete();
+        c.young_modulus = 0.0;
+        assert!(LinearElastic::plane_strain(c).is_err());
+    }
+}

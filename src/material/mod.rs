@@ -1,0 +1,66 @@
+//! Materials: the equation of state and the constitutive (stress–strain)
+//! model.
+
+mod elastic;
+mod eos;
+mod jaumann;
+
+pub use elastic::{ElasticMaterial, LinearElastic, PlaneCondition};
+pub use eos::{EquationOfState, LinearEos};
+pub use jaumann::{jaumann_rate, spin_rate};
+
+use crate::tensor::SymTensor2;
+
+/// A constitutive model: Cauchy stress from the total small strain.
+///
+/// In-plane components come from the in-plane strain; the out-of-plane
+/// strain and stress follow from the plane condition. Implementations must be
+/// cheap to copy, since the hot loops take them by value.
+pub trait Constitutive: Copy + Send + Sync + std::fmt::Debug {
+    /// Cauchy stress (Pa) for the small strain `strain` (dimensionless);
+    /// `strain.zz` is ignored and derived from the plane condition.
+    fn stress(&self, strain: &SymTensor2) -> SymTensor2;
+
+    /// Reference density `ρ0` (kg/m³).
+    fn density(&self) -> f64;
+
+    /// Shear modulus `G` (Pa).
+    fn shear_modulus(&self) -> f64;
+
+    /// Bulk modulus `K` (Pa).
+    fn bulk_modulus(&self) -> f64;
+
+    /// Modulus of in-plane longitudinal waves (Pa): `λ + 2G` in plane strain,
+    /// `E / (1 - ν²)` in plane stress.
+    fn p_wave_modulus(&self) -> f64;
+
+    /// Plane strain or plane stress.
+    fn plane(&self) -> PlaneCondition;
+
+    /// Speed of in-plane longitudinal (P) waves (m/s).
+    fn p_wave_speed(&self) -> f64 {
+        (self.p_wave_modulus() / self.density()).sqrt()
+    }
+
+    /// Speed of shear (S) waves (m/s).
+    fn shear_wave_speed(&self) -> f64 {
+        (self.shear_modulus() / self.density()).sqrt()
+    }
+
+    /// Bulk sound speed `c0 = sqrt(K / ρ0)` (m/s), used by the equation of
+    /// state and by the artificial viscosity.
+    fn bulk_sound_speed(&self) -> f64 {
+        (self.bulk_modulus() / self.density()).sqrt()
+    }
+
+    /// Elastic strain energy density `½ σ : ε` (J/m³) at `strain`.
+    fn energy_density(&self, strain: &SymTensor2) -> f64 {
+        let s = self.stress(strain);
+        let e = self.full_strain(strain);
+        0.5 * s.double_dot(&e)
+    }
+
+    /// The strain with its out-of-plane component set by the plane
+    /// condition (zero in plane strain).
+    fn full_strain(&self, strain: &SymTensor2) -> SymTensor2;
+}
