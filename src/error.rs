@@ -43,6 +43,57 @@ pub enum Error {
     /// A geometric description (polygon, rectangle, lattice) cannot be used.
     #[error("invalid geometry: {0}")]
     InvalidGeometry(String),
+
+    /// Reading or writing a file failed.
+    #[error("I/O error on `{path}`: {message}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+
+    /// A picture or chart could not be drawn.
+    #[error("could not draw `{path}`: {message}")]
+    Drawing {
+        /// The file being drawn.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+
+    /// A fixed time step above the predicted stable limit was asked for.
+    #[error(
+        "time step {dt:e} s exceeds the predicted stable limit {limit:e} s ({governing} limit): \
+         use TimeStep::StableFraction, a step below the limit, or \
+         SimulationBuilder::allow_unstable_time_step for a stability study"
+    )]
+    TimeStepAboveLimit {
+        /// The requested step (s).
+        dt: f64,
+        /// The predicted stable limit (s).
+        limit: f64,
+        /// Which limit governs (`"damped"`, `"force"`).
+        governing: &'static str,
+    },
+
+    /// The run became unstable: a value went non-finite or ran away.
+    #[error(
+        "unstable run at step {step} (t = {time:e} s): particle {particle} has {quantity} = \
+         {value:e}; reduce the time step or add damping"
+    )]
+    Unstable {
+        /// Step at which the instability was found.
+        step: u64,
+        /// Simulated time (s).
+        time: f64,
+        /// Index of the first offending particle.
+        particle: usize,
+        /// The quantity that failed (`"velocity"`, `"speed"`, `"stress"`, ...).
+        quantity: &'static str,
+        /// Its value (SI units of the quantity).
+        value: f64,
+    },
 }
 
 /// Shorthand for `std::result::Result<T, sph_fracture::Error>`.
@@ -60,6 +111,14 @@ impl Error {
             value: value.to_string(),
             reason: reason.into(),
         }
+    }
+}
+
+/// Wraps an I/O error with the path it concerns.
+pub(crate) fn io_error(path: &std::path::Path, e: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
     }
 }
 

@@ -1,22 +1,37 @@
-//! Assembling a simulation from its parts, with every part checked first.
+//! Assembling a simulation from its parts, with every part checked first,
+//! and running it.
 
 use crate::error::{require_positive, Error, Result};
+use crate::formulation::{Formulation, FormulationSpec, SolverParts, UpdatedLagrangian};
+use crate::integrator::{
+    predict_stability_limit, Leapfrog, Loads, StabilityLimit, System, TimeIntegrator, TimeStep,
+};
 use crate::kernel::{CubicSpline, Kernel};
+use crate::loads::{PrescribedMotion, RayleighDamping};
+use crate::material::{Constitutive, LinearElastic};
 use crate::neighbour::{CellGrid, NeighbourList, NeighbourSearch};
 use crate::particles::Particles;
+use crate::tensor::SymTensor2;
+use glam::DVec2;
 
 /// Collects the parts of a simulation and checks them together in
 /// [`SimulationBuilder::build`].
 ///
-/// The type parameters are the kernel and the neighbour search; they are
-/// replaced by the setters, so the hot loops are compiled for the parts the
-/// scene chose. A part that was never set is an [`Error::MissingPart`], not a
-/// default picked behind the user's back.
+/// The type parameters are the kernel `K`, neighbour search `N`,
+/// constitutive model `C`, formulation `Fs` and integrator `I`; the setters
+/// replace them, so the hot loops are compiled for exactly the parts the
+/// scene chose. Particles, spacing, kernel, neighbour search, material and
+/// formulation must be given: one that is not is an [`Error::MissingPart`],
+/// not a default picked behind the user's back. The integrator defaults to
+/// [`Leapfrog`], the time step to half the predicted stable limit, and there
+/// is no damping, gravity or prescribed motion unless set.
 ///
 /// ```
 /// use glam::DVec2;
-/// use sph_fracture::geometry::{Lattice, Rectangle, Shape};
+/// use sph_fracture::formulation::TotalLagrangian;
+/// use sph_fracture::geometry::{Lattice, Rectangle};
 /// use sph_fracture::kernel::{CubicSpline, Dimension};
+/// use sph_fracture::material::{ElasticMaterial, LinearElastic};
 /// use sph_fracture::neighbour::CellGrid;
 /// use sph_fracture::{ParticleFlags, Particles, SimulationBuilder};
 ///
@@ -24,21 +39,45 @@ use crate::particles::Particles;
 /// let block = Rectangle::new(DVec2::ZERO, DVec2::new(2.0, 1.0))?;
 /// let mut particles = Particles::new();
 /// particles.add_sites(&Lattice::new(dx, DVec2::ZERO)?.fill(&block)?, 2400.0, 0, ParticleFlags::NONE)?;
-/// let sim = SimulationBuilder::new()
+/// let concrete = ElasticMaterial { young_modulus: 30e9, poisson_ratio: 0.2, density: 2400.0 };
+/// let mut sim = SimulationBuilder::new()
 ///     .particles(particles)
 ///     .spacing(dx)
 ///     .kernel(CubicSpline::new(1.3 * dx, Dimension::Two)?)
 ///     .neighbour_search(CellGrid::new())
+///     .material(LinearElastic::plane_strain(concrete)?)
+///     .formulation(TotalLagrangian::st_venant_kirchhoff())
 ///     .build()?;
+/// sim.step()?;
 /// assert_eq!(sim.particles().len(), 21 * 11);
 /// # Ok::<(), sph_fracture::Error>(())
 /// ```
-#[derive(Debug, Clone)]
-pub struct SimulationBuilder<K = CubicSpline, N = CellGrid> {
-    particles: Option<Particles>,
-    spacing: Option<f64>,
+#[derive(Debug)]
+pub struct SimulationBuilder<
+    K = CubicSpline,
+    N = CellGrid,
+    C = LinearElastic,
+    Fs = UpdatedLagrangian,
+    I = Leapfrog,
+> {
+    common: Common,
     kernel: Option<K>,
     search: Option<N>,
+    material: Option<C>,
+    formulation: Option<Fs>,
+    integrator: I,
+}
+
+/// The builder's settings that do not change its type.
+#[derive(Debug, Default)]
+struct Common {
+    particles: Option<Particles>,
+    spacing: Option<f64>,
+    time_step: TimeStep,
+    allow_unstable: bool,
+    damping: RayleighDamping,
+    gravity: DVec2,
+    motion: Option<Box<dyn PrescribedMotion>>,
 }
 
 impl Default for SimulationBuilder {
@@ -51,61 +90,132 @@ impl SimulationBuilder {
     /// A builder with no part set.
     pub fn new() -> Self {
         Self {
-            particles: None,
-            spacing: None,
+            common: Common::default(),
             kernel: None,
             search: None,
+            material: None,
+            formulation: None,
+            integrator: Leapfrog,
         }
     }
 }
 
-impl<K: Kernel, N: NeighbourSearch> SimulationBuilder<K, N> {
+macro_rules! swap_part {
+    ($self:ident, $k:expr, $n:expr, $c:expr, $f:expr, $i:expr) => {
+        SimulationBuilder {
+            common: $self.common,
+            kernel: $k,
+            search: $n,
+            material: $c,
+            formulation: $f,
+            integrator: $i,
+        }
+    };
+}
+
+impl<K, N, C, Fs, I> SimulationBuilder<K, N, C, Fs, I>
+where
+    K: Kernel,
+    N: NeighbourSearch,
+    C: Constitutive,
+    Fs: FormulationSpec,
+    I: TimeIntegrator,
+{
     /// The particles of the scene.
     pub fn particles(mut self, particles: Particles) -> Self {
-        self.particles = Some(particles);
+        self.common.particles = Some(particles);
         self
     }
 
     /// The initial particle spacing `dx` (m) the scene was filled with.
     pub fn spacing(mut self, dx: f64) -> Self {
-        self.spacing = Some(dx);
+        self.common.spacing = Some(dx);
         self
     }
 
     /// The smoothing kernel; its smoothing length fixes `h`.
-    pub fn kernel<K2: Kernel>(self, kernel: K2) -> SimulationBuilder<K2, N> {
-        SimulationBuilder {
-            particles: self.particles,
-            spacing: self.spacing,
-            kernel: Some(kernel),
-            search: self.search,
-        }
+    pub fn kernel<K2: Kernel>(self, kernel: K2) -> SimulationBuilder<K2, N, C, Fs, I> {
+        swap_part!(self, Some(kernel), self.search, self.material, self.formulation, self.integrator)
     }
 
     /// The neighbour search.
-    pub fn neighbour_search<N2: NeighbourSearch>(self, search: N2) -> SimulationBuilder<K, N2> {
-        SimulationBuilder {
-            particles: self.particles,
-            spacing: self.spacing,
-            kernel: self.kernel,
-            search: Some(search),
-        }
+    pub fn neighbour_search<N2: NeighbourSearch>(
+        self,
+        search: N2,
+    ) -> SimulationBuilder<K, N2, C, Fs, I> {
+        swap_part!(self, self.kernel, Some(search), self.material, self.formulation, self.integrator)
     }
 
-    /// Checks every part and their combination, finds the initial
-    /// neighbours, and returns the simulation.
+    /// The constitutive model (with its density and elastic constants).
+    pub fn material<C2: Constitutive>(self, material: C2) -> SimulationBuilder<K, N, C2, Fs, I> {
+        swap_part!(self, self.kernel, self.search, Some(material), self.formulation, self.integrator)
+    }
+
+    /// The SPH formulation and its options.
+    pub fn formulation<F2: FormulationSpec>(
+        self,
+        formulation: F2,
+    ) -> SimulationBuilder<K, N, C, F2, I> {
+        swap_part!(self, self.kernel, self.search, self.material, Some(formulation), self.integrator)
+    }
+
+    /// The time integrator (default [`Leapfrog`]).
+    pub fn integrator<I2: TimeIntegrator>(self, integrator: I2) -> SimulationBuilder<K, N, C, Fs, I2> {
+        swap_part!(self, self.kernel, self.search, self.material, self.formulation, integrator)
+    }
+
+    /// How the time step is chosen (default: half the stable limit).
+    pub fn time_step(mut self, time_step: TimeStep) -> Self {
+        self.common.time_step = time_step;
+        self
+    }
+
+    /// Accept a fixed time step above the predicted stable limit (for
+    /// stability studies). The run will most likely end in
+    /// [`Error::Unstable`].
+    pub fn allow_unstable_time_step(mut self) -> Self {
+        self.common.allow_unstable = true;
+        self
+    }
+
+    /// Rayleigh damping `C = αM + βK`.
+    pub fn damping(mut self, damping: RayleighDamping) -> Self {
+        self.common.damping = damping;
+        self
+    }
+
+    /// Body acceleration (m/s²), e.g. `DVec2::new(0.0, -9.81)`.
+    pub fn gravity(mut self, g: DVec2) -> Self {
+        self.common.gravity = g;
+        self
+    }
+
+    /// Motion of the particles flagged [`crate::ParticleFlags::DRIVEN`].
+    pub fn prescribed_motion(mut self, motion: impl PrescribedMotion + 'static) -> Self {
+        self.common.motion = Some(Box::new(motion));
+        self
+    }
+
+    /// Checks every part and their combination, builds the formulation for
+    /// the initial state, predicts the stable time step, and returns the
+    /// simulation.
     ///
     /// Errors: a missing part ([`Error::MissingPart`]); a non-positive or
-    /// non-finite spacing or smoothing length ([`Error::InvalidParameter`]);
-    /// an empty or non-finite particle set ([`Error::InvalidParticles`]); a
-    /// kernel whose support is smaller than the spacing, so that particles
-    /// would not see each other ([`Error::IncompatibleParts`]).
-    pub fn build(self) -> Result<Simulation<K, N>> {
-        let particles = self.particles.ok_or(Error::MissingPart {
+    /// non-finite spacing, smoothing length, damping or time step
+    /// ([`Error::InvalidParameter`]); an empty or non-finite particle set
+    /// ([`Error::InvalidParticles`]); a kernel whose support does not reach
+    /// the nearest neighbour ([`Error::IncompatibleParts`]); a fixed time
+    /// step above the stable limit ([`Error::TimeStepAboveLimit`]).
+    pub fn build(self) -> Result<Simulation<Fs::Solver<K, C, N>, I>>
+    where
+        Fs::Solver<K, C, N>: Formulation,
+    {
+        let common = self.common;
+        let particles = common.particles.ok_or(Error::MissingPart {
             part: "particles",
             setter: "particles",
         })?;
-        let dx = self.spacing.ok_or(Error::MissingPart {
+        let dx = common.spacing.ok_or(Error::MissingPart {
             part: "particle spacing dx",
             setter: "spacing",
         })?;
@@ -113,9 +223,17 @@ impl<K: Kernel, N: NeighbourSearch> SimulationBuilder<K, N> {
             part: "smoothing kernel",
             setter: "kernel",
         })?;
-        let mut search = self.search.ok_or(Error::MissingPart {
+        let search = self.search.ok_or(Error::MissingPart {
             part: "neighbour search",
             setter: "neighbour_search",
+        })?;
+        let material = self.material.ok_or(Error::MissingPart {
+            part: "constitutive model",
+            setter: "material",
+        })?;
+        let spec = self.formulation.ok_or(Error::MissingPart {
+            part: "SPH formulation",
+            setter: "formulation",
         })?;
         require_positive("dx", dx)?;
         let h = require_positive("h", kernel.smoothing_length())?;
@@ -127,57 +245,120 @@ impl<K: Kernel, N: NeighbourSearch> SimulationBuilder<K, N> {
                 dx / (support / h)
             )));
         }
+        for (name, v) in [
+            ("damping alpha", common.damping.alpha),
+            ("damping beta", common.damping.beta),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(name, v, "must be finite and non-negative"));
+            }
+        }
+        if !common.gravity.is_finite() {
+            return Err(Error::invalid("gravity", format!("{:?}", common.gravity), "must be finite"));
+        }
         particles.validate()?;
-        let mut neighbours = NeighbourList::default();
-        search.search(&particles.position, support, &mut neighbours)?;
+        let mut formulation = spec.into_solver(
+            SolverParts {
+                kernel,
+                material,
+                search,
+                dx,
+                stiffness_damping: common.damping.beta,
+            },
+            &particles,
+        )?;
+        let limit = predict_stability_limit(
+            &mut formulation,
+            &particles,
+            common.damping.alpha,
+            common.gravity.length(),
+        )?;
+        let dt = match common.time_step {
+            TimeStep::Fixed(dt) => {
+                require_positive("time step", dt)?;
+                if dt > limit.limit && !common.allow_unstable {
+                    return Err(Error::TimeStepAboveLimit {
+                        dt,
+                        limit: limit.limit,
+                        governing: limit.governing,
+                    });
+                }
+                dt
+            }
+            TimeStep::StableFraction(f) => {
+                if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+                    return Err(Error::invalid(
+                        "time step fraction",
+                        f,
+                        "must lie in (0, 1] of the stable limit",
+                    ));
+                }
+                f * limit.limit
+            }
+        };
+        if !dt.is_finite() {
+            return Err(Error::IncompatibleParts(
+                "no particle is free to move and no time step was fixed: give TimeStep::Fixed"
+                    .into(),
+            ));
+        }
+        let speed_limit = material.p_wave_speed();
+        let loads = Loads {
+            gravity: common.gravity,
+            mass_damping: common.damping.alpha,
+            motion: common.motion,
+        };
         Ok(Simulation {
-            particles,
-            dx,
-            kernel,
-            search,
-            neighbours,
-            time: 0.0,
+            system: System::new(particles, formulation, loads),
+            integrator: self.integrator,
+            dt,
+            limit,
             steps: 0,
+            speed_limit,
         })
     }
 }
 
 /// A simulation whose parts have been checked together.
-#[derive(Debug, Clone)]
-pub struct Simulation<K, N> {
-    particles: Particles,
-    dx: f64,
-    kernel: K,
-    search: N,
-    neighbours: NeighbourList,
-    time: f64,
+#[derive(Debug)]
+pub struct Simulation<F, I> {
+    system: System<F>,
+    integrator: I,
+    dt: f64,
+    limit: StabilityLimit,
     steps: u64,
+    speed_limit: f64,
 }
 
-impl<K: Kernel, N: NeighbourSearch> Simulation<K, N> {
+impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// The particle state.
     pub fn particles(&self) -> &Particles {
-        &self.particles
+        &self.system.particles
     }
 
-    /// The smoothing kernel.
-    pub fn kernel(&self) -> &K {
-        &self.kernel
+    /// The formulation and its internal state.
+    pub fn formulation(&self) -> &F {
+        &self.system.formulation
     }
 
-    /// The initial particle spacing (m).
-    pub fn spacing(&self) -> f64 {
-        self.dx
+    /// The integrator.
+    pub fn integrator(&self) -> &I {
+        &self.integrator
     }
 
-    /// The current neighbour lists (within the kernel's support).
+    /// The neighbour lists the formulation uses now.
     pub fn neighbours(&self) -> &NeighbourList {
-        &self.neighbours
+        self.system.formulation.neighbours()
+    }
+
+    /// Cauchy stress (Pa) of each particle at the last force evaluation.
+    pub fn stress(&self) -> &[SymTensor2] {
+        self.system.formulation.stress()
     }
 
     /// Simulated time (s).
     pub fn time(&self) -> f64 {
-        self.time
+        self.system.time
     }
 
     /// Number of steps taken.
@@ -185,12 +366,96 @@ impl<K: Kernel, N: NeighbourSearch> Simulation<K, N> {
         self.steps
     }
 
-    /// Searches the neighbours again for the current positions.
-    pub fn refresh_neighbours(&mut self) -> Result<()> {
-        self.search.search(
-            &self.particles.position,
-            self.kernel.support_radius(),
-            &mut self.neighbours,
-        )
+    /// The time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The predicted stable limit and its parts.
+    pub fn stability_limit(&self) -> &StabilityLimit {
+        &self.limit
+    }
+
+    /// Kinetic energy (J per metre of thickness).
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.system.particles;
+        (0..p.len())
+            .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
+            .sum()
+    }
+
+    /// Elastic strain energy (J per metre of thickness).
+    pub fn strain_energy(&self) -> f64 {
+        self.system.formulation.strain_energy(&self.system.particles)
+    }
+
+    /// Total linear momentum (kg·m/s per metre of thickness).
+    pub fn linear_momentum(&self) -> DVec2 {
+        let p = &self.system.particles;
+        (0..p.len()).map(|i| p.velocity[i] * p.mass[i]).sum()
+    }
+
+    /// Advances one step and checks the state: a non-finite value, or a
+    /// particle faster than the P-wave speed, ends the run with
+    /// [`Error::Unstable`].
+    pub fn step(&mut self) -> Result<()> {
+        self.integrator.step(&mut self.system, self.dt)?;
+        self.steps += 1;
+        self.check()
+    }
+
+    /// Steps until the time reaches `t_end` (s), calling `observe` after
+    /// every `every` steps (and after the last). The observer may stop the
+    /// run by returning an error, which is passed on.
+    pub fn run_until<O>(&mut self, t_end: f64, every: u64, mut observe: O) -> Result<()>
+    where
+        O: FnMut(&Self) -> Result<()>,
+    {
+        let every = every.max(1);
+        while self.time() + 0.5 * self.dt < t_end {
+            self.step()?;
+            if self.steps % every == 0 {
+                observe(self)?;
+            }
+        }
+        if self.steps % every != 0 {
+            observe(self)?;
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<()> {
+        let p = &self.system.particles;
+        let fail = |i: usize, quantity: &'static str, value: f64| Error::Unstable {
+            step: self.steps,
+            time: self.system.time,
+            particle: i,
+            quantity,
+            value,
+        };
+        let stress = self.system.formulation.stress();
+        for i in 0..p.len() {
+            let v = p.velocity[i];
+            if !v.is_finite() {
+                return Err(fail(i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
+            }
+            let x = p.position[i];
+            if !x.is_finite() {
+                return Err(fail(i, "position", if x.x.is_finite() { x.y } else { x.x }));
+            }
+            if !(p.density[i].is_finite() && p.density[i] > 0.0) {
+                return Err(fail(i, "density", p.density[i]));
+            }
+            let speed = v.length();
+            if speed > self.speed_limit {
+                return Err(fail(i, "speed (above the P-wave speed)", speed));
+            }
+            if let Some(s) = stress.get(i) {
+                if !s.is_finite() {
+                    return Err(fail(i, "stress", s.xx + s.yy + s.xy));
+                }
+            }
+        }
+        Ok(())
     }
 }

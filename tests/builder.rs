@@ -2,9 +2,21 @@
 
 use glam::DVec2;
 use sph_fracture::geometry::{Lattice, Rectangle};
-use sph_fracture::kernel::{CubicSpline, Dimension, Kernel, WendlandC2};
+use sph_fracture::formulation::{Formulation, TotalLagrangian, UpdatedLagrangian, UlStress};
+use sph_fracture::integrator::TimeStep;
+use sph_fracture::kernel::{CubicSpline, Dimension, WendlandC2};
+use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::{BruteForce, CellGrid};
 use sph_fracture::{Error, ParticleFlags, Particles, SimulationBuilder};
+
+fn rock() -> LinearElastic {
+    LinearElastic::plane_strain(ElasticMaterial {
+        young_modulus: 1e9,
+        poisson_ratio: 0.25,
+        density: 1000.0,
+    })
+    .unwrap()
+}
 
 fn block(dx: f64) -> Particles {
     let r = Rectangle::new(DVec2::ZERO, DVec2::new(1.0, 0.5)).unwrap();
@@ -30,6 +42,8 @@ fn complete_builder_builds_and_finds_neighbours() {
         .spacing(0.1)
         .kernel(kernel(0.13))
         .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
         .build()
         .unwrap();
     assert_eq!(sim.particles().len(), 11 * 6);
@@ -45,9 +59,11 @@ fn any_kernel_and_search_combine() {
         .kernel(WendlandC2::new(0.2, Dimension::Two).unwrap())
         .spacing(0.1)
         .particles(block(0.1))
+        .formulation(UpdatedLagrangian::seed())
+        .material(rock())
         .build()
         .unwrap();
-    assert_eq!(sim.kernel().support_radius(), 0.4);
+    assert_eq!(sim.formulation().smoothing_length(), 0.2);
 }
 
 #[test]
@@ -58,6 +74,8 @@ fn each_missing_part_is_named() {
                 .spacing(0.1)
                 .kernel(kernel(0.13))
                 .neighbour_search(CellGrid::new())
+                .material(rock())
+                .formulation(UpdatedLagrangian::seed())
                 .build()
                 .unwrap_err(),
             "particles",
@@ -67,6 +85,8 @@ fn each_missing_part_is_named() {
                 .particles(block(0.1))
                 .kernel(kernel(0.13))
                 .neighbour_search(CellGrid::new())
+                .material(rock())
+                .formulation(UpdatedLagrangian::seed())
                 .build()
                 .unwrap_err(),
             "spacing",
@@ -76,6 +96,8 @@ fn each_missing_part_is_named() {
                 .particles(block(0.1))
                 .spacing(0.1)
                 .neighbour_search(CellGrid::new())
+                .material(rock())
+                .formulation(UpdatedLagrangian::seed())
                 .build()
                 .unwrap_err(),
             "kernel",
@@ -85,9 +107,33 @@ fn each_missing_part_is_named() {
                 .particles(block(0.1))
                 .spacing(0.1)
                 .kernel(kernel(0.13))
+                .material(rock())
+                .formulation(UpdatedLagrangian::seed())
                 .build()
                 .unwrap_err(),
             "neighbour_search",
+        ),
+        (
+            SimulationBuilder::new()
+                .particles(block(0.1))
+                .spacing(0.1)
+                .kernel(kernel(0.13))
+                .neighbour_search(CellGrid::new())
+                .formulation(UpdatedLagrangian::seed())
+                .build()
+                .unwrap_err(),
+            "material",
+        ),
+        (
+            SimulationBuilder::new()
+                .particles(block(0.1))
+                .spacing(0.1)
+                .kernel(kernel(0.13))
+                .neighbour_search(CellGrid::new())
+                .material(rock())
+                .build()
+                .unwrap_err(),
+            "formulation",
         ),
     ];
     for (err, setter) in cases {
@@ -104,6 +150,8 @@ fn bad_numbers_are_refused_with_their_value() {
             .spacing(dx)
             .kernel(kernel(0.13))
             .neighbour_search(CellGrid::new())
+            .material(rock())
+            .formulation(UpdatedLagrangian::seed())
             .build()
             .unwrap_err();
         assert!(
@@ -121,6 +169,8 @@ fn kernel_too_narrow_for_the_spacing_is_incompatible() {
         .spacing(0.1)
         .kernel(kernel(0.04))
         .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(UpdatedLagrangian::seed())
         .build()
         .unwrap_err();
     assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
@@ -134,6 +184,8 @@ fn empty_or_non_finite_particles_are_refused() {
         .spacing(0.1)
         .kernel(kernel(0.13))
         .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(UpdatedLagrangian::seed())
         .build()
         .unwrap_err();
     assert!(e.to_string().contains("empty"), "{e}");
@@ -144,7 +196,69 @@ fn empty_or_non_finite_particles_are_refused() {
         .spacing(0.1)
         .kernel(kernel(0.13))
         .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(UpdatedLagrangian::seed())
         .build()
         .unwrap_err();
     assert!(e.to_string().contains("particle 7"), "{e}");
+}
+
+fn complete() -> SimulationBuilder<CubicSpline, CellGrid, LinearElastic, TotalLagrangian> {
+    SimulationBuilder::new()
+        .particles(block(0.1))
+        .spacing(0.1)
+        .kernel(kernel(0.13))
+        .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+}
+
+#[test]
+fn fixed_step_above_the_stable_limit_is_refused_with_the_limit() {
+    let limit = complete().build().unwrap().stability_limit().limit;
+    let e = complete()
+        .time_step(TimeStep::Fixed(1.2 * limit))
+        .build()
+        .unwrap_err();
+    match &e {
+        Error::TimeStepAboveLimit { dt, limit: l, .. } => {
+            assert_eq!(*dt, 1.2 * limit);
+            assert_eq!(*l, limit);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("allow_unstable_time_step"), "{e}");
+    // Opting in builds it, and a step below the limit needs no opt-in.
+    let sim = complete()
+        .time_step(TimeStep::Fixed(1.2 * limit))
+        .allow_unstable_time_step()
+        .build()
+        .unwrap();
+    assert_eq!(sim.dt(), 1.2 * limit);
+    assert!(complete().time_step(TimeStep::Fixed(0.9 * limit)).build().is_ok());
+    for f in [0.0, 1.5, f64::NAN] {
+        assert!(complete().time_step(TimeStep::StableFraction(f)).build().is_err());
+    }
+}
+
+#[test]
+fn incompatible_options_are_refused() {
+    let stress = LinearElastic::plane_stress(ElasticMaterial {
+        young_modulus: 1e9,
+        poisson_ratio: 0.25,
+        density: 1000.0,
+    })
+    .unwrap();
+    let mut ul = UpdatedLagrangian::gray();
+    ul.stress = UlStress::EosDeviator;
+    let e = complete().material(stress).formulation(ul).build().unwrap_err();
+    assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
+    let e = complete()
+        .formulation(TotalLagrangian::st_venant_kirchhoff().with_hourglass(-1.0))
+        .build()
+        .unwrap_err();
+    assert!(e.to_string().contains("hourglass"), "{e}");
+    let mut ul = UpdatedLagrangian::seed();
+    ul.xsph = Some(2.0);
+    assert!(complete().formulation(ul).build().is_err());
 }

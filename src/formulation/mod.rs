@@ -1,0 +1,134 @@
+//! SPH formulations of elastic solid dynamics.
+//!
+//! A formulation turns particle positions and velocities into accelerations
+//! and owns whatever internal state it needs to do so (strain, deviatoric
+//! stress, the reference configuration). Two are provided:
+//!
+//! - [`UpdatedLagrangian`]: the seed paper's equations (4)–(6) — continuity,
+//!   momentum with stress and Monaghan viscosity, optional energy — with
+//!   artificial stress, kernel-gradient correction and XSPH as options;
+//! - [`TotalLagrangian`]: corrected gradients in the reference
+//!   configuration, deformation gradient, first Piola–Kirchhoff stress, and
+//!   hourglass control.
+//!
+//! The builder turns a *spec* ([`FormulationSpec`], the options a user
+//! chooses) plus the kernel, constitutive model and neighbour search into a
+//! *solver* ([`Formulation`]) compiled for exactly those parts.
+
+mod pair_terms;
+mod total;
+mod updated;
+
+pub use pair_terms::{ArtificialStress, ArtificialViscosity};
+pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
+pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
+
+use crate::error::Result;
+use crate::kernel::Kernel;
+use crate::material::Constitutive;
+use crate::neighbour::{NeighbourList, NeighbourSearch};
+use crate::particles::Particles;
+use crate::tensor::SymTensor2;
+use glam::DVec2;
+
+/// The parts a formulation is assembled from.
+#[derive(Debug, Clone)]
+pub struct SolverParts<K, C, S> {
+    /// Smoothing kernel.
+    pub kernel: K,
+    /// Constitutive model.
+    pub material: C,
+    /// Neighbour search.
+    pub search: S,
+    /// Initial particle spacing (m).
+    pub dx: f64,
+    /// Stiffness-proportional Rayleigh damping `β` (s): a viscous stress
+    /// `β C : ε̇` is added to the elastic stress.
+    pub stiffness_damping: f64,
+}
+
+/// What a user chooses: a formulation and its options. The builder calls
+/// [`FormulationSpec::into_solver`] with the other parts.
+pub trait FormulationSpec: Clone + std::fmt::Debug {
+    /// The solver this spec builds for a kernel, material and search.
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch>: Formulation;
+
+    /// Checks the options against the parts and builds the solver for the
+    /// particles' initial state.
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+        self,
+        parts: SolverParts<K, C, S>,
+        particles: &Particles,
+    ) -> Result<Self::Solver<K, C, S>>;
+}
+
+/// A formulation ready to run: the two passes of a step and its state.
+///
+/// A step calls [`Formulation::compute_rates`] (pass A: gradients and rates
+/// from the current positions and velocities), [`Formulation::advance`]
+/// (internal state forward by `dt` with those rates) and
+/// [`Formulation::accelerations`] (pass B: forces from the current state).
+pub trait Formulation: Send + Sync {
+    /// A copy of the internal state, for multi-stage integrators.
+    type Saved: Clone + Send + Sync;
+
+    /// Short name for reports (`"updated-lagrangian"`, ...).
+    fn name(&self) -> &'static str;
+
+    /// Pass A: velocity gradients and the rates of the internal state at the
+    /// current positions and velocities.
+    fn compute_rates(&mut self, particles: &Particles) -> Result<()>;
+
+    /// Advances the internal state (and the particle densities, where the
+    /// formulation evolves them) by `dt` (s) with the last computed rates.
+    fn advance(&mut self, dt: f64, particles: &mut Particles);
+
+    /// Pass B: accelerations (m/s²) from internal forces at the current
+    /// state, written to `acc` (body forces and damping are added by the
+    /// caller).
+    fn accelerations(&mut self, particles: &Particles, acc: &mut [DVec2]);
+
+    /// Velocity correction (m/s) added to the drift of positions (XSPH),
+    /// from the last [`Formulation::compute_rates`]; `None` when off.
+    fn drift_correction(&self) -> Option<&[DVec2]> {
+        None
+    }
+
+    /// Saves the internal state (including any state it keeps in
+    /// `particles`, such as density).
+    fn save(&self, particles: &Particles) -> Self::Saved;
+
+    /// Restores a state saved by [`Formulation::save`].
+    fn restore(&mut self, saved: &Self::Saved, particles: &mut Particles);
+
+    /// Cauchy stress (Pa) of each particle at the last
+    /// [`Formulation::accelerations`], damping stress excluded.
+    fn stress(&self) -> &[SymTensor2];
+
+    /// Small strain of each particle (dimensionless).
+    fn strain(&self, particles: &Particles) -> Vec<SymTensor2>;
+
+    /// Elastic strain energy (J per metre of thickness).
+    fn strain_energy(&self, particles: &Particles) -> f64;
+
+    /// The linearised elastic operator at the reference state: writes the
+    /// accelerations `-M⁻¹ K u` (m/s²) for a small displacement field `u` (m),
+    /// with no viscosity or damping. Used to find the highest natural
+    /// frequency for the stable time step.
+    fn stiffness_action(&mut self, particles: &Particles, u: &[DVec2], acc: &mut [DVec2]);
+
+    /// Smoothing length `h` (m).
+    fn smoothing_length(&self) -> f64;
+
+    /// Speed of in-plane longitudinal waves (m/s).
+    fn wave_speed(&self) -> f64;
+
+    /// Artificial viscosity, if any (for the time-step limit).
+    fn viscosity(&self) -> Option<ArtificialViscosity>;
+
+    /// Stiffness-proportional damping `β` (s).
+    fn stiffness_damping(&self) -> f64;
+
+    /// The neighbour lists the formulation currently uses.
+    fn neighbours(&self) -> &NeighbourList;
+}

@@ -1,0 +1,433 @@
+//! Total-Lagrangian SPH: kernel and neighbours fixed in the reference
+//! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
+//! control.
+
+use super::updated::{invert_or_identity, outer};
+use super::{ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use crate::error::{Error, Result};
+use crate::kernel::Kernel;
+use crate::material::Constitutive;
+use crate::neighbour::{NeighbourList, NeighbourSearch};
+use crate::parallel;
+use crate::particles::Particles;
+use crate::tensor::SymTensor2;
+use glam::{DMat2, DVec2};
+use serde::{Deserialize, Serialize};
+
+/// Strain measure of the total-Lagrangian formulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StrainMeasure {
+    /// `ε = sym(F) - I`, `P = σ(ε)`: linear, not objective under large
+    /// rotations.
+    Small,
+    /// Green–Lagrange `E = ½ (Fᵀ F - I)`, second Piola–Kirchhoff
+    /// `S = C : E`, `P = F S` (St Venant–Kirchhoff): objective.
+    GreenLagrange,
+}
+
+/// Options of the total-Lagrangian formulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TotalLagrangian {
+    /// Strain measure and stress.
+    pub strain: StrainMeasure,
+    /// Hourglass-control coefficient `C_hg` (dimensionless; 0 turns it off).
+    pub hourglass: f64,
+    /// Monaghan artificial viscosity on the reference pairs (`None`: off).
+    pub viscosity: Option<ArtificialViscosity>,
+    /// Penalty contact between particles that are not reference neighbours
+    /// and come closer than `contact_distance · dx` (`None`: no contact).
+    pub contact_distance: Option<f64>,
+}
+
+impl TotalLagrangian {
+    /// St Venant–Kirchhoff, no hourglass control, viscosity or contact: the
+    /// energy-conserving scheme. Ganzenmüller's hourglass force is not
+    /// derived from an energy; on the oscillating plate `C_hg = 10` removes
+    /// about 6 % of the energy per period (and stiffens the bending, moving
+    /// the H/10 period from +6 % to +1.4 % for that reason). Add it with
+    /// [`TotalLagrangian::with_hourglass`] where zero-energy modes appear.
+    pub fn st_venant_kirchhoff() -> Self {
+        Self {
+            strain: StrainMeasure::GreenLagrange,
+            hourglass: 0.0,
+            viscosity: None,
+            contact_distance: None,
+        }
+    }
+
+    /// Small strain (not objective: large rotations create spurious
+    /// stress; on the oscillating plate it goes unstable within a period).
+    pub fn small_strain() -> Self {
+        Self {
+            strain: StrainMeasure::Small,
+            ..Self::st_venant_kirchhoff()
+        }
+    }
+
+    /// The same options with hourglass coefficient `c`.
+    pub fn with_hourglass(mut self, c: f64) -> Self {
+        self.hourglass = c;
+        self
+    }
+
+    /// The same options with penalty contact below `factor · dx`.
+    pub fn with_contact(mut self, factor: f64) -> Self {
+        self.contact_distance = Some(factor);
+        self
+    }
+}
+
+impl FormulationSpec for TotalLagrangian {
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch> = TotalLagrangianSolver<K, C, S>;
+
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+        self,
+        parts: SolverParts<K, C, S>,
+        particles: &Particles,
+    ) -> Result<Self::Solver<K, C, S>> {
+        if !(self.hourglass.is_finite() && self.hourglass >= 0.0) {
+            return Err(Error::invalid(
+                "hourglass",
+                self.hourglass,
+                "must be finite and non-negative (0 turns hourglass control off)",
+            ));
+        }
+        if let Some(v) = &self.viscosity {
+            v.validate()?;
+        }
+        if let Some(c) = self.contact_distance {
+            if !(c.is_finite() && c > 0.0 && c * parts.dx < parts.kernel.support_radius()) {
+                return Err(Error::invalid(
+                    "contact_distance",
+                    c,
+                    "must be positive and, times dx, below the kernel support radius",
+                ));
+            }
+        }
+        TotalLagrangianSolver::new(self, parts, particles)
+    }
+}
+
+/// The total-Lagrangian solver for one kernel, material and search.
+#[derive(Debug, Clone)]
+pub struct TotalLagrangianSolver<K, C, S> {
+    opts: TotalLagrangian,
+    kernel: std::marker::PhantomData<K>,
+    material: C,
+    search: S,
+    h: f64,
+    dx: f64,
+    beta: f64,
+    young: f64,
+    reference: Vec<DVec2>,
+    /// Reference neighbours (the pseudo-spring list).
+    neighbours: NeighbourList,
+    /// `∇_i W(X_i - X_j)` per reference pair.
+    grad0: Vec<DVec2>,
+    /// `B_iᵀ ∇_i W` per reference pair (corrected gradient).
+    grad_c: Vec<DVec2>,
+    /// `W(|X_ij|)` per reference pair.
+    w0: Vec<f64>,
+    b: Vec<DMat2>,
+    f: Vec<DMat2>,
+    f_dot: Vec<DMat2>,
+    piola: Vec<DMat2>,
+    stress: Vec<SymTensor2>,
+    contacts: NeighbourList,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C, S> {
+    fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S>, p: &Particles) -> Result<Self> {
+        let n = p.len();
+        let kernel = parts.kernel;
+        let mut search = parts.search;
+        let mut neighbours = NeighbourList::default();
+        search.search(&p.position, kernel.support_radius(), &mut neighbours)?;
+        let x0 = p.position.clone();
+        let mut grad0 = vec![DVec2::ZERO; neighbours.pair_count()];
+        let mut w0 = vec![0.0; neighbours.pair_count()];
+        for i in 0..n {
+            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
+                let x_ij = x0[i] - x0[neighbours.indices[k] as usize];
+                grad0[k] = kernel.gradient(x_ij);
+                w0[k] = kernel.value(x_ij.length());
+            }
+        }
+        let mut b = vec![DMat2::IDENTITY; n];
+        parallel::fill(&mut b, |i| {
+            let mut m = DMat2::ZERO;
+            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
+                let j = neighbours.indices[k] as usize;
+                m += outer(x0[j] - x0[i], grad0[k]) * p.volume[j];
+            }
+            invert_or_identity(m)
+        });
+        let mut grad_c = vec![DVec2::ZERO; grad0.len()];
+        for i in 0..n {
+            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
+                grad_c[k] = b[i].transpose() * grad0[k];
+            }
+        }
+        let (kb, g) = (parts.material.bulk_modulus(), parts.material.shear_modulus());
+        Ok(Self {
+            opts,
+            kernel: std::marker::PhantomData,
+            material: parts.material,
+            search,
+            h: kernel.smoothing_length(),
+            dx: parts.dx,
+            beta: parts.stiffness_damping,
+            young: 9.0 * kb * g / (3.0 * kb + g),
+            reference: x0,
+            neighbours,
+            grad0,
+            grad_c,
+            w0,
+            b,
+            f: vec![DMat2::IDENTITY; n],
+            f_dot: vec![DMat2::ZERO; n],
+            piola: vec![DMat2::ZERO; n],
+            stress: vec![SymTensor2::ZERO; n],
+            contacts: NeighbourList::default(),
+        })
+    }
+
+    /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
+    #[inline]
+    fn ref_gradient(&self, p: &Particles, field: &[DVec2], i: usize) -> DMat2 {
+        let mut m = DMat2::ZERO;
+        let nl = &self.neighbours;
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            m += outer(field[j] - field[i], self.grad_c[k]) * p.volume[j];
+        }
+        m
+    }
+
+    /// First Piola–Kirchhoff stress (in-plane) and the Cauchy stress for a
+    /// deformation gradient `f` and its rate `f_dot`.
+    #[inline]
+    fn piola_of(&self, f: DMat2, f_dot: DMat2) -> (DMat2, SymTensor2) {
+        match self.opts.strain {
+            StrainMeasure::Small => {
+                let eps = SymTensor2::from_mat2_sym(f - DMat2::IDENTITY, 0.0);
+                let sigma = self.material.stress(&eps);
+                let mut p = sigma.to_mat2();
+                if self.beta > 0.0 {
+                    let rate = SymTensor2::from_mat2_sym(f_dot, 0.0);
+                    p += self.material.stress(&rate).to_mat2() * self.beta;
+                }
+                (p, sigma)
+            }
+            StrainMeasure::GreenLagrange => {
+                let e = SymTensor2::from_mat2_sym(
+                    (f.transpose() * f - DMat2::IDENTITY) * 0.5,
+                    0.0,
+                );
+                let s2 = self.material.stress(&e);
+                let mut s_total = s2.to_mat2();
+                if self.beta > 0.0 {
+                    let e_dot = SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0);
+                    s_total += self.material.stress(&e_dot).to_mat2() * self.beta;
+                }
+                let p = f * s_total;
+                // Cauchy σ = F S Fᵀ / J.
+                let j = f.determinant();
+                let sig = f * s2.to_mat2() * f.transpose() * (1.0 / j);
+                let zz = s2.zz / j;
+                (p, SymTensor2::from_mat2_sym(sig, zz))
+            }
+        }
+    }
+
+    /// Internal force density of particle `i` (N/m³ per unit thickness)
+    /// from Piola stresses `piola` and deformation gradients `f` at current
+    /// positions `x`, hourglass control included.
+    #[inline]
+    fn force_of(&self, p: &Particles, x: &[DVec2], piola: &[DMat2], f: &[DMat2], i: usize) -> DVec2 {
+        let nl = &self.neighbours;
+        let mut a = DVec2::ZERO;
+        let chg = self.opts.hourglass;
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let g = self.grad0[k];
+            let term = piola[i] * self.grad_c[k] + piola[j] * (self.b[j].transpose() * g);
+            a += term * p.volume[j];
+            if chg > 0.0 {
+                let x_ij = x[i] - x[j];
+                let r = x_ij.length();
+                if r > 0.0 {
+                    let big = self.reference[i] - self.reference[j];
+                    let gamma = (f[i] + f[j]) * big * 0.5 - x_ij;
+                    let r0sq = big.length_squared();
+                    let c = chg * self.young * p.volume[j] * self.w0[k]
+                        / (r0sq + 0.01 * self.h * self.h);
+                    a += x_ij * (c * gamma.dot(x_ij) / (r * r));
+                }
+            }
+        }
+        a
+    }
+
+    fn is_reference_pair(&self, i: usize, j: u32) -> bool {
+        self.neighbours.neighbours(i).binary_search(&j).is_ok()
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for TotalLagrangianSolver<K, C, S> {
+    type Saved = ();
+
+    fn name(&self) -> &'static str {
+        "total-lagrangian"
+    }
+
+    fn compute_rates(&mut self, p: &Particles) -> Result<()> {
+        // The deformation follows from the positions alone, so it is
+        // evaluated with the forces, at the positions they act on; only the
+        // contact list is refreshed here.
+        if let Some(c) = self.opts.contact_distance {
+            self.search
+                .search(&p.position, c * self.dx, &mut self.contacts)?;
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, _dt: f64, _p: &mut Particles) {}
+
+    fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
+        let mut f = std::mem::take(&mut self.f);
+        let mut fd = std::mem::take(&mut self.f_dot);
+        {
+            let this = &*self;
+            let damp = this.beta > 0.0;
+            parallel::fill2(&mut f, &mut fd, |i, fi, fdi| {
+                *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
+                if damp {
+                    *fdi = this.ref_gradient(p, &p.velocity, i);
+                }
+            });
+        }
+        self.f = f;
+        self.f_dot = fd;
+        let mut piola = std::mem::take(&mut self.piola);
+        let mut stress = std::mem::take(&mut self.stress);
+        {
+            let this = &*self;
+            parallel::fill2(&mut piola, &mut stress, |i, pi, si| {
+                let (pk, sig) = this.piola_of(this.f[i], this.f_dot[i]);
+                *pi = pk;
+                *si = sig;
+            });
+        }
+        self.piola = piola;
+        self.stress = stress;
+        let this = &*self;
+        let contact = this.opts.contact_distance.map(|c| c * this.dx);
+        parallel::fill(acc, |i| {
+            let mut a = this.force_of(p, &p.position, &this.piola, &this.f, i);
+            if let Some(av) = this.opts.viscosity {
+                let nl = &this.neighbours;
+                let c0 = this.material.bulk_sound_speed();
+                for k in nl.offsets[i]..nl.offsets[i + 1] {
+                    let j = nl.indices[k] as usize;
+                    let x_ij = p.position[i] - p.position[j];
+                    let v_ij = p.velocity[i] - p.velocity[j];
+                    let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+                    let pi = av.pi(v_ij, x_ij, this.h, c0, rho_bar);
+                    a -= this.grad0[k] * (pi * p.mass[j] * p.density[i]);
+                }
+            }
+            if let Some(d) = contact {
+                // Penalty E (d - r) per unit thickness, along the pair.
+                for &j in this.contacts.neighbours(i) {
+                    if this.is_reference_pair(i, j) {
+                        continue;
+                    }
+                    let x_ij = p.position[i] - p.position[j as usize];
+                    let r = x_ij.length();
+                    if r > 0.0 && r < d {
+                        a += x_ij * (this.young * (d - r) / (r * p.volume[i]));
+                    }
+                }
+            }
+            a * (1.0 / p.density[i])
+        });
+    }
+
+    fn save(&self, _p: &Particles) {}
+
+    fn restore(&mut self, _s: &(), _p: &mut Particles) {}
+
+    fn stress(&self) -> &[SymTensor2] {
+        &self.stress
+    }
+
+    fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
+        self.f
+            .iter()
+            .map(|f| match self.opts.strain {
+                StrainMeasure::Small => SymTensor2::from_mat2_sym(*f - DMat2::IDENTITY, 0.0),
+                StrainMeasure::GreenLagrange => {
+                    SymTensor2::from_mat2_sym((f.transpose() * *f - DMat2::IDENTITY) * 0.5, 0.0)
+                }
+            })
+            .collect()
+    }
+
+    fn strain_energy(&self, p: &Particles) -> f64 {
+        let strain = self.strain(p);
+        parallel::sum_of(p.len(), |i| p.volume[i] * self.material.energy_density(&strain[i]))
+    }
+
+    fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        let n = p.len();
+        let mut f = vec![DMat2::IDENTITY; n];
+        let mut piola = vec![DMat2::ZERO; n];
+        let this = &*self;
+        parallel::fill2(&mut f, &mut piola, |i, fi, pi| {
+            let grad = this.ref_gradient(p, u, i);
+            *fi = DMat2::IDENTITY + grad;
+            let eps = SymTensor2::from_mat2_sym(grad, 0.0);
+            *pi = this.material.stress(&eps).to_mat2();
+        });
+        let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
+        parallel::fill(acc, |i| this.force_of(p, &x, &piola, &f, i) * (1.0 / p.density[i]));
+    }
+
+    fn smoothing_length(&self) -> f64 {
+        self.h
+    }
+
+    fn wave_speed(&self) -> f64 {
+        self.material.p_wave_speed()
+    }
+
+    fn viscosity(&self) -> Option<ArtificialViscosity> {
+        self.opts.viscosity
+    }
+
+    fn stiffness_damping(&self) -> f64 {
+        self.beta
+    }
+
+    fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C, S> {
+    /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
+    /// without the round-off of subtracting nearly equal positions twice.
+    #[inline]
+    fn ref_gradient_displacement(&self, p: &Particles, i: usize) -> DMat2 {
+        let mut m = DMat2::ZERO;
+        let nl = &self.neighbours;
+        let ui = p.position[i] - self.reference[i];
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let uj = p.position[j] - self.reference[j];
+            m += outer(uj - ui, self.grad_c[k]) * p.volume[j];
+        }
+        m
+    }
+}

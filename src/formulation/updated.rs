@@ -1,0 +1,591 @@
+//! Updated-Lagrangian SPH: the seed paper's equations (4)–(6).
+
+use super::{ArtificialStress, ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use crate::error::{Error, Result};
+use crate::kernel::Kernel;
+use crate::material::{jaumann_rate, spin_rate, Constitutive, PlaneCondition};
+use crate::neighbour::{NeighbourList, NeighbourSearch};
+use crate::parallel;
+use crate::particles::Particles;
+use crate::tensor::SymTensor2;
+use glam::{DMat2, DVec2};
+use serde::{Deserialize, Serialize};
+
+/// Default Verlet skin, a fraction of the support radius.
+pub const DEFAULT_SKIN: f64 = 0.2;
+
+/// How the updated-Lagrangian formulation gets its stress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum UlStress {
+    /// Integrate the total small strain from the strain rate (with Jaumann
+    /// terms for rotation) and apply Hooke's law `σ = C : ε`. This is what a
+    /// damaged stress `σ = (1 - D) C : ε` needs.
+    TotalStrain,
+    /// Pressure from the linear equation of state `p = c0² (ρ - ρ0)` plus a
+    /// hypoelastic deviator `dS/dt = 2G (ε̇ - ⅓ tr ε̇ I) + S Ωᵀ + Ω S`
+    /// (Libersky–Petschek; Gray, Monaghan & Swift 2001). Plane strain only.
+    EosDeviator,
+}
+
+/// Options of the updated-Lagrangian formulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UpdatedLagrangian {
+    /// Stress model.
+    pub stress: UlStress,
+    /// Monaghan artificial viscosity (`None`: off).
+    pub viscosity: Option<ArtificialViscosity>,
+    /// Artificial stress against the tensile instability (`None`: off).
+    pub artificial_stress: Option<ArtificialStress>,
+    /// Kernel-gradient correction (Randles–Libersky / Bonet–Lok) in the
+    /// velocity gradient and the stress divergence.
+    pub kernel_correction: bool,
+    /// XSPH position smoothing factor `ε` (`None`: off; 0.5 is usual).
+    pub xsph: Option<f64>,
+    /// Evolve the specific internal energy (only when a model reads it).
+    pub energy_equation: bool,
+    /// Verlet skin as a fraction of the kernel support radius: neighbours
+    /// are searched within `(1 + skin)` times the support and searched again
+    /// only once some particle has moved half the skin since the last
+    /// search. Pairs beyond the support add exact zeros, so the results are
+    /// those of a search every step; 0 searches every step.
+    pub neighbour_skin: f64,
+}
+
+impl UpdatedLagrangian {
+    /// The seed paper's scheme: total strain with Hooke's law, Monaghan
+    /// viscosity `η1 = 1, η2 = 2`, artificial stress `ε = 0.3, n = 4`, no
+    /// kernel correction, no XSPH.
+    pub fn seed() -> Self {
+        Self {
+            stress: UlStress::TotalStrain,
+            viscosity: Some(ArtificialViscosity::seed()),
+            artificial_stress: Some(ArtificialStress::default()),
+            kernel_correction: false,
+            xsph: None,
+            energy_equation: false,
+            neighbour_skin: DEFAULT_SKIN,
+        }
+    }
+
+    /// The scheme of PySPH's elastic-solids example (Gray, Monaghan & Swift
+    /// 2001): equation of state plus hypoelastic deviator, viscosity
+    /// `α = β = 1`, artificial stress `ε = 0.3`, XSPH `ε = 0.5`.
+    pub fn gray() -> Self {
+        Self {
+            stress: UlStress::EosDeviator,
+            viscosity: Some(ArtificialViscosity {
+                alpha: 1.0,
+                beta: 1.0,
+            }),
+            artificial_stress: Some(ArtificialStress::default()),
+            kernel_correction: false,
+            xsph: Some(0.5),
+            energy_equation: false,
+            neighbour_skin: DEFAULT_SKIN,
+        }
+    }
+
+    /// The same options without artificial stress.
+    pub fn without_artificial_stress(mut self) -> Self {
+        self.artificial_stress = None;
+        self
+    }
+
+    /// The same options with kernel-gradient correction.
+    pub fn with_kernel_correction(mut self) -> Self {
+        self.kernel_correction = true;
+        self
+    }
+}
+
+impl FormulationSpec for UpdatedLagrangian {
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch> = UpdatedLagrangianSolver<K, C, S>;
+
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+        self,
+        parts: SolverParts<K, C, S>,
+        particles: &Particles,
+    ) -> Result<Self::Solver<K, C, S>> {
+        if let Some(v) = &self.viscosity {
+            v.validate()?;
+        }
+        if let Some(a) = &self.artificial_stress {
+            a.validate()?;
+        }
+        if let Some(e) = self.xsph {
+            if !(e.is_finite() && (0.0..=1.0).contains(&e)) {
+                return Err(Error::invalid("xsph", e, "must lie in [0, 1]"));
+            }
+        }
+        if !(self.neighbour_skin.is_finite() && (0.0..=1.0).contains(&self.neighbour_skin)) {
+            return Err(Error::invalid(
+                "neighbour_skin",
+                self.neighbour_skin,
+                "must lie in [0, 1] (a fraction of the support radius)",
+            ));
+        }
+        if self.stress == UlStress::EosDeviator && parts.material.plane() == PlaneCondition::Stress {
+            return Err(Error::IncompatibleParts(
+                "the equation-of-state stress (UlStress::EosDeviator) is a plane-strain model; \
+                 use UlStress::TotalStrain for plane stress"
+                    .into(),
+            ));
+        }
+        UpdatedLagrangianSolver::new(self, parts, particles)
+    }
+}
+
+/// The updated-Lagrangian solver for one kernel, material and search.
+#[derive(Debug, Clone)]
+pub struct UpdatedLagrangianSolver<K, C, S> {
+    opts: UpdatedLagrangian,
+    kernel: K,
+    material: C,
+    search: S,
+    h: f64,
+    w_dx: f64,
+    beta: f64,
+    rho0: f64,
+    c0: f64,
+    neighbours: NeighbourList,
+    /// Positions at the last neighbour search.
+    searched_at: Vec<DVec2>,
+    /// `∇_i W_ij` per neighbour pair (CSR order), at the positions of the
+    /// last `compute_rates`.
+    pair_grad: Vec<DVec2>,
+    /// `W_ij` per neighbour pair.
+    pair_w: Vec<f64>,
+    /// Total strain (TotalStrain) or deviatoric stress (EosDeviator).
+    state: Vec<SymTensor2>,
+    state_rate: Vec<SymTensor2>,
+    energy: Vec<f64>,
+    energy_rate: Vec<f64>,
+    density_rate: Vec<f64>,
+    grad_v: Vec<DMat2>,
+    correction: Vec<DMat2>,
+    xsph: Vec<DVec2>,
+    stress: Vec<SymTensor2>,
+    stress_total: Vec<SymTensor2>,
+    art: Vec<SymTensor2>,
+}
+
+/// Saved internal state of the updated-Lagrangian solver.
+#[derive(Debug, Clone)]
+pub struct UlSaved {
+    state: Vec<SymTensor2>,
+    energy: Vec<f64>,
+    density: Vec<f64>,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, C, S> {
+    fn new(opts: UpdatedLagrangian, parts: SolverParts<K, C, S>, p: &Particles) -> Result<Self> {
+        let n = p.len();
+        let h = parts.kernel.smoothing_length();
+        let mut s = Self {
+            w_dx: parts.kernel.value(parts.dx),
+            kernel: parts.kernel,
+            rho0: parts.material.density(),
+            c0: parts.material.bulk_sound_speed(),
+            material: parts.material,
+            search: parts.search,
+            h,
+            beta: parts.stiffness_damping,
+            opts,
+            neighbours: NeighbourList::default(),
+            searched_at: p.position.clone(),
+            pair_grad: Vec::new(),
+            pair_w: Vec::new(),
+            state: vec![SymTensor2::ZERO; n],
+            state_rate: vec![SymTensor2::ZERO; n],
+            energy: vec![0.0; n],
+            energy_rate: vec![0.0; n],
+            density_rate: vec![0.0; n],
+            grad_v: vec![DMat2::ZERO; n],
+            correction: vec![DMat2::IDENTITY; n],
+            xsph: vec![DVec2::ZERO; n],
+            stress: vec![SymTensor2::ZERO; n],
+            stress_total: vec![SymTensor2::ZERO; n],
+            art: vec![SymTensor2::ZERO; n],
+        };
+        s.search.search(&p.position, s.search_radius(), &mut s.neighbours)?;
+        s.update_pairs(p);
+        s.update_correction(p);
+        Ok(s)
+    }
+
+    fn search_radius(&self) -> f64 {
+        self.kernel.support_radius() * (1.0 + self.opts.neighbour_skin)
+    }
+
+    /// Kernel values and gradients of every neighbour pair at the current
+    /// positions, computed once and read by every pair loop of the step.
+    fn update_pairs(&mut self, p: &Particles) {
+        let nl = &self.neighbours;
+        let k = self.kernel;
+        let n = nl.len();
+        self.pair_grad.resize(nl.pair_count(), DVec2::ZERO);
+        self.pair_w.resize(nl.pair_count(), 0.0);
+        let grad = crate::parallel::SharedSlice::new(&mut self.pair_grad);
+        let w = crate::parallel::SharedSlice::new(&mut self.pair_w);
+        crate::parallel::for_each_index(n, |i| {
+            let xi = p.position[i];
+            for c in nl.offsets[i]..nl.offsets[i + 1] {
+                let x_ij = xi - p.position[nl.indices[c] as usize];
+                let r = x_ij.length();
+                let g = if r > 0.0 {
+                    x_ij * (k.derivative(r) / r)
+                } else {
+                    DVec2::ZERO
+                };
+                // SAFETY: each pair index c belongs to exactly one particle i.
+                unsafe {
+                    grad.write(c, g);
+                    w.write(c, k.value(r));
+                }
+            }
+        });
+    }
+
+    fn update_correction(&mut self, p: &Particles) {
+        if !self.opts.kernel_correction {
+            return;
+        }
+        let (nl, pg) = (&self.neighbours, &self.pair_grad);
+        parallel::fill(&mut self.correction, |i| {
+            let xi = p.position[i];
+            let mut m = DMat2::ZERO;
+            for c in nl.offsets[i]..nl.offsets[i + 1] {
+                let j = nl.indices[c] as usize;
+                let vj = p.mass[j] / p.density[j];
+                m += outer(p.position[j] - xi, pg[c]) * vj;
+            }
+            invert_or_identity(m)
+        });
+    }
+
+    /// Velocity gradient `Σ_j V_j (v_j - v_i) ⊗ L_i ∇_i W_ij` of the field
+    /// `v` for particle `i`.
+    #[inline]
+    fn gradient_of(&self, p: &Particles, v: &[DVec2], i: usize) -> DMat2 {
+        let li = self.correction[i];
+        let nl = &self.neighbours;
+        let mut g = DMat2::ZERO;
+        for c in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[c] as usize;
+            let gw = self.corrected(li, self.pair_grad[c]);
+            let vj = p.mass[j] / p.density[j];
+            g += outer(v[j] - v[i], gw) * vj;
+        }
+        g
+    }
+
+    #[inline]
+    fn corrected(&self, l: DMat2, g: DVec2) -> DVec2 {
+        if self.opts.kernel_correction {
+            l.transpose() * g
+        } else {
+            g
+        }
+    }
+
+    /// Cauchy stress of the internal state at density `rho`.
+    #[inline]
+    fn elastic_stress(&self, state: &SymTensor2, rho: f64) -> SymTensor2 {
+        match self.opts.stress {
+            UlStress::TotalStrain => self.material.stress(state),
+            UlStress::EosDeviator => {
+                let p = self.c0 * self.c0 * (rho - self.rho0);
+                *state - SymTensor2::IDENTITY * p
+            }
+        }
+    }
+
+    /// Stress divergence `Σ_j m_j (σ_i/ρ_i² L_i + σ_j/ρ_j² L_j) ∇_i W_ij` for
+    /// a stress field `sigma`, for particle `i`.
+    #[inline]
+    fn divergence_of(&self, p: &Particles, sigma: &[SymTensor2], i: usize) -> DVec2 {
+        let li = self.correction[i];
+        let si = sigma[i] * (1.0 / (p.density[i] * p.density[i]));
+        let nl = &self.neighbours;
+        let mut a = DVec2::ZERO;
+        for c in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[c] as usize;
+            let g = self.pair_grad[c];
+            let sj = sigma[j] * (1.0 / (p.density[j] * p.density[j]));
+            let lj = self.correction[j];
+            a += (si.dot_vec(self.corrected(li, g)) + sj.dot_vec(self.corrected(lj, g))) * p.mass[j];
+        }
+        a
+    }
+}
+
+/// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).
+#[inline]
+pub(crate) fn outer(a: DVec2, b: DVec2) -> DMat2 {
+    DMat2::from_cols(a * b.x, a * b.y)
+}
+
+/// The inverse of `m`, or the identity where `m` is (near) singular, as for
+/// an isolated particle or one with neighbours on a line only.
+#[inline]
+pub(crate) fn invert_or_identity(m: DMat2) -> DMat2 {
+    let det = m.determinant();
+    let scale = m.x_axis.length_squared() + m.y_axis.length_squared();
+    if det.abs() > 1e-6 * scale && det.is_finite() {
+        m.inverse()
+    } else {
+        DMat2::IDENTITY
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagrangianSolver<K, C, S> {
+    type Saved = UlSaved;
+
+    fn name(&self) -> &'static str {
+        "updated-lagrangian"
+    }
+
+    fn compute_rates(&mut self, p: &Particles) -> Result<()> {
+        let skin = self.opts.neighbour_skin * self.kernel.support_radius();
+        let moved = self
+            .searched_at
+            .iter()
+            .zip(&p.position)
+            .fold(0.0_f64, |m, (a, b)| m.max((*a - *b).length_squared()));
+        if !(4.0 * moved < skin * skin) {
+            self.search
+                .search(&p.position, self.search_radius(), &mut self.neighbours)?;
+            self.searched_at.clone_from(&p.position);
+        }
+        self.update_pairs(p);
+        self.update_correction(p);
+        let mut grad = std::mem::take(&mut self.grad_v);
+        let mut drho = std::mem::take(&mut self.density_rate);
+        let mut xsph = std::mem::take(&mut self.xsph);
+        let mut rate = std::mem::take(&mut self.state_rate);
+        {
+            let this = &*self;
+            let eps = this.opts.xsph;
+            let g2 = 2.0 * this.material.shear_modulus();
+            parallel::fill2(&mut grad, &mut drho, |i, gi, di| {
+                // One pass over the pairs: velocity gradient, continuity.
+                let nl = &this.neighbours;
+                let li = this.correction[i];
+                let vi = p.velocity[i];
+                let mut g = DMat2::ZERO;
+                let mut d = 0.0;
+                for c in nl.offsets[i]..nl.offsets[i + 1] {
+                    let j = nl.indices[c] as usize;
+                    let gw = this.pair_grad[c];
+                    let v_ji = p.velocity[j] - vi;
+                    g += outer(v_ji, this.corrected(li, gw)) * (p.mass[j] / p.density[j]);
+                    d -= p.mass[j] * v_ji.dot(gw);
+                }
+                *gi = g;
+                *di = d;
+            });
+            if let Some(eps) = eps {
+                parallel::fill(&mut xsph, |i| {
+                    let nl = &this.neighbours;
+                    let mut c = DVec2::ZERO;
+                    for k in nl.offsets[i]..nl.offsets[i + 1] {
+                        let j = nl.indices[k] as usize;
+                        let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+                        c += (p.velocity[j] - p.velocity[i]) * (p.mass[j] / rho_bar * this.pair_w[k]);
+                    }
+                    c * eps
+                });
+            }
+            let (mode, state) = (this.opts.stress, &this.state);
+            parallel::fill(&mut rate, |i| {
+                let l = grad[i];
+                let r = SymTensor2::from_mat2_sym(l, 0.0);
+                let spin = jaumann_rate(&state[i], spin_rate(&l));
+                match mode {
+                    UlStress::TotalStrain => r + spin,
+                    UlStress::EosDeviator => (r.deviatoric() * g2) + spin,
+                }
+            });
+        }
+        self.grad_v = grad;
+        self.density_rate = drho;
+        self.xsph = xsph;
+        self.state_rate = rate;
+        Ok(())
+    }
+
+    fn advance(&mut self, dt: f64, p: &mut Particles) {
+        let rate = &self.state_rate;
+        self.state
+            .iter_mut()
+            .zip(rate)
+            .for_each(|(s, r)| *s += *r * dt);
+        p.density
+            .iter_mut()
+            .zip(&self.density_rate)
+            .for_each(|(rho, d)| *rho += d * dt);
+        if self.opts.energy_equation {
+            self.energy
+                .iter_mut()
+                .zip(&self.energy_rate)
+                .for_each(|(e, d)| *e += d * dt);
+        }
+    }
+
+    fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
+        let beta = self.beta;
+        let mut stress = std::mem::take(&mut self.stress);
+        let mut scaled = std::mem::take(&mut self.stress_total);
+        let mut art = std::mem::take(&mut self.art);
+        {
+            let this = &*self;
+            let asr = this.opts.artificial_stress;
+            parallel::fill3(&mut stress, &mut scaled, &mut art, |i, s, t, r| {
+                let rho = p.density[i];
+                *s = this.elastic_stress(&this.state[i], rho);
+                let total = if beta > 0.0 {
+                    *s + this.material.stress(&SymTensor2::from_mat2_sym(this.grad_v[i], 0.0)) * beta
+                } else {
+                    *s
+                };
+                // Stored divided by ρ², the form every pair term uses.
+                *t = total * (1.0 / (rho * rho));
+                if let Some(a) = asr {
+                    *r = a.particle_term(s, rho);
+                }
+            });
+        }
+        self.stress = stress;
+        self.stress_total = scaled;
+        self.art = art;
+        let mut de = std::mem::take(&mut self.energy_rate);
+        let this = &*self;
+        let (visc, asr, energy) = (
+            this.opts.viscosity,
+            this.opts.artificial_stress,
+            this.opts.energy_equation,
+        );
+        parallel::fill2(acc, &mut de, |i, a_out, e_out| {
+            // One pass over the pairs: stress divergence, viscosity,
+            // artificial stress and (if asked) the energy equation.
+            let nl = &this.neighbours;
+            let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+            let li = this.correction[i];
+            let si = this.stress_total[i];
+            let ri = this.art[i];
+            let mut a = DVec2::ZERO;
+            let mut e = 0.0;
+            for c in nl.offsets[i]..nl.offsets[i + 1] {
+                let j = nl.indices[c] as usize;
+                let g = this.pair_grad[c];
+                let mj = p.mass[j];
+                let sj = this.stress_total[j];
+                let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(this.corrected(this.correction[j], g));
+                let mut pi = 0.0;
+                if let Some(av) = visc {
+                    let rho_bar = 0.5 * (rho_i + p.density[j]);
+                    pi = av.pi(vi - p.velocity[j], xi - p.position[j], this.h, this.c0, rho_bar);
+                }
+                let mut t = force - g * pi;
+                if let Some(asr) = asr {
+                    let f = asr.pair_factor(this.pair_w[c], this.w_dx);
+                    t += (ri + this.art[j]).dot_vec(g) * f;
+                }
+                a += t * mj;
+                if energy {
+                    let tv = (si + sj - SymTensor2::IDENTITY * pi).dot_vec(g);
+                    e -= 0.5 * mj * (vi - p.velocity[j]).dot(tv);
+                }
+            }
+            *a_out = a;
+            *e_out = e;
+        });
+        self.energy_rate = de;
+    }
+
+    fn drift_correction(&self) -> Option<&[DVec2]> {
+        self.opts.xsph.map(|_| self.xsph.as_slice())
+    }
+
+    fn save(&self, p: &Particles) -> UlSaved {
+        UlSaved {
+            state: self.state.clone(),
+            energy: self.energy.clone(),
+            density: p.density.clone(),
+        }
+    }
+
+    fn restore(&mut self, s: &UlSaved, p: &mut Particles) {
+        self.state.clone_from(&s.state);
+        self.energy.clone_from(&s.energy);
+        p.density.clone_from(&s.density);
+    }
+
+    fn stress(&self) -> &[SymTensor2] {
+        &self.stress
+    }
+
+    fn strain(&self, p: &Particles) -> Vec<SymTensor2> {
+        match self.opts.stress {
+            UlStress::TotalStrain => self.state.clone(),
+            UlStress::EosDeviator => {
+                // ε = S/(2G) + (vol/3) I with the volumetric strain from the
+                // density, vol ≈ ρ0/ρ - 1 (plane strain: ε_zz = 0).
+                let g2 = 2.0 * self.material.shear_modulus();
+                (0..p.len())
+                    .map(|i| {
+                        let vol = self.rho0 / p.density[i] - 1.0;
+                        let e = self.state[i] * (1.0 / g2);
+                        SymTensor2::new(e.xx + vol / 3.0, e.yy + vol / 3.0, e.xy, 0.0)
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    fn strain_energy(&self, p: &Particles) -> f64 {
+        match self.opts.stress {
+            UlStress::TotalStrain => parallel::sum_of(p.len(), |i| {
+                p.mass[i] / p.density[i] * self.material.energy_density(&self.state[i])
+            }),
+            UlStress::EosDeviator => {
+                let (k, g) = (self.material.bulk_modulus(), self.material.shear_modulus());
+                parallel::sum_of(p.len(), |i| {
+                    let pr = self.c0 * self.c0 * (p.density[i] - self.rho0);
+                    let s = self.state[i];
+                    p.mass[i] / p.density[i] * (pr * pr / (2.0 * k) + s.double_dot(&s) / (4.0 * g))
+                })
+            }
+        }
+    }
+
+    fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        let mut sigma = vec![SymTensor2::ZERO; p.len()];
+        let this = &*self;
+        parallel::fill(&mut sigma, |i| {
+            let e = SymTensor2::from_mat2_sym(this.gradient_of(p, u, i), 0.0);
+            this.material.stress(&e)
+        });
+        parallel::fill(acc, |i| this.divergence_of(p, &sigma, i));
+    }
+
+    fn smoothing_length(&self) -> f64 {
+        self.h
+    }
+
+    fn wave_speed(&self) -> f64 {
+        self.material.p_wave_speed()
+    }
+
+    fn viscosity(&self) -> Option<ArtificialViscosity> {
+        self.opts.viscosity
+    }
+
+    fn stiffness_damping(&self) -> f64 {
+        self.beta
+    }
+
+    fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+}

@@ -1,0 +1,142 @@
+//! Time integration: the state that moves, the integrators that move it,
+//! and the stable time step.
+
+mod leapfrog;
+mod predictor_corrector;
+mod time_step;
+
+pub use leapfrog::Leapfrog;
+pub use predictor_corrector::PredictorCorrector;
+pub use time_step::{predict_stability_limit, StabilityLimit, TimeStep};
+
+use crate::error::Result;
+use crate::formulation::Formulation;
+use crate::loads::PrescribedMotion;
+use crate::particles::{ParticleFlags, Particles};
+use glam::DVec2;
+
+/// Loads applied to every particle on top of the internal forces.
+#[derive(Debug, Default)]
+pub struct Loads {
+    /// Body acceleration (m/s²), e.g. gravity `(0, -9.81)`.
+    pub gravity: DVec2,
+    /// Mass-proportional Rayleigh damping `α` (1/s), acting on the velocity
+    /// relative to the prescribed ground motion.
+    pub mass_damping: f64,
+    /// Motion of the driven particles (`None`: driven particles stay put).
+    pub motion: Option<Box<dyn PrescribedMotion>>,
+}
+
+/// The moving state: particles, the formulation's internal state, the last
+/// accelerations and the time.
+#[derive(Debug)]
+pub struct System<F> {
+    pub(crate) particles: Particles,
+    pub(crate) formulation: F,
+    pub(crate) acc: Vec<DVec2>,
+    pub(crate) reference: Vec<DVec2>,
+    pub(crate) time: f64,
+    pub(crate) loads: Loads,
+    pub(crate) acc_valid: bool,
+}
+
+impl<F: Formulation> System<F> {
+    pub(crate) fn new(particles: Particles, formulation: F, loads: Loads) -> Self {
+        let n = particles.len();
+        let reference = particles.position.clone();
+        Self {
+            particles,
+            formulation,
+            acc: vec![DVec2::ZERO; n],
+            reference,
+            time: 0.0,
+            loads,
+            acc_valid: false,
+        }
+    }
+
+    fn ground_velocity(&self, t: f64) -> DVec2 {
+        self.loads
+            .motion
+            .as_ref()
+            .map_or(DVec2::ZERO, |m| m.velocity(t))
+    }
+
+    /// Pass B plus loads: accelerations at the current state and time `t`.
+    pub(crate) fn forces(&mut self, t: f64) {
+        self.formulation.accelerations(&self.particles, &mut self.acc);
+        let g = self.loads.gravity;
+        let alpha = self.loads.mass_damping;
+        let vg = self.ground_velocity(t);
+        let p = &self.particles;
+        for (i, a) in self.acc.iter_mut().enumerate() {
+            if p.flags[i].is_free() {
+                *a += g - (p.velocity[i] - vg) * alpha;
+            } else {
+                *a = DVec2::ZERO;
+            }
+        }
+        self.acc_valid = true;
+    }
+
+    /// `v += dt a` for free particles; driven ones take the prescribed
+    /// velocity at `t`.
+    pub(crate) fn kick(&mut self, dt: f64, t: f64) {
+        let vg = self.ground_velocity(t);
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let f = p.flags[i];
+            if f.is_free() {
+                p.velocity[i] += self.acc[i] * dt;
+            } else if f.contains(ParticleFlags::DRIVEN) {
+                p.velocity[i] = vg;
+            } else {
+                p.velocity[i] = DVec2::ZERO;
+            }
+        }
+    }
+
+    /// Positions from `base` moved by `dt` times the velocities `vel` (plus
+    /// the formulation's drift correction); driven particles go to their
+    /// prescribed place at `t_new`, fixed ones stay. `base` and `vel` default
+    /// to the current positions and velocities.
+    pub(crate) fn drift(
+        &mut self,
+        base: Option<&[DVec2]>,
+        vel: Option<&[DVec2]>,
+        dt: f64,
+        t_new: f64,
+    ) {
+        let ug = self
+            .loads
+            .motion
+            .as_ref()
+            .map_or(DVec2::ZERO, |m| m.displacement(t_new));
+        let corr = self.formulation.drift_correction();
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            let f = p.flags[i];
+            if f.is_free() {
+                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+                let x = base.map_or(p.position[i], |b| b[i]);
+                let v = vel.map_or(p.velocity[i], |v| v[i]);
+                p.position[i] = x + (v + c) * dt;
+            } else if f.contains(ParticleFlags::DRIVEN) {
+                p.position[i] = self.reference[i] + ug;
+            }
+        }
+    }
+}
+
+/// A time-stepping scheme.
+pub trait TimeIntegrator: Send + Sync + std::fmt::Debug + Clone {
+    /// Short name for reports.
+    fn name(&self) -> &'static str;
+
+    /// Force evaluations (pass A + pass B) per step: the cost of a step
+    /// relative to leapfrog's.
+    fn evaluations_per_step(&self) -> u32;
+
+    /// Advances the system by `dt` (s).
+    fn step<F: Formulation>(&mut self, sys: &mut System<F>, dt: f64) -> Result<()>;
+}

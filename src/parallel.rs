@@ -1,0 +1,112 @@
+//! The few places where the library runs loops in parallel.
+//!
+//! Physics code writes per-particle functions; these helpers run them over
+//! all particles with rayon. Every particle's value is computed by one call
+//! that gathers from its neighbours in a fixed order, so results are
+//! bitwise identical for any number of threads.
+
+use rayon::prelude::*;
+
+/// Particles per rayon task: big enough to amortise scheduling, small
+/// enough to balance two to sixteen cores.
+const MIN_LEN: usize = 512;
+
+/// Sets `out[i] = f(i)` for every `i`, in parallel.
+#[inline]
+pub fn fill<T, F>(out: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(usize) -> T + Sync + Send,
+{
+    out.par_iter_mut()
+        .with_min_len(MIN_LEN)
+        .enumerate()
+        .for_each(|(i, o)| *o = f(i));
+}
+
+/// Calls `f(i, &mut a[i], &mut b[i])` for every `i`, in parallel.
+#[inline]
+pub fn fill2<A, B, F>(a: &mut [A], b: &mut [B], f: F)
+where
+    A: Send,
+    B: Send,
+    F: Fn(usize, &mut A, &mut B) + Sync + Send,
+{
+    a.par_iter_mut()
+        .zip(b.par_iter_mut())
+        .with_min_len(MIN_LEN)
+        .enumerate()
+        .for_each(|(i, (x, y))| f(i, x, y));
+}
+
+/// Calls `f(i, &mut a[i], &mut b[i], &mut c[i])` for every `i`, in
+/// parallel.
+#[inline]
+pub fn fill3<A, B, C, F>(a: &mut [A], b: &mut [B], c: &mut [C], f: F)
+where
+    A: Send,
+    B: Send,
+    C: Send,
+    F: Fn(usize, &mut A, &mut B, &mut C) + Sync + Send,
+{
+    a.par_iter_mut()
+        .zip(b.par_iter_mut())
+        .zip(c.par_iter_mut())
+        .with_min_len(MIN_LEN)
+        .enumerate()
+        .for_each(|(i, ((x, y), z))| f(i, x, y, z));
+}
+
+/// Sum of `f(i)` in index order (serial, so independent of threads).
+pub fn sum_of<F>(n: usize, f: F) -> f64
+where
+    F: Fn(usize) -> f64,
+{
+    (0..n).map(f).sum()
+}
+
+/// Calls `f(i)` for every `i < n`, in parallel.
+#[inline]
+pub fn for_each_index<F>(n: usize, f: F)
+where
+    F: Fn(usize) + Sync + Send,
+{
+    (0..n).into_par_iter().with_min_len(MIN_LEN).for_each(f);
+}
+
+/// A slice that parallel tasks write to at disjoint indices (a CSR array
+/// filled row by row, each row by one task).
+pub struct SharedSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: std::marker::PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: writes go to disjoint indices (the caller's contract on `write`),
+// and `T: Send` values may be written from any thread.
+unsafe impl<T: Send> Sync for SharedSlice<'_, T> {}
+unsafe impl<T: Send> Send for SharedSlice<'_, T> {}
+
+impl<'a, T> SharedSlice<'a, T> {
+    /// Wraps a mutable slice for disjoint parallel writes.
+    pub fn new(slice: &'a mut [T]) -> Self {
+        Self {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _life: std::marker::PhantomData,
+        }
+    }
+
+    /// Writes `value` at `index`.
+    ///
+    /// # Safety
+    /// No two calls, from any threads, may use the same `index` while the
+    /// slice is shared.
+    #[inline]
+    pub unsafe fn write(&self, index: usize, value: T) {
+        assert!(index < self.len, "index {index} out of bounds {}", self.len);
+        // SAFETY: in bounds (checked above); disjointness is the caller's
+        // contract.
+        unsafe { self.ptr.add(index).write(value) }
+    }
+}
