@@ -5,7 +5,9 @@
 
 use glam::DVec2;
 use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon, Rectangle, Shape};
+use sph_fracture::formulation::TotalLagrangian;
 use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::{ParticleFlags, Particles, SimulationBuilder};
 use std::time::Instant;
@@ -57,6 +59,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .spacing(dx)
         .kernel(CubicSpline::new(h, Dimension::Two)?)
         .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(ElasticMaterial {
+            young_modulus: 31.03e9,
+            poisson_ratio: 0.2,
+            density: CONCRETE_DENSITY,
+        })?)
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
         .build()?;
 
     let p = sim.particles();
@@ -87,6 +95,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "  neighbours    : {:.2} per particle within 2h = {} m",
         sim.neighbours().mean_neighbours(),
         2.0 * h
+    );
+    let limit = sim.stability_limit();
+    println!(
+        "  stable step   : {:.3e} s (highest frequency {:.3e} rad/s; the seed paper runs at 5e-6 s)",
+        limit.limit, limit.omega_max
     );
     println!("  built in {:.3} s", started.elapsed().as_secs_f64());
     Ok(())

@@ -1,0 +1,138 @@
+//! Small helpers shared by the examples: argument parsing and a progress
+//! line on stderr.
+
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::time::Instant;
+
+/// Command-line arguments as `--name value` pairs and `--flag`s.
+pub struct Args {
+    items: Vec<String>,
+    used: Vec<bool>,
+}
+
+impl Args {
+    /// Reads the process arguments.
+    pub fn from_env() -> Self {
+        let items: Vec<String> = std::env::args().skip(1).collect();
+        let used = vec![false; items.len()];
+        Self { items, used }
+    }
+
+    /// True if `--name` is present.
+    pub fn flag(&mut self, name: &str) -> bool {
+        let key = format!("--{name}");
+        match self.items.iter().position(|a| *a == key) {
+            Some(k) => {
+                self.used[k] = true;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The value after `--name`, parsed, or `default`.
+    pub fn value<T: std::str::FromStr>(&mut self, name: &str, default: T) -> Result<T, String>
+    where
+        T::Err: std::fmt::Display,
+    {
+        match self.text(name)? {
+            Some(s) => s
+                .parse()
+                .map_err(|e| format!("--{name} {s}: {e}")),
+            None => Ok(default),
+        }
+    }
+
+    /// The raw text after `--name`, if given.
+    pub fn text(&mut self, name: &str) -> Result<Option<String>, String> {
+        let key = format!("--{name}");
+        match self.items.iter().position(|a| *a == key) {
+            Some(k) => {
+                self.used[k] = true;
+                let v = self
+                    .items
+                    .get(k + 1)
+                    .ok_or_else(|| format!("--{name} needs a value"))?;
+                self.used[k + 1] = true;
+                Ok(Some(v.clone()))
+            }
+            None => Ok(None),
+        }
+    }
+
+    /// Fails on any argument no call asked for.
+    pub fn finish(&self) -> Result<(), String> {
+        match self.items.iter().zip(&self.used).find(|(_, u)| !**u) {
+            Some((a, _)) => Err(format!("unknown argument `{a}` (try --help)")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A one-line progress report on stderr: percentage, steps per second and
+/// the estimated time left. Redrawn at most every half second.
+pub struct Progress {
+    start: Instant,
+    last: Instant,
+    label: String,
+}
+
+impl Progress {
+    /// Starts timing.
+    pub fn new(label: &str) -> Self {
+        let now = Instant::now();
+        Self {
+            start: now,
+            last: now,
+            label: label.into(),
+        }
+    }
+
+    /// Reports `done` of `total` simulated seconds after `steps` steps.
+    pub fn update(&mut self, done: f64, total: f64, steps: u64) {
+        let now = Instant::now();
+        if now.duration_since(self.last).as_secs_f64() < 0.5 && done < total {
+            return;
+        }
+        self.last = now;
+        let elapsed = now.duration_since(self.start).as_secs_f64();
+        let frac = (done / total).clamp(0.0, 1.0);
+        let eta = if frac > 0.0 { elapsed * (1.0 - frac) / frac } else { f64::NAN };
+        let width = 30;
+        let filled = (frac * width as f64) as usize;
+        eprint!(
+            "\r{} [{}{}] {:5.1}%  t = {:.4} s  {:.0} steps/s  ETA {}   ",
+            self.label,
+            "#".repeat(filled),
+            "-".repeat(width - filled),
+            100.0 * frac,
+            done,
+            steps as f64 / elapsed.max(1e-9),
+            format_duration(eta)
+        );
+        let _ = std::io::stderr().flush();
+    }
+
+    /// Ends the line and returns the wall time (s).
+    pub fn finish(&self) -> f64 {
+        eprintln!();
+        self.start.elapsed().as_secs_f64()
+    }
+}
+
+/// `1h02m`, `3m05s` or `12s`.
+pub fn format_duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "--".into();
+    }
+    let s = s.round() as u64;
+    if s >= 3600 {
+        format!("{}h{:02}m", s / 3600, (s % 3600) / 60)
+    } else if s >= 60 {
+        format!("{}m{:02}s", s / 60, s % 60)
+    } else {
+        format!("{s}s")
+    }
+}

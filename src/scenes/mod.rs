@@ -1,0 +1,10 @@
+//! Validation scenes with known answers, built from the public API, shared
+//! by the examples, the tests and users who want to reproduce them.
+
+mod plate;
+mod probes;
+mod rings;
+
+pub use plate::{OscillatingPlate, PlateLattice};
+pub use probes::period_from_crossings;
+pub use rings::{count_clusters, CollidingRings};
