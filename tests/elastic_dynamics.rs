@@ -227,3 +227,293 @@ fn p_wave_arrives_at_x_over_cp() {
     }
 }
 
+
+/// Runs the oscillating plate; returns (period, relative energy drift).
+fn plate<Fs: FormulationSpec>(spec: Fs, rows: usize, ratio: f64, lattice: PlateLattice, periods: f64) -> (f64, f64) {
+    let plate = OscillatingPlate::gray(rows, lattice);
+    let (particles, tip) = plate.particles().unwrap();
+    let dx = plate.dx();
+    let mut sim = SimulationBuilder::new()
+        .particles(particles)
+        .spacing(dx)
+        .kernel(CubicSpline::new(ratio * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(plate.material).unwrap())
+        .formulation(spec)
+        .build()
+        .unwrap();
+    let y0 = sim.particles().position[tip].y;
+    let (mut t, mut y) = (vec![0.0], vec![0.0]);
+    let e0 = sim.kinetic_energy() + sim.strain_energy();
+    sim.run_until(periods * OscillatingPlate::CONTINUUM_PERIOD, 5, |s| {
+        t.push(s.time());
+        y.push(s.particles().position[tip].y - y0);
+        Ok(())
+    })
+    .unwrap();
+    let e1 = sim.kinetic_energy() + sim.strain_energy();
+    (period_from_crossings(&t, &y, true).expect("a full swing"), (e1 - e0) / e0)
+}
+
+#[test]
+fn plate_period_total_lagrangian_converges_to_the_continuum() {
+    let t_ref = OscillatingPlate::CONTINUUM_PERIOD;
+    let tl = || TotalLagrangian::st_venant_kirchhoff();
+    let (t10, _) = plate(tl(), 10, 1.3, PlateLattice::CellCentred, 1.2);
+    let (t20, _) = plate(tl(), 20, 1.3, PlateLattice::CellCentred, 1.2);
+    let (e10, e20) = (t10 / t_ref - 1.0, t20 / t_ref - 1.0);
+    println!("plate TL cell-centred h=1.3dx: H/10 {t10:.4} s ({:+.2} %), H/20 {t20:.4} s ({:+.2} %) vs 0.2552 s", 100.0 * e10, 100.0 * e20);
+    assert!(e20.abs() < 0.03, "H/20 error {e20}");
+    assert!(e20.abs() < e10.abs(), "no convergence: {e10} then {e20}");
+}
+
+#[test]
+fn plate_period_updated_lagrangian_beats_pysph_and_converges() {
+    // VALIDATION.md A: PySPH's identical scheme on its node lattice gives
+    // 0.2907 s at H/10 (+14.4 % on thin-plate theory) and 0.2862 s at H/20.
+    let thin = OscillatingPlate::gray(10, PlateLattice::Nodes).thin_plate_period();
+    let (t10, d10) = plate(UpdatedLagrangian::gray(), 10, 1.3, PlateLattice::Nodes, 1.25);
+    let (t20, d20) = plate(UpdatedLagrangian::gray(), 20, 1.3, PlateLattice::Nodes, 1.25);
+    println!(
+        "plate UL (Gray, artificial stress) node lattice h=1.3dx: H/10 {t10:.4} s ({:+.2} % on thin plate, energy {:+.1} %), H/20 {t20:.4} s ({:+.2} %, energy {:+.1} %); PySPH 0.2907 / 0.2862 s",
+        100.0 * (t10 / thin - 1.0),
+        100.0 * d10,
+        100.0 * (t20 / thin - 1.0),
+        100.0 * d20
+    );
+    assert!(t10 <= 0.2907, "H/10 {t10} worse than PySPH's 0.2907 s");
+    assert!((t20 / thin - 1.0).abs() < (t10 / thin - 1.0).abs(), "no convergence");
+}
+
+#[test]
+fn energy_is_conserved_without_viscosity() {
+    // Total-Lagrangian plate, no viscosity, no damping: 5 periods.
+    let (t, drift) = plate(TotalLagrangian::st_venant_kirchhoff(), 10, 1.3, PlateLattice::CellCentred, 5.0);
+    println!("energy drift TL plate over 5 periods: {:+.2e} (period {t:.4} s)", drift);
+    assert!(drift.abs() < 0.01, "drift {drift}");
+    // The predictor-corrector too.
+    let plate_pc = OscillatingPlate::gray(6, PlateLattice::CellCentred);
+    let (particles, _) = plate_pc.particles().unwrap();
+    let dx = plate_pc.dx();
+    let mut sim = SimulationBuilder::new()
+        .particles(particles)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(plate_pc.material).unwrap())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .integrator(PredictorCorrector::new())
+        .build()
+        .unwrap();
+    let e0 = sim.kinetic_energy() + sim.strain_energy();
+    sim.run_until(5.0 * 0.29, 1000, |_| Ok(())).unwrap();
+    let drift = (sim.kinetic_energy() + sim.strain_energy()) / e0 - 1.0;
+    println!("energy drift TL plate (H/6), predictor-corrector, 5 periods: {drift:+.2e}");
+    assert!(drift.abs() < 0.01, "drift {drift}");
+}
+
+/// A free block with a smooth, non-uniform initial velocity field.
+fn free_block_sim<Fs: FormulationSpec>(spec: Fs) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, sph_fracture::integrator::Leapfrog> {
+    let dx = 0.05;
+    let mut p = block(20, 14, dx);
+    for i in 0..p.len() {
+        let x = p.position[i];
+        p.velocity[i] = DVec2::new(0.3 + 0.2 * (3.0 * x.y).sin(), -0.1 + 0.25 * (2.0 * x.x).cos());
+    }
+    SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(ROCK).unwrap())
+        .formulation(spec)
+        .build()
+        .unwrap()
+}
+
+fn momentum_drift<F: Formulation, I: sph_fracture::integrator::TimeIntegrator>(sim: &mut Simulation<F, I>) -> f64 {
+    let p0 = sim.linear_momentum();
+    for _ in 0..400 {
+        sim.step().unwrap();
+    }
+    let scale: f64 = (0..sim.particles().len())
+        .map(|i| sim.particles().mass[i] * sim.particles().velocity[i].length())
+        .sum();
+    (sim.linear_momentum() - p0).length() / scale
+}
+
+#[test]
+fn linear_momentum_of_a_free_body_is_conserved() {
+    let tl = momentum_drift(&mut free_block_sim(TotalLagrangian::st_venant_kirchhoff()));
+    let ul = momentum_drift(&mut free_block_sim(UpdatedLagrangian::gray()));
+    let ulc = momentum_drift(&mut free_block_sim(UpdatedLagrangian::gray().with_kernel_correction()));
+    println!("momentum drift over 400 steps (relative to Σ m|v|): TL {tl:.1e}, UL {ul:.1e}, UL corrected {ulc:.1e}");
+    // Every pair force is antisymmetric, kernel correction included (each
+    // particle's correction multiplies its own stress): round-off only.
+    for (name, d) in [("TL", tl), ("UL", ul), ("UL corrected", ulc)] {
+        assert!(d < 1e-12, "{name}: {d}");
+    }
+}
+
+/// Runs the rings to rebound; returns (mean x-velocity of the left ring at
+/// the end / initial speed, largest cluster count after contact, final
+/// cluster count).
+fn rings<Fs: FormulationSpec>(spec: Fs) -> (f64, usize, usize) {
+    let dx = 1e-3;
+    let scene = CollidingRings::gray(dx);
+    let mut sim = SimulationBuilder::new()
+        .particles(scene.particles().unwrap())
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.5 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(scene.material).unwrap())
+        .formulation(spec)
+        .build()
+        .unwrap();
+    let mut worst = 0;
+    sim.run_until(4e-4, 100, |s| {
+        if s.time() > scene.contact_time() {
+            worst = worst.max(count_clusters(&s.particles().position, 1.5 * dx)?);
+        }
+        Ok(())
+    })
+    .unwrap();
+    let p = sim.particles();
+    let left: Vec<usize> = (0..p.len()).filter(|&i| p.region[i] == 0).collect();
+    let vx = left.iter().map(|&i| p.velocity[i].x).sum::<f64>() / left.len() as f64;
+    (vx / scene.speed(), worst, count_clusters(&p.position, 1.5 * dx).unwrap())
+}
+
+#[test]
+fn colliding_rings_fragment_only_without_artificial_stress() {
+    let (v_as, _, n_as) = rings(UpdatedLagrangian::gray());
+    let (v_tl, _, n_tl) = rings(TotalLagrangian::st_venant_kirchhoff().with_contact(1.0));
+    let (v_no, worst_no, n_no) = rings(UpdatedLagrangian::gray().without_artificial_stress());
+    println!("rings at 4e-4 s (left ring's mean v_x / initial speed, clusters): UL+AS {v_as:+.2} {n_as}; TL+contact {v_tl:+.2} {n_tl}; UL without AS {v_no:+.2} {n_no} (up to {worst_no})");
+    // With artificial stress, and total-Lagrangian: two intact rings moving
+    // apart.
+    assert!(v_as < -0.5 && n_as == 2, "UL+AS: {v_as} {n_as}");
+    assert!(v_tl < -0.5 && n_tl == 2, "TL: {v_tl} {n_tl}");
+    // Without it the documented failure: tensile instability, clumping and
+    // fragments, and no clean rebound.
+    assert!(worst_no > 2 && n_no > 2, "UL without AS did not fragment: {worst_no} {n_no}");
+    assert!(v_no > -0.5, "UL without AS rebounded: {v_no}");
+}
+
+/// Runs a free block with a rough velocity field at `factor` times the
+/// predicted stable step; true if it stayed stable for 400 steps.
+fn stable_at<Fs: FormulationSpec>(spec: Fs, factor: f64) -> bool {
+    let dx = 0.05;
+    let mut p = block(16, 12, dx);
+    for i in 0..p.len() {
+        // Alternating signs: energy in the highest modes.
+        let s = if (i + i / 16) % 2 == 0 { 1.0 } else { -1.0 };
+        p.velocity[i] = DVec2::new(1e-3 * s, -0.5e-3 * s);
+    }
+    let build = |step: TimeStep| {
+        SimulationBuilder::new()
+            .particles(p.clone())
+            .spacing(dx)
+            .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+            .neighbour_search(CellGrid::new())
+            .material(LinearElastic::plane_strain(ROCK).unwrap())
+            .formulation(spec.clone())
+            .time_step(step)
+            .allow_unstable_time_step()
+            .build()
+            .unwrap()
+    };
+    let limit = build(TimeStep::StableFraction(1.0)).stability_limit().limit;
+    let mut sim = build(TimeStep::Fixed(factor * limit));
+    for _ in 0..400 {
+        match sim.step() {
+            Ok(()) => {}
+            Err(Error::Unstable { .. }) => return false,
+            Err(e) => panic!("{e}"),
+        }
+    }
+    true
+}
+
+#[test]
+fn predicted_stable_step_is_safe_and_not_over_cautious() {
+    for (name, stable, unstable) in [
+        (
+            "total-Lagrangian",
+            stable_at(TotalLagrangian::st_venant_kirchhoff(), 0.9),
+            !stable_at(TotalLagrangian::st_venant_kirchhoff(), 1.5),
+        ),
+        (
+            "updated-Lagrangian",
+            stable_at(UpdatedLagrangian::gray(), 0.9),
+            !stable_at(UpdatedLagrangian::gray(), 1.5),
+        ),
+    ] {
+        println!("{name}: stable at 0.9x limit: {stable}; unstable at 1.5x: {unstable}");
+        assert!(stable, "{name} unstable at 0.9x the predicted limit");
+        assert!(unstable, "{name} still stable at 1.5x the predicted limit");
+    }
+}
+
+#[test]
+fn unstable_run_reports_step_particle_and_quantity() {
+    let dx = 0.05;
+    let p = block(10, 10, dx);
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(ROCK).unwrap())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .time_step(TimeStep::Fixed(1.0))
+        .allow_unstable_time_step()
+        .gravity(DVec2::new(0.0, -9.81))
+        .build()
+        .unwrap();
+    let e = sim.run_until(1e3, 1, |_| Ok(())).unwrap_err();
+    match &e {
+        Error::Unstable { step, particle, quantity, .. } => {
+            assert!(*step > 0 && *particle < 100);
+            assert!(!quantity.is_empty());
+        }
+        other => panic!("{other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(msg.contains("step") && msg.contains("particle"), "{msg}");
+}
+
+#[test]
+fn same_result_with_one_and_two_threads() {
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut a = free_block_sim(UpdatedLagrangian::gray().with_kernel_correction());
+                let mut b = free_block_sim(TotalLagrangian::st_venant_kirchhoff());
+                for _ in 0..100 {
+                    a.step().unwrap();
+                    b.step().unwrap();
+                }
+                (a.particles().clone(), b.particles().clone())
+            })
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.0.position, two.0.position);
+    assert_eq!(one.0.velocity, two.0.velocity);
+    assert_eq!(one.0.density, two.0.density);
+    assert_eq!(one.1.position, two.1.position);
+    assert_eq!(one.1.velocity, two.1.velocity);
+}
+
+#[test]
+fn kernel_is_consistent_with_builder_h() {
+    let sim = free_block_sim(TotalLagrangian::st_venant_kirchhoff());
+    let k = CubicSpline::new(1.3 * 0.05, Dimension::Two).unwrap();
+    assert_eq!(sim.formulation().smoothing_length(), k.smoothing_length());
+    assert!(sim.neighbours().mean_neighbours() > 10.0);
+    let _ = Constitutive::p_wave_speed(&LinearElastic::plane_strain(ROCK).unwrap());
+}
