@@ -4,8 +4,8 @@
 //! Run: `cargo run --release --example koyna_scene [-- --dx 0.5]`
 
 use glam::DVec2;
-use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon, Rectangle, Shape};
 use sph_fracture::formulation::TotalLagrangian;
+use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon, Rectangle, Shape};
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;

@@ -17,7 +17,9 @@ use sph_fracture::integrator::{Leapfrog, PredictorCorrector, TimeIntegrator, Tim
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::output::{ensure_dir, write_csv, write_json, Axis, LineChart, PointField, PvdSeries, Series};
+use sph_fracture::output::{
+    ensure_dir, write_csv, write_json, Axis, LineChart, PointField, PvdSeries, Series,
+};
 use sph_fracture::scenes::{period_from_crossings, OscillatingPlate, PlateLattice};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::PathBuf;
@@ -103,12 +105,17 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         "updated-lagrangian" => with_integrator(&cfg, UpdatedLagrangian::gray()),
         "ul-corrected" => with_integrator(&cfg, UpdatedLagrangian::gray().with_kernel_correction()),
         "ul-seed" => with_integrator(&cfg, UpdatedLagrangian::seed()),
-        "ul-no-stress" => with_integrator(&cfg, UpdatedLagrangian::gray().without_artificial_stress()),
+        "ul-no-stress" => {
+            with_integrator(&cfg, UpdatedLagrangian::gray().without_artificial_stress())
+        }
         other => Err(format!("unknown formulation `{other}` (try --help)").into()),
     }
 }
 
-fn with_integrator<Fs: FormulationSpec>(cfg: &Config, spec: Fs) -> Result<(), Box<dyn std::error::Error>> {
+fn with_integrator<Fs: FormulationSpec>(
+    cfg: &Config,
+    spec: Fs,
+) -> Result<(), Box<dyn std::error::Error>> {
     match cfg.integrator.as_str() {
         "leapfrog" => simulate(cfg, spec, Leapfrog),
         "predictor-corrector" => simulate(cfg, spec, PredictorCorrector::new()),
@@ -155,7 +162,13 @@ fn simulate<Fs: FormulationSpec, I: TimeIntegrator>(
     let tip0 = sim.particles().position[tip];
     let record = |s: &Simulation<_, I>, history: &mut Vec<Vec<f64>>| {
         let x = s.particles().position[tip] - tip0;
-        history.push(vec![s.time(), x.x, x.y, s.kinetic_energy(), s.strain_energy()]);
+        history.push(vec![
+            s.time(),
+            x.x,
+            x.y,
+            s.kinetic_energy(),
+            s.strain_energy(),
+        ]);
     };
     record(&sim, &mut history);
     write_frame(&mut series, &sim)?;
@@ -181,14 +194,28 @@ fn simulate<Fs: FormulationSpec, I: TimeIntegrator>(
     let e1 = sim.kinetic_energy() + sim.strain_energy();
     write_csv(
         &cfg.out.join("tip.csv"),
-        &["time_s", "tip_dx_m", "tip_dy_m", "kinetic_j_per_m", "strain_j_per_m"],
+        &[
+            "time_s",
+            "tip_dx_m",
+            "tip_dy_m",
+            "kinetic_j_per_m",
+            "strain_j_per_m",
+        ],
         &history,
     )?;
     let chart = LineChart {
-        title: format!("Plate tip, {} ({} rows, h = {} dx)", sim.formulation().name(), cfg.rows, cfg.h_ratio),
+        title: format!(
+            "Plate tip, {} ({} rows, h = {} dx)",
+            sim.formulation().name(),
+            cfg.rows,
+            cfg.h_ratio
+        ),
         x: Axis::linear("time (s)"),
         y: Axis::linear("tip deflection (m)"),
-        series: vec![Series::line("tip y", times.iter().copied().zip(tip_y.iter().copied()).collect())],
+        series: vec![Series::line(
+            "tip y",
+            times.iter().copied().zip(tip_y.iter().copied()).collect(),
+        )],
     };
     chart.write_png(&cfg.out.join("tip.png"), (900, 500))?;
     chart.write_svg(&cfg.out.join("tip.svg"), (900, 500))?;

@@ -22,6 +22,10 @@
 //! - [`SimulationBuilder`] checks the parts and their combination and
 //!   returns an [`Error`] a user can act on, before any step is taken.
 
+// Pair loops walk CSR ranges and index several arrays with the same pair
+// index; an iterator chain there would hide the data layout.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod formulation;
 pub mod geometry;
@@ -30,8 +34,8 @@ pub mod kernel;
 pub mod loads;
 pub mod material;
 pub mod neighbour;
-pub(crate) mod parallel;
 pub mod output;
+pub(crate) mod parallel;
 pub mod particles;
 pub mod scenes;
 pub mod simulation;

@@ -119,7 +119,10 @@ mod tests {
     #[test]
     fn seed_rayleigh_constants_are_five_percent_at_koyna_modes() {
         // VALIDATION.md B: 3.069 Hz and 15.932 Hz.
-        let (w1, w4) = (std::f64::consts::TAU * 3.069, std::f64::consts::TAU * 15.932);
+        let (w1, w4) = (
+            std::f64::consts::TAU * 3.069,
+            std::f64::consts::TAU * 15.932,
+        );
         let r = RayleighDamping::from_two_modes(0.05, w1, w4);
         assert!((r.alpha - 1.618).abs() < 2e-3, "{}", r.alpha);
         assert!((r.beta - 0.00084).abs() < 1e-5, "{}", r.beta);

@@ -135,7 +135,14 @@ where
 
     /// The smoothing kernel; its smoothing length fixes `h`.
     pub fn kernel<K2: Kernel>(self, kernel: K2) -> SimulationBuilder<K2, N, C, Fs, I> {
-        swap_part!(self, Some(kernel), self.search, self.material, self.formulation, self.integrator)
+        swap_part!(
+            self,
+            Some(kernel),
+            self.search,
+            self.material,
+            self.formulation,
+            self.integrator
+        )
     }
 
     /// The neighbour search.
@@ -143,12 +150,26 @@ where
         self,
         search: N2,
     ) -> SimulationBuilder<K, N2, C, Fs, I> {
-        swap_part!(self, self.kernel, Some(search), self.material, self.formulation, self.integrator)
+        swap_part!(
+            self,
+            self.kernel,
+            Some(search),
+            self.material,
+            self.formulation,
+            self.integrator
+        )
     }
 
     /// The constitutive model (with its density and elastic constants).
     pub fn material<C2: Constitutive>(self, material: C2) -> SimulationBuilder<K, N, C2, Fs, I> {
-        swap_part!(self, self.kernel, self.search, Some(material), self.formulation, self.integrator)
+        swap_part!(
+            self,
+            self.kernel,
+            self.search,
+            Some(material),
+            self.formulation,
+            self.integrator
+        )
     }
 
     /// The SPH formulation and its options.
@@ -156,12 +177,29 @@ where
         self,
         formulation: F2,
     ) -> SimulationBuilder<K, N, C, F2, I> {
-        swap_part!(self, self.kernel, self.search, self.material, Some(formulation), self.integrator)
+        swap_part!(
+            self,
+            self.kernel,
+            self.search,
+            self.material,
+            Some(formulation),
+            self.integrator
+        )
     }
 
     /// The time integrator (default [`Leapfrog`]).
-    pub fn integrator<I2: TimeIntegrator>(self, integrator: I2) -> SimulationBuilder<K, N, C, Fs, I2> {
-        swap_part!(self, self.kernel, self.search, self.material, self.formulation, integrator)
+    pub fn integrator<I2: TimeIntegrator>(
+        self,
+        integrator: I2,
+    ) -> SimulationBuilder<K, N, C, Fs, I2> {
+        swap_part!(
+            self,
+            self.kernel,
+            self.search,
+            self.material,
+            self.formulation,
+            integrator
+        )
     }
 
     /// How the time step is chosen (default: half the stable limit).
@@ -254,7 +292,11 @@ where
             }
         }
         if !common.gravity.is_finite() {
-            return Err(Error::invalid("gravity", format!("{:?}", common.gravity), "must be finite"));
+            return Err(Error::invalid(
+                "gravity",
+                format!("{:?}", common.gravity),
+                "must be finite",
+            ));
         }
         particles.validate()?;
         let mut formulation = spec.into_solver(
@@ -386,7 +428,9 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
 
     /// Elastic strain energy (J per metre of thickness).
     pub fn strain_energy(&self) -> f64 {
-        self.system.formulation.strain_energy(&self.system.particles)
+        self.system
+            .formulation
+            .strain_energy(&self.system.particles)
     }
 
     /// Total linear momentum (kg·m/s per metre of thickness).

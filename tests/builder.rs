@@ -1,8 +1,8 @@
 //! The builder refuses bad parts and bad combinations with actionable errors.
 
 use glam::DVec2;
+use sph_fracture::formulation::{Formulation, TotalLagrangian, UlStress, UpdatedLagrangian};
 use sph_fracture::geometry::{Lattice, Rectangle};
-use sph_fracture::formulation::{Formulation, TotalLagrangian, UpdatedLagrangian, UlStress};
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension, WendlandC2};
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
@@ -235,9 +235,15 @@ fn fixed_step_above_the_stable_limit_is_refused_with_the_limit() {
         .build()
         .unwrap();
     assert_eq!(sim.dt(), 1.2 * limit);
-    assert!(complete().time_step(TimeStep::Fixed(0.9 * limit)).build().is_ok());
+    assert!(complete()
+        .time_step(TimeStep::Fixed(0.9 * limit))
+        .build()
+        .is_ok());
     for f in [0.0, 1.5, f64::NAN] {
-        assert!(complete().time_step(TimeStep::StableFraction(f)).build().is_err());
+        assert!(complete()
+            .time_step(TimeStep::StableFraction(f))
+            .build()
+            .is_err());
     }
 }
 
@@ -251,7 +257,11 @@ fn incompatible_options_are_refused() {
     .unwrap();
     let mut ul = UpdatedLagrangian::gray();
     ul.stress = UlStress::EosDeviator;
-    let e = complete().material(stress).formulation(ul).build().unwrap_err();
+    let e = complete()
+        .material(stress)
+        .formulation(ul)
+        .build()
+        .unwrap_err();
     assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
     let e = complete()
         .formulation(TotalLagrangian::st_venant_kirchhoff().with_hourglass(-1.0))

@@ -14,7 +14,9 @@ use sph_fracture::kernel::{CubicSpline, Dimension, Kernel};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{Constitutive, ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::scenes::{count_clusters, period_from_crossings, CollidingRings, OscillatingPlate, PlateLattice};
+use sph_fracture::scenes::{
+    count_clusters, period_from_crossings, CollidingRings, OscillatingPlate, PlateLattice,
+};
 use sph_fracture::tensor::SymTensor2;
 use sph_fracture::{Error, ParticleFlags, Particles, Simulation, SimulationBuilder};
 
@@ -32,7 +34,8 @@ fn block(nx: usize, ny: usize, dx: f64) -> Particles {
     .unwrap();
     let mut p = Particles::new();
     let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&r).unwrap();
-    p.add_sites(&sites, ROCK.density, 0, ParticleFlags::NONE).unwrap();
+    p.add_sites(&sites, ROCK.density, 0, ParticleFlags::NONE)
+        .unwrap();
     // Uniform volumes: every particle carries a full cell, so that the
     // interior sums are those of an unbounded lattice.
     for i in 0..p.len() {
@@ -89,9 +92,17 @@ fn patch_test_total_lagrangian_is_exact_everywhere() {
     let strain = solver.strain(&p);
     let worst = strain
         .iter()
-        .map(|e| (e.xx - expected.xx).abs().max((e.yy - expected.yy).abs()).max((e.xy - expected.xy).abs()))
+        .map(|e| {
+            (e.xx - expected.xx)
+                .abs()
+                .max((e.yy - expected.yy).abs())
+                .max((e.xy - expected.xy).abs())
+        })
         .fold(0.0_f64, f64::max);
-    println!("TL patch test: worst strain error {worst:.2e} on strain {:.1e}", expected.xx.abs());
+    println!(
+        "TL patch test: worst strain error {worst:.2e} on strain {:.1e}",
+        expected.xx.abs()
+    );
     // Corrected gradients reproduce a linear field at every particle,
     // boundary included.
     assert!(worst < 1e-10 * 1e-4 * 1e4, "worst strain error {worst}");
@@ -102,7 +113,10 @@ fn patch_test_total_lagrangian_is_exact_everywhere() {
         .map(|&i| acc[i].length())
         .fold(0.0_f64, f64::max);
     let scale = solver.stress()[0].xx.abs() / (ROCK.density * dx);
-    assert!(amax < 1e-9 * scale, "interior acceleration {amax} vs scale {scale}");
+    assert!(
+        amax < 1e-9 * scale,
+        "interior acceleration {amax} vs scale {scale}"
+    );
 }
 
 #[test]
@@ -127,11 +141,19 @@ fn patch_test_updated_lagrangian_velocity_gradient() {
         let strain = solver.strain(&p);
         let err = |i: usize| {
             let e = strain[i];
-            (e.xx - expected.xx).abs().max((e.yy - expected.yy).abs()).max((e.xy - expected.xy).abs())
+            (e.xx - expected.xx)
+                .abs()
+                .max((e.yy - expected.yy).abs())
+                .max((e.xy - expected.xy).abs())
         };
         let all = (0..p.len()).map(err).fold(0.0_f64, f64::max);
-        let inner = interior(&p0, 2.7 * dx).into_iter().map(err).fold(0.0_f64, f64::max);
-        println!("UL patch test (corrected = {corrected}): interior {inner:.2e}, all {all:.2e} on 1e-4");
+        let inner = interior(&p0, 2.7 * dx)
+            .into_iter()
+            .map(err)
+            .fold(0.0_f64, f64::max);
+        println!(
+            "UL patch test (corrected = {corrected}): interior {inner:.2e}, all {all:.2e} on 1e-4"
+        );
         if corrected {
             assert!(all < 1e-15, "corrected gradient error {all}");
         } else {
@@ -144,9 +166,15 @@ fn patch_test_updated_lagrangian_velocity_gradient() {
         let mut acc = vec![DVec2::ZERO; p.len()];
         p.velocity.iter_mut().for_each(|v| *v = DVec2::ZERO);
         solver.accelerations(&p, &mut acc);
-        let amax = interior(&p0, 5.3 * dx).iter().map(|&i| acc[i].length()).fold(0.0_f64, f64::max);
+        let amax = interior(&p0, 5.3 * dx)
+            .iter()
+            .map(|&i| acc[i].length())
+            .fold(0.0_f64, f64::max);
         let scale = solver.stress()[0].xx.abs() / (ROCK.density * dx);
-        assert!(amax < 1e-9 * scale, "interior acceleration {amax} vs {scale}");
+        assert!(
+            amax < 1e-9 * scale,
+            "interior acceleration {amax} vs {scale}"
+        );
     }
 }
 
@@ -176,7 +204,9 @@ fn p_wave<Fs: FormulationSpec>(spec: Fs) -> [f64; 6] {
         .neighbour_search(CellGrid::new())
         .material(mat)
         .formulation(spec)
-        .prescribed_motion(ConstantVelocity { velocity: DVec2::new(v0, 0.0) })
+        .prescribed_motion(ConstantVelocity {
+            velocity: DVec2::new(v0, 0.0),
+        })
         .build()
         .unwrap();
     let at = |x: f64| 60 * nx + (x / dx).round() as usize; // row y = 0.6 m
@@ -206,14 +236,27 @@ fn p_wave<Fs: FormulationSpec>(spec: Fs) -> [f64; 6] {
     })
     .unwrap();
     let speed = 0.4 / (arrival[1] - arrival[0]);
-    [arrival[1], 0.8 / c_p, speed, c_p, stress_behind, ROCK.density * c_p * v0]
+    [
+        arrival[1],
+        0.8 / c_p,
+        speed,
+        c_p,
+        stress_behind,
+        ROCK.density * c_p * v0,
+    ]
 }
 
 #[test]
 fn p_wave_arrives_at_x_over_cp() {
     for (name, [t, t_exact, c, c_p, s, s_exact]) in [
-        ("total-Lagrangian", p_wave(TotalLagrangian::st_venant_kirchhoff())),
-        ("updated-Lagrangian", p_wave(UpdatedLagrangian::gray().with_kernel_correction())),
+        (
+            "total-Lagrangian",
+            p_wave(TotalLagrangian::st_venant_kirchhoff()),
+        ),
+        (
+            "updated-Lagrangian",
+            p_wave(UpdatedLagrangian::gray().with_kernel_correction()),
+        ),
     ] {
         println!(
             "P-wave {name}: arrival at 0.8 m {t:.4e} s vs x/c_p {t_exact:.4e} s ({:+.2} %), front speed {c:.1} vs c_p {c_p:.1} m/s ({:+.2} %), impact stress {s:.4e} vs ρ c_p v0 {s_exact:.4e} Pa ({:+.2} %)",
@@ -221,15 +264,29 @@ fn p_wave_arrives_at_x_over_cp() {
             100.0 * (c / c_p - 1.0),
             100.0 * (s / s_exact - 1.0)
         );
-        assert!((t / t_exact - 1.0).abs() < 0.02, "{name}: arrival {t} vs {t_exact}");
-        assert!((c / c_p - 1.0).abs() < 0.02, "{name}: front speed {c} vs {c_p}");
-        assert!((s / s_exact - 1.0).abs() < 0.03, "{name}: stress {s} vs {s_exact}");
+        assert!(
+            (t / t_exact - 1.0).abs() < 0.02,
+            "{name}: arrival {t} vs {t_exact}"
+        );
+        assert!(
+            (c / c_p - 1.0).abs() < 0.02,
+            "{name}: front speed {c} vs {c_p}"
+        );
+        assert!(
+            (s / s_exact - 1.0).abs() < 0.03,
+            "{name}: stress {s} vs {s_exact}"
+        );
     }
 }
 
-
 /// Runs the oscillating plate; returns (period, relative energy drift).
-fn plate<Fs: FormulationSpec>(spec: Fs, rows: usize, ratio: f64, lattice: PlateLattice, periods: f64) -> (f64, f64) {
+fn plate<Fs: FormulationSpec>(
+    spec: Fs,
+    rows: usize,
+    ratio: f64,
+    lattice: PlateLattice,
+    periods: f64,
+) -> (f64, f64) {
     let plate = OscillatingPlate::gray(rows, lattice);
     let (particles, tip) = plate.particles().unwrap();
     let dx = plate.dx();
@@ -252,7 +309,10 @@ fn plate<Fs: FormulationSpec>(spec: Fs, rows: usize, ratio: f64, lattice: PlateL
     })
     .unwrap();
     let e1 = sim.kinetic_energy() + sim.strain_energy();
-    (period_from_crossings(&t, &y, true).expect("a full swing"), (e1 - e0) / e0)
+    (
+        period_from_crossings(&t, &y, true).expect("a full swing"),
+        (e1 - e0) / e0,
+    )
 }
 
 #[test]
@@ -272,8 +332,20 @@ fn plate_period_updated_lagrangian_beats_pysph_and_converges() {
     // VALIDATION.md A: PySPH's identical scheme on its node lattice gives
     // 0.2907 s at H/10 (+14.4 % on thin-plate theory) and 0.2862 s at H/20.
     let thin = OscillatingPlate::gray(10, PlateLattice::Nodes).thin_plate_period();
-    let (t10, d10) = plate(UpdatedLagrangian::gray(), 10, 1.3, PlateLattice::Nodes, 1.25);
-    let (t20, d20) = plate(UpdatedLagrangian::gray(), 20, 1.3, PlateLattice::Nodes, 1.25);
+    let (t10, d10) = plate(
+        UpdatedLagrangian::gray(),
+        10,
+        1.3,
+        PlateLattice::Nodes,
+        1.25,
+    );
+    let (t20, d20) = plate(
+        UpdatedLagrangian::gray(),
+        20,
+        1.3,
+        PlateLattice::Nodes,
+        1.25,
+    );
     println!(
         "plate UL (Gray, artificial stress) node lattice h=1.3dx: H/10 {t10:.4} s ({:+.2} % on thin plate, energy {:+.1} %), H/20 {t20:.4} s ({:+.2} %, energy {:+.1} %); PySPH 0.2907 / 0.2862 s",
         100.0 * (t10 / thin - 1.0),
@@ -282,14 +354,26 @@ fn plate_period_updated_lagrangian_beats_pysph_and_converges() {
         100.0 * d20
     );
     assert!(t10 <= 0.2907, "H/10 {t10} worse than PySPH's 0.2907 s");
-    assert!((t20 / thin - 1.0).abs() < (t10 / thin - 1.0).abs(), "no convergence");
+    assert!(
+        (t20 / thin - 1.0).abs() < (t10 / thin - 1.0).abs(),
+        "no convergence"
+    );
 }
 
 #[test]
 fn energy_is_conserved_without_viscosity() {
     // Total-Lagrangian plate, no viscosity, no damping: 5 periods.
-    let (t, drift) = plate(TotalLagrangian::st_venant_kirchhoff(), 10, 1.3, PlateLattice::CellCentred, 5.0);
-    println!("energy drift TL plate over 5 periods: {:+.2e} (period {t:.4} s)", drift);
+    let (t, drift) = plate(
+        TotalLagrangian::st_venant_kirchhoff(),
+        10,
+        1.3,
+        PlateLattice::CellCentred,
+        5.0,
+    );
+    println!(
+        "energy drift TL plate over 5 periods: {:+.2e} (period {t:.4} s)",
+        drift
+    );
     assert!(drift.abs() < 0.01, "drift {drift}");
     // The predictor-corrector too.
     let plate_pc = OscillatingPlate::gray(6, PlateLattice::CellCentred);
@@ -313,12 +397,18 @@ fn energy_is_conserved_without_viscosity() {
 }
 
 /// A free block with a smooth, non-uniform initial velocity field.
-fn free_block_sim<Fs: FormulationSpec>(spec: Fs) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, sph_fracture::integrator::Leapfrog> {
+fn free_block_sim<Fs: FormulationSpec>(
+    spec: Fs,
+) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, sph_fracture::integrator::Leapfrog>
+{
     let dx = 0.05;
     let mut p = block(20, 14, dx);
     for i in 0..p.len() {
         let x = p.position[i];
-        p.velocity[i] = DVec2::new(0.3 + 0.2 * (3.0 * x.y).sin(), -0.1 + 0.25 * (2.0 * x.x).cos());
+        p.velocity[i] = DVec2::new(
+            0.3 + 0.2 * (3.0 * x.y).sin(),
+            -0.1 + 0.25 * (2.0 * x.x).cos(),
+        );
     }
     SimulationBuilder::new()
         .particles(p)
@@ -331,7 +421,9 @@ fn free_block_sim<Fs: FormulationSpec>(spec: Fs) -> Simulation<Fs::Solver<CubicS
         .unwrap()
 }
 
-fn momentum_drift<F: Formulation, I: sph_fracture::integrator::TimeIntegrator>(sim: &mut Simulation<F, I>) -> f64 {
+fn momentum_drift<F: Formulation, I: sph_fracture::integrator::TimeIntegrator>(
+    sim: &mut Simulation<F, I>,
+) -> f64 {
     let p0 = sim.linear_momentum();
     for _ in 0..400 {
         sim.step().unwrap();
@@ -346,7 +438,9 @@ fn momentum_drift<F: Formulation, I: sph_fracture::integrator::TimeIntegrator>(s
 fn linear_momentum_of_a_free_body_is_conserved() {
     let tl = momentum_drift(&mut free_block_sim(TotalLagrangian::st_venant_kirchhoff()));
     let ul = momentum_drift(&mut free_block_sim(UpdatedLagrangian::gray()));
-    let ulc = momentum_drift(&mut free_block_sim(UpdatedLagrangian::gray().with_kernel_correction()));
+    let ulc = momentum_drift(&mut free_block_sim(
+        UpdatedLagrangian::gray().with_kernel_correction(),
+    ));
     println!("momentum drift over 400 steps (relative to Σ m|v|): TL {tl:.1e}, UL {ul:.1e}, UL corrected {ulc:.1e}");
     // Every pair force is antisymmetric, kernel correction included (each
     // particle's correction multiplies its own stress): round-off only.
@@ -381,7 +475,11 @@ fn rings<Fs: FormulationSpec>(spec: Fs) -> (f64, usize, usize) {
     let p = sim.particles();
     let left: Vec<usize> = (0..p.len()).filter(|&i| p.region[i] == 0).collect();
     let vx = left.iter().map(|&i| p.velocity[i].x).sum::<f64>() / left.len() as f64;
-    (vx / scene.speed(), worst, count_clusters(&p.position, 1.5 * dx).unwrap())
+    (
+        vx / scene.speed(),
+        worst,
+        count_clusters(&p.position, 1.5 * dx).unwrap(),
+    )
 }
 
 #[test]
@@ -396,7 +494,10 @@ fn colliding_rings_fragment_only_without_artificial_stress() {
     assert!(v_tl < -0.5 && n_tl == 2, "TL: {v_tl} {n_tl}");
     // Without it the documented failure: tensile instability, clumping and
     // fragments, and no clean rebound.
-    assert!(worst_no > 2 && n_no > 2, "UL without AS did not fragment: {worst_no} {n_no}");
+    assert!(
+        worst_no > 2 && n_no > 2,
+        "UL without AS did not fragment: {worst_no} {n_no}"
+    );
     assert!(v_no > -0.5, "UL without AS rebounded: {v_no}");
 }
 
@@ -473,7 +574,12 @@ fn unstable_run_reports_step_particle_and_quantity() {
         .unwrap();
     let e = sim.run_until(1e3, 1, |_| Ok(())).unwrap_err();
     match &e {
-        Error::Unstable { step, particle, quantity, .. } => {
+        Error::Unstable {
+            step,
+            particle,
+            quantity,
+            ..
+        } => {
             assert!(*step > 0 && *particle < 100);
             assert!(!quantity.is_empty());
         }

@@ -38,9 +38,7 @@ impl Args {
         T::Err: std::fmt::Display,
     {
         match self.text(name)? {
-            Some(s) => s
-                .parse()
-                .map_err(|e| format!("--{name} {s}: {e}")),
+            Some(s) => s.parse().map_err(|e| format!("--{name} {s}: {e}")),
             None => Ok(default),
         }
     }
@@ -99,7 +97,11 @@ impl Progress {
         self.last = now;
         let elapsed = now.duration_since(self.start).as_secs_f64();
         let frac = (done / total).clamp(0.0, 1.0);
-        let eta = if frac > 0.0 { elapsed * (1.0 - frac) / frac } else { f64::NAN };
+        let eta = if frac > 0.0 {
+            elapsed * (1.0 - frac) / frac
+        } else {
+            f64::NAN
+        };
         let width = 30;
         let filled = (frac * width as f64) as usize;
         eprint!(

@@ -28,7 +28,10 @@ impl ArtificialViscosity {
 
     /// Checks that both coefficients are finite and non-negative.
     pub fn validate(&self) -> Result<()> {
-        for (name, v) in [("viscosity alpha", self.alpha), ("viscosity beta", self.beta)] {
+        for (name, v) in [
+            ("viscosity alpha", self.alpha),
+            ("viscosity beta", self.beta),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::invalid(name, v, "must be finite and non-negative"));
             }
@@ -102,10 +105,11 @@ impl ArtificialStress {
         SymTensor2::from_principal(r1, r2, p.angle, 0.0)
     }
 
-    /// The pair factor `f^n = (W(r) / W(dx))^n`.
+    /// The pair factor `f^n = (W(r) / W(dx))^n`, given `W(r)` and
+    /// `1 / W(dx)`.
     #[inline]
-    pub fn pair_factor(&self, w: f64, w_dx: f64) -> f64 {
-        let f = w / w_dx;
+    pub fn pair_factor(&self, w: f64, inv_w_dx: f64) -> f64 {
+        let f = w * inv_w_dx;
         if self.exponent == 4 {
             let f2 = f * f;
             f2 * f2

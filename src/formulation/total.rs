@@ -168,7 +168,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
                 grad_c[k] = b[i].transpose() * grad0[k];
             }
         }
-        let (kb, g) = (parts.material.bulk_modulus(), parts.material.shear_modulus());
+        let (kb, g) = (
+            parts.material.bulk_modulus(),
+            parts.material.shear_modulus(),
+        );
         Ok(Self {
             opts,
             kernel: std::marker::PhantomData,
@@ -220,10 +223,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
                 (p, sigma)
             }
             StrainMeasure::GreenLagrange => {
-                let e = SymTensor2::from_mat2_sym(
-                    (f.transpose() * f - DMat2::IDENTITY) * 0.5,
-                    0.0,
-                );
+                let e = SymTensor2::from_mat2_sym((f.transpose() * f - DMat2::IDENTITY) * 0.5, 0.0);
                 let s2 = self.material.stress(&e);
                 let mut s_total = s2.to_mat2();
                 if self.beta > 0.0 {
@@ -244,7 +244,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
     /// from Piola stresses `piola` and deformation gradients `f` at current
     /// positions `x`, hourglass control included.
     #[inline]
-    fn force_of(&self, p: &Particles, x: &[DVec2], piola: &[DMat2], f: &[DMat2], i: usize) -> DVec2 {
+    fn force_of(
+        &self,
+        p: &Particles,
+        x: &[DVec2],
+        piola: &[DMat2],
+        f: &[DMat2],
+        i: usize,
+    ) -> DVec2 {
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
         let chg = self.opts.hourglass;
@@ -274,7 +281,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for TotalLagrangianSolver<K, C, S> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
+    for TotalLagrangianSolver<K, C, S>
+{
     type Saved = ();
 
     fn name(&self) -> &'static str {
@@ -376,7 +385,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for TotalLagran
 
     fn strain_energy(&self, p: &Particles) -> f64 {
         let strain = self.strain(p);
-        parallel::sum_of(p.len(), |i| p.volume[i] * self.material.energy_density(&strain[i]))
+        parallel::sum_of(p.len(), |i| {
+            p.volume[i] * self.material.energy_density(&strain[i])
+        })
     }
 
     fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
@@ -391,7 +402,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for TotalLagran
             *pi = this.material.stress(&eps).to_mat2();
         });
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
-        parallel::fill(acc, |i| this.force_of(p, &x, &piola, &f, i) * (1.0 / p.density[i]));
+        parallel::fill(acc, |i| {
+            this.force_of(p, &x, &piola, &f, i) * (1.0 / p.density[i])
+        });
     }
 
     fn smoothing_length(&self) -> f64 {

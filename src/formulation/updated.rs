@@ -124,7 +124,8 @@ impl FormulationSpec for UpdatedLagrangian {
                 "must lie in [0, 1] (a fraction of the support radius)",
             ));
         }
-        if self.stress == UlStress::EosDeviator && parts.material.plane() == PlaneCondition::Stress {
+        if self.stress == UlStress::EosDeviator && parts.material.plane() == PlaneCondition::Stress
+        {
             return Err(Error::IncompatibleParts(
                 "the equation-of-state stress (UlStress::EosDeviator) is a plane-strain model; \
                  use UlStress::TotalStrain for plane stress"
@@ -143,7 +144,9 @@ pub struct UpdatedLagrangianSolver<K, C, S> {
     material: C,
     search: S,
     h: f64,
-    w_dx: f64,
+    inv_w_dx: f64,
+    /// Current particle volumes `m / ρ` (m²), refreshed with the rates.
+    volume: Vec<f64>,
     beta: f64,
     rho0: f64,
     c0: f64,
@@ -182,7 +185,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
         let n = p.len();
         let h = parts.kernel.smoothing_length();
         let mut s = Self {
-            w_dx: parts.kernel.value(parts.dx),
+            inv_w_dx: 1.0 / parts.kernel.value(parts.dx),
+            volume: p.mass.iter().zip(&p.density).map(|(m, r)| m / r).collect(),
             kernel: parts.kernel,
             rho0: parts.material.density(),
             c0: parts.material.bulk_sound_speed(),
@@ -207,7 +211,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
             stress_total: vec![SymTensor2::ZERO; n],
             art: vec![SymTensor2::ZERO; n],
         };
-        s.search.search(&p.position, s.search_radius(), &mut s.neighbours)?;
+        s.search
+            .search(&p.position, s.search_radius(), &mut s.neighbours)?;
         s.update_pairs(p);
         s.update_correction(p);
         Ok(s)
@@ -256,8 +261,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
             let mut m = DMat2::ZERO;
             for c in nl.offsets[i]..nl.offsets[i + 1] {
                 let j = nl.indices[c] as usize;
-                let vj = p.mass[j] / p.density[j];
-                m += outer(p.position[j] - xi, pg[c]) * vj;
+                m += outer(p.position[j] - xi, pg[c]) * p.mass[j] / p.density[j];
             }
             invert_or_identity(m)
         });
@@ -266,15 +270,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
     /// Velocity gradient `Σ_j V_j (v_j - v_i) ⊗ L_i ∇_i W_ij` of the field
     /// `v` for particle `i`.
     #[inline]
-    fn gradient_of(&self, p: &Particles, v: &[DVec2], i: usize) -> DMat2 {
+    fn gradient_of(&self, v: &[DVec2], i: usize) -> DMat2 {
         let li = self.correction[i];
         let nl = &self.neighbours;
         let mut g = DMat2::ZERO;
         for c in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[c] as usize;
             let gw = self.corrected(li, self.pair_grad[c]);
-            let vj = p.mass[j] / p.density[j];
-            g += outer(v[j] - v[i], gw) * vj;
+            g += outer(v[j] - v[i], gw) * self.volume[j];
         }
         g
     }
@@ -313,7 +316,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
             let g = self.pair_grad[c];
             let sj = sigma[j] * (1.0 / (p.density[j] * p.density[j]));
             let lj = self.correction[j];
-            a += (si.dot_vec(self.corrected(li, g)) + sj.dot_vec(self.corrected(lj, g))) * p.mass[j];
+            a +=
+                (si.dot_vec(self.corrected(li, g)) + sj.dot_vec(self.corrected(lj, g))) * p.mass[j];
         }
         a
     }
@@ -338,7 +342,9 @@ pub(crate) fn invert_or_identity(m: DMat2) -> DMat2 {
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagrangianSolver<K, C, S> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
+    for UpdatedLagrangianSolver<K, C, S>
+{
     type Saved = UlSaved;
 
     fn name(&self) -> &'static str {
@@ -352,13 +358,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
             .iter()
             .zip(&p.position)
             .fold(0.0_f64, |m, (a, b)| m.max((*a - *b).length_squared()));
-        if !(4.0 * moved < skin * skin) {
+        if moved.is_nan() || 4.0 * moved >= skin * skin {
             self.search
                 .search(&p.position, self.search_radius(), &mut self.neighbours)?;
             self.searched_at.clone_from(&p.position);
         }
         self.update_pairs(p);
         self.update_correction(p);
+        parallel::fill(&mut self.volume, |i| p.mass[i] / p.density[i]);
         let mut grad = std::mem::take(&mut self.grad_v);
         let mut drho = std::mem::take(&mut self.density_rate);
         let mut xsph = std::mem::take(&mut self.xsph);
@@ -378,7 +385,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
                     let j = nl.indices[c] as usize;
                     let gw = this.pair_grad[c];
                     let v_ji = p.velocity[j] - vi;
-                    g += outer(v_ji, this.corrected(li, gw)) * (p.mass[j] / p.density[j]);
+                    g += outer(v_ji, this.corrected(li, gw)) * this.volume[j];
                     d -= p.mass[j] * v_ji.dot(gw);
                 }
                 *gi = g;
@@ -391,7 +398,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
                     for k in nl.offsets[i]..nl.offsets[i + 1] {
                         let j = nl.indices[k] as usize;
                         let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-                        c += (p.velocity[j] - p.velocity[i]) * (p.mass[j] / rho_bar * this.pair_w[k]);
+                        c += (p.velocity[j] - p.velocity[i])
+                            * (p.mass[j] / rho_bar * this.pair_w[k]);
                     }
                     c * eps
                 });
@@ -444,7 +452,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
                 let rho = p.density[i];
                 *s = this.elastic_stress(&this.state[i], rho);
                 let total = if beta > 0.0 {
-                    *s + this.material.stress(&SymTensor2::from_mat2_sym(this.grad_v[i], 0.0)) * beta
+                    *s + this
+                        .material
+                        .stress(&SymTensor2::from_mat2_sym(this.grad_v[i], 0.0))
+                        * beta
                 } else {
                     *s
                 };
@@ -480,15 +491,22 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
                 let g = this.pair_grad[c];
                 let mj = p.mass[j];
                 let sj = this.stress_total[j];
-                let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(this.corrected(this.correction[j], g));
+                let force = si.dot_vec(this.corrected(li, g))
+                    + sj.dot_vec(this.corrected(this.correction[j], g));
                 let mut pi = 0.0;
                 if let Some(av) = visc {
                     let rho_bar = 0.5 * (rho_i + p.density[j]);
-                    pi = av.pi(vi - p.velocity[j], xi - p.position[j], this.h, this.c0, rho_bar);
+                    pi = av.pi(
+                        vi - p.velocity[j],
+                        xi - p.position[j],
+                        this.h,
+                        this.c0,
+                        rho_bar,
+                    );
                 }
                 let mut t = force - g * pi;
                 if let Some(asr) = asr {
-                    let f = asr.pair_factor(this.pair_w[c], this.w_dx);
+                    let f = asr.pair_factor(this.pair_w[c], this.inv_w_dx);
                     t += (ri + this.art[j]).dot_vec(g) * f;
                 }
                 a += t * mj;
@@ -563,7 +581,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation for UpdatedLagr
         let mut sigma = vec![SymTensor2::ZERO; p.len()];
         let this = &*self;
         parallel::fill(&mut sigma, |i| {
-            let e = SymTensor2::from_mat2_sym(this.gradient_of(p, u, i), 0.0);
+            let e = SymTensor2::from_mat2_sym(this.gradient_of(u, i), 0.0);
             this.material.stress(&e)
         });
         parallel::fill(acc, |i| this.divergence_of(p, &sigma, i));

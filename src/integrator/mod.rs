@@ -64,7 +64,8 @@ impl<F: Formulation> System<F> {
 
     /// Pass B plus loads: accelerations at the current state and time `t`.
     pub(crate) fn forces(&mut self, t: f64) {
-        self.formulation.accelerations(&self.particles, &mut self.acc);
+        self.formulation
+            .accelerations(&self.particles, &mut self.acc);
         let g = self.loads.gravity;
         let alpha = self.loads.mass_damping;
         let vg = self.ground_velocity(t);

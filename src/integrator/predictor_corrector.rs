@@ -55,8 +55,12 @@ impl TimeIntegrator for PredictorCorrector {
         sys.formulation.restore(&saved, &mut sys.particles);
         sys.formulation.advance(dt, &mut sys.particles);
         self.v_mid.clear();
-        self.v_mid
-            .extend(self.v0.iter().zip(&sys.acc).map(|(v, a)| *v + *a * (0.5 * dt)));
+        self.v_mid.extend(
+            self.v0
+                .iter()
+                .zip(&sys.acc)
+                .map(|(v, a)| *v + *a * (0.5 * dt)),
+        );
         sys.drift(Some(&self.x0), Some(&self.v_mid), dt, t0 + dt);
         sys.particles.velocity.clone_from(&self.v0);
         sys.kick(dt, t0 + dt);

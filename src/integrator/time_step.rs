@@ -80,11 +80,14 @@ pub fn predict_stability_limit<F: Formulation>(
         .collect();
     let mut acc = vec![DVec2::ZERO; n];
     let mass_norm = |u: &[DVec2]| -> f64 {
-        (0..n).map(|i| particles.mass[i] * u[i].length_squared()).sum::<f64>().sqrt()
+        (0..n)
+            .map(|i| particles.mass[i] * u[i].length_squared())
+            .sum::<f64>()
+            .sqrt()
     };
     let scale = 1e-9 * formulation.smoothing_length();
     let norm = mass_norm(&u);
-    if !(norm > 0.0) {
+    if norm.is_nan() || norm <= 0.0 {
         // Nothing is free to move: no limit from elasticity.
         return Ok(StabilityLimit {
             omega_max: 0.0,
@@ -105,13 +108,15 @@ pub fn predict_stability_limit<F: Formulation>(
             .filter(|&i| free[i])
             .map(|i| -particles.mass[i] * u[i].dot(acc[i]))
             .sum();
-        let den: f64 = (0..n).map(|i| particles.mass[i] * u[i].length_squared()).sum();
+        let den: f64 = (0..n)
+            .map(|i| particles.mass[i] * u[i].length_squared())
+            .sum();
         let new = num / den;
         for i in 0..n {
             u[i] = if free[i] { -acc[i] } else { DVec2::ZERO };
         }
         let norm = mass_norm(&u);
-        if !(norm > 0.0 && norm.is_finite()) {
+        if !norm.is_finite() || norm <= 0.0 {
             break;
         }
         u.iter_mut().for_each(|x| *x *= scale / norm);
@@ -128,7 +133,8 @@ pub fn predict_stability_limit<F: Formulation>(
     let beta_av = formulation
         .viscosity()
         .map_or(0.0, |v| v.alpha * h / (8.0 * c_p));
-    let zeta = (formulation.stiffness_damping() + beta_av) * omega / 2.0 + mass_damping / (2.0 * omega);
+    let zeta =
+        (formulation.stiffness_damping() + beta_av) * omega / 2.0 + mass_damping / (2.0 * omega);
     let undamped = 2.0 / omega;
     let damped = undamped * ((1.0 + zeta * zeta).sqrt() - zeta);
     let force = if initial_accel > 0.0 {

@@ -120,7 +120,9 @@ impl LineChart {
             .iter()
             .flat_map(|s| s.points.iter().map(&pick))
             .filter(|v| v.is_finite() && (!log || *v > 0.0));
-        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
         if !lo.is_finite() {
             return None;
         }
@@ -140,14 +142,18 @@ impl LineChart {
     {
         let err = |e: &dyn std::fmt::Display| draw_error(path, e);
         root.fill(&WHITE).map_err(|e| err(&e))?;
-        let (x0, x1) = self.range(|p| p.0, self.x.log).ok_or_else(|| Error::Drawing {
-            path: path.display().to_string(),
-            message: "no finite point to draw".into(),
-        })?;
-        let (y0, y1) = self.range(|p| p.1, self.y.log).ok_or_else(|| Error::Drawing {
-            path: path.display().to_string(),
-            message: "no finite point to draw".into(),
-        })?;
+        let (x0, x1) = self
+            .range(|p| p.0, self.x.log)
+            .ok_or_else(|| Error::Drawing {
+                path: path.display().to_string(),
+                message: "no finite point to draw".into(),
+            })?;
+        let (y0, y1) = self
+            .range(|p| p.1, self.y.log)
+            .ok_or_else(|| Error::Drawing {
+                path: path.display().to_string(),
+                message: "no finite point to draw".into(),
+            })?;
         let mut builder = ChartBuilder::on(root);
         builder
             .caption(&self.title, (FONT, 22))
@@ -172,14 +178,19 @@ impl LineChart {
                         .iter()
                         .copied()
                         .filter(|(x, y)| {
-                            x.is_finite() && y.is_finite() && (!self.x.log || *x > 0.0) && (!self.y.log || *y > 0.0)
+                            x.is_finite()
+                                && y.is_finite()
+                                && (!self.x.log || *x > 0.0)
+                                && (!self.y.log || *y > 0.0)
                         })
                         .collect();
                     chart
                         .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                         .map_err(|e| err(&e))?
                         .label(s.name.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        });
                     if s.markers {
                         chart
                             .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
@@ -197,7 +208,9 @@ impl LineChart {
         }
         match (self.x.log, self.y.log) {
             (false, false) => plot!(builder.build_cartesian_2d(x0..x1, y0..y1)),
-            (true, true) => plot!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())),
+            (true, true) => {
+                plot!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()))
+            }
             (false, true) => plot!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
             (true, false) => plot!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
         }
@@ -224,7 +237,12 @@ mod tests {
             title: "tip".into(),
             x: Axis::linear("time (s)"),
             y: Axis::linear("y (m)"),
-            series: vec![Series::line("a", (0..50).map(|k| (k as f64, (k as f64 * 0.2).sin())).collect())],
+            series: vec![Series::line(
+                "a",
+                (0..50)
+                    .map(|k| (k as f64, (k as f64 * 0.2).sin()))
+                    .collect(),
+            )],
         };
         chart.write_png(&dir.join("c.png"), (640, 400)).unwrap();
         chart.write_svg(&dir.join("c.svg"), (640, 400)).unwrap();

@@ -33,8 +33,11 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
     for f in fields {
         match f {
             PointField::Scalar(name, v) => {
-                writeln!(w, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#)
-                    .map_err(io)?;
+                writeln!(
+                    w,
+                    r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+                )
+                .map_err(io)?;
                 for x in v.iter() {
                     writeln!(w, "{x:e}").map_err(io)?;
                 }
@@ -63,12 +66,20 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
         writeln!(w, "{:e} {:e} 0", p.x, p.y).map_err(io)?;
     }
     writeln!(w, "</DataArray>\n</Points>\n<Cells>").map_err(io)?;
-    writeln!(w, r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#).map_err(io)?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
+    )
+    .map_err(io)?;
     for i in 0..n {
         writeln!(w, "{i}").map_err(io)?;
     }
     writeln!(w, "</DataArray>").map_err(io)?;
-    writeln!(w, r#"<DataArray type="Int64" Name="offsets" format="ascii">"#).map_err(io)?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
+    )
+    .map_err(io)?;
     for i in 0..n {
         writeln!(w, "{}", i + 1).map_err(io)?;
     }
@@ -77,7 +88,11 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
     for _ in 0..n {
         writeln!(w, "1").map_err(io)?;
     }
-    writeln!(w, "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>").map_err(io)?;
+    writeln!(
+        w,
+        "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>"
+    )
+    .map_err(io)?;
     w.flush().map_err(io)
 }
 
@@ -101,7 +116,12 @@ impl PvdSeries {
 
     /// Writes the next frame at time `t` (s) and rewrites the `.pvd` index,
     /// so that the series is readable even if the run stops early.
-    pub fn write_frame(&mut self, t: f64, positions: &[DVec2], fields: &[PointField]) -> Result<PathBuf> {
+    pub fn write_frame(
+        &mut self,
+        t: f64,
+        positions: &[DVec2],
+        fields: &[PointField],
+    ) -> Result<PathBuf> {
         let name = format!("{}_{:05}.vtu", self.stem, self.entries.len());
         let path = self.dir.join(&name);
         write_vtu(&path, positions, fields)?;
@@ -145,11 +165,21 @@ mod tests {
         let s = [1.0, 2.0];
         let mut series = PvdSeries::new(&dir, "state");
         series
-            .write_frame(0.5, &pts, &[PointField::Scalar("damage", &s), PointField::Vector("v", &pts)])
+            .write_frame(
+                0.5,
+                &pts,
+                &[
+                    PointField::Scalar("damage", &s),
+                    PointField::Vector("v", &pts),
+                ],
+            )
             .unwrap();
         let vtu = std::fs::read_to_string(dir.join("state_00000.vtu")).unwrap();
         assert!(vtu.contains(r#"NumberOfPoints="2""#) && vtu.contains(r#"Name="damage""#));
-        assert_eq!(vtu.matches("<DataArray").count(), vtu.matches("</DataArray>").count());
+        assert_eq!(
+            vtu.matches("<DataArray").count(),
+            vtu.matches("</DataArray>").count()
+        );
         let pvd = std::fs::read_to_string(dir.join("state.pvd")).unwrap();
         assert!(pvd.contains("state_00000.vtu") && pvd.contains("timestep=\"5e-1\""));
         std::fs::remove_dir_all(&dir).ok();

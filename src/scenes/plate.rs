@@ -100,14 +100,20 @@ impl OscillatingPlate {
         require_positive("length", self.length)?;
         require_positive("thickness", self.thickness)?;
         if self.rows < 2 {
-            return Err(crate::Error::invalid("rows", self.rows, "need at least 2 rows"));
+            return Err(crate::Error::invalid(
+                "rows",
+                self.rows,
+                "need at least 2 rows",
+            ));
         }
         let dx = self.dx();
         let (xs, ys): (Vec<f64>, Vec<f64>) = match self.lattice {
             PlateLattice::CellCentred => {
                 let nx = ((1.25 * self.length) / dx).round() as usize;
                 (
-                    (0..nx).map(|i| -0.25 * self.length + (i as f64 + 0.5) * dx).collect(),
+                    (0..nx)
+                        .map(|i| -0.25 * self.length + (i as f64 + 0.5) * dx)
+                        .collect(),
                     (0..self.rows)
                         .map(|j| -0.5 * self.thickness + (j as f64 + 0.5) * dx)
                         .collect(),
@@ -116,7 +122,9 @@ impl OscillatingPlate {
             PlateLattice::Nodes => {
                 let nx = ((1.25 * self.length) / dx).round() as usize + 1;
                 (
-                    (0..nx).map(|i| -0.25 * self.length + i as f64 * dx).collect(),
+                    (0..nx)
+                        .map(|i| -0.25 * self.length + i as f64 * dx)
+                        .collect(),
                     (0..=self.rows)
                         .map(|j| -0.5 * self.thickness + j as f64 * dx)
                         .collect(),
@@ -158,13 +166,21 @@ mod tests {
     #[test]
     fn thin_plate_period_is_the_published_value() {
         let p = OscillatingPlate::gray(10, PlateLattice::CellCentred);
-        assert!((p.thin_plate_period() - 0.2541).abs() < 1e-4, "{}", p.thin_plate_period());
+        assert!(
+            (p.thin_plate_period() - 0.2541).abs() < 1e-4,
+            "{}",
+            p.thin_plate_period()
+        );
     }
 
     #[test]
     fn layouts_have_the_documented_rows() {
-        let (c, _) = OscillatingPlate::gray(10, PlateLattice::CellCentred).particles().unwrap();
-        let (n, tip) = OscillatingPlate::gray(10, PlateLattice::Nodes).particles().unwrap();
+        let (c, _) = OscillatingPlate::gray(10, PlateLattice::CellCentred)
+            .particles()
+            .unwrap();
+        let (n, tip) = OscillatingPlate::gray(10, PlateLattice::Nodes)
+            .particles()
+            .unwrap();
         assert_eq!(c.len(), 125 * 10);
         assert_eq!(n.len(), 126 * 11);
         assert!((n.position[tip] - DVec2::new(0.2, 0.0)).length() < 1e-12);

@@ -8,7 +8,11 @@
 /// zero does not add crossings. `start_is_crossing` counts `t = times[0]` as
 /// an upward crossing, for a signal that starts at zero and rises (a plate
 /// released with a velocity).
-pub fn period_from_crossings(times: &[f64], values: &[f64], start_is_crossing: bool) -> Option<f64> {
+pub fn period_from_crossings(
+    times: &[f64],
+    values: &[f64],
+    start_is_crossing: bool,
+) -> Option<f64> {
     let n = times.len().min(values.len());
     let amplitude = values[..n].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
     let low = -0.2 * amplitude;
@@ -41,7 +45,10 @@ mod tests {
     #[test]
     fn period_of_a_sine() {
         let t: Vec<f64> = (0..5000).map(|k| k as f64 * 1e-3).collect();
-        let y: Vec<f64> = t.iter().map(|t| (std::f64::consts::TAU * t / 0.77).sin()).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| (std::f64::consts::TAU * t / 0.77).sin())
+            .collect();
         let p = period_from_crossings(&t, &y, true).unwrap();
         assert!((p - 0.77).abs() < 1e-5, "{p}");
         assert!(period_from_crossings(&t[..100], &y[..100], false).is_none());

@@ -1,0 +1,91 @@
+//! One full step of each formulation on about 23 000 particles (the Koyna
+//! dam–foundation scene at 0.5 m), for the seed paper's neighbourhood
+//! (h = 0.9 dx: 8 neighbours) and for h = 1.3 dx (20 neighbours).
+//!
+//! Run: `cargo bench --bench force_loop`
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use glam::DVec2;
+use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon};
+use sph_fracture::integrator::Leapfrog;
+use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::neighbour::CellGrid;
+use sph_fracture::{ParticleFlags, Particles, Simulation, SimulationBuilder};
+
+const DX: f64 = 0.5;
+
+fn koyna_particles() -> Particles {
+    let dam = GravityDamSection::koyna();
+    let mut outline = vec![DVec2::new(0.0, -30.0), DVec2::new(dam.base_width, -30.0)];
+    outline.extend_from_slice(&dam.polygon().unwrap().vertices()[1..]);
+    let system = Polygon::new(outline).unwrap();
+    let sites = Lattice::new(DX, DVec2::ZERO)
+        .unwrap()
+        .fill(&system)
+        .unwrap();
+    let mut p = Particles::new();
+    p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
+    for i in 0..p.len() {
+        if p.position[i].y < -30.0 + 0.5 * DX {
+            p.flags[i] = ParticleFlags::FIXED;
+        }
+        // A small smooth motion, so that every term does real work.
+        let x = p.position[i];
+        p.velocity[i] = DVec2::new(1e-3 * (x.y / 20.0).sin(), 1e-4 * (x.x / 15.0).cos());
+    }
+    p
+}
+
+fn sim<Fs: FormulationSpec>(
+    spec: Fs,
+    ratio: f64,
+) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, Leapfrog> {
+    SimulationBuilder::new()
+        .particles(koyna_particles())
+        .spacing(DX)
+        .kernel(CubicSpline::new(ratio * DX, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(
+            LinearElastic::plane_strain(ElasticMaterial {
+                young_modulus: 31.03e9,
+                poisson_ratio: 0.2,
+                density: 2643.0,
+            })
+            .unwrap(),
+        )
+        .formulation(spec)
+        .gravity(DVec2::new(0.0, -9.81))
+        .build()
+        .unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("force_loop");
+    group.sample_size(20);
+    for (label, ratio) in [("h0.9dx", 0.9), ("h1.3dx", 1.3)] {
+        macro_rules! one {
+            ($name:expr, $spec:expr) => {{
+                let mut s = sim($spec, ratio);
+                s.step().unwrap();
+                let n = s.particles().len() as u64;
+                group.throughput(Throughput::Elements(n));
+                group.bench_function(BenchmarkId::new(format!("{}/{label}", $name), n), |b| {
+                    b.iter(|| s.step().unwrap())
+                });
+            }};
+        }
+        one!("total_lagrangian", TotalLagrangian::st_venant_kirchhoff());
+        one!("updated_lagrangian_seed", UpdatedLagrangian::seed());
+        one!("updated_lagrangian_gray", UpdatedLagrangian::gray());
+        one!(
+            "updated_lagrangian_corrected",
+            UpdatedLagrangian::gray().with_kernel_correction()
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
