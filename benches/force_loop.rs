@@ -6,6 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
+use sph_fracture::damage::NoDamage;
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon};
 use sph_fracture::integrator::Leapfrog;
@@ -41,7 +42,7 @@ fn koyna_particles() -> Particles {
 fn sim<Fs: FormulationSpec>(
     spec: Fs,
     ratio: f64,
-) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, Leapfrog> {
+) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>, Leapfrog> {
     SimulationBuilder::new()
         .particles(koyna_particles())
         .spacing(DX)

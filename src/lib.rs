@@ -26,6 +26,8 @@
 // index; an iterator chain there would hide the data layout.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bonds;
+pub mod damage;
 pub mod error;
 pub mod formulation;
 pub mod geometry;

@@ -1,6 +1,8 @@
 //! Assembling a simulation from its parts, with every part checked first,
 //! and running it.
 
+use crate::bonds::BondDamageRule;
+use crate::damage::{DamageLaw, NoDamage};
 use crate::error::{require_positive, Error, Result};
 use crate::formulation::{Formulation, FormulationSpec, SolverParts, UpdatedLagrangian};
 use crate::integrator::{
@@ -59,6 +61,7 @@ pub struct SimulationBuilder<
     C = LinearElastic,
     Fs = UpdatedLagrangian,
     I = Leapfrog,
+    D = NoDamage,
 > {
     common: Common,
     kernel: Option<K>,
@@ -66,6 +69,7 @@ pub struct SimulationBuilder<
     material: Option<C>,
     formulation: Option<Fs>,
     integrator: I,
+    damage: D,
 }
 
 /// The builder's settings that do not change its type.
@@ -78,6 +82,9 @@ struct Common {
     damping: RayleighDamping,
     gravity: DVec2,
     motion: Option<Box<dyn PrescribedMotion>>,
+    bond_rule: Option<BondDamageRule>,
+    critical_damage: Option<f64>,
+    pre_cracks: Vec<(DVec2, DVec2)>,
 }
 
 impl Default for SimulationBuilder {
@@ -96,12 +103,16 @@ impl SimulationBuilder {
             material: None,
             formulation: None,
             integrator: Leapfrog,
+            damage: NoDamage,
         }
     }
 }
 
 macro_rules! swap_part {
     ($self:ident, $k:expr, $n:expr, $c:expr, $f:expr, $i:expr) => {
+        swap_part!($self, $k, $n, $c, $f, $i, $self.damage)
+    };
+    ($self:ident, $k:expr, $n:expr, $c:expr, $f:expr, $i:expr, $d:expr) => {
         SimulationBuilder {
             common: $self.common,
             kernel: $k,
@@ -109,17 +120,19 @@ macro_rules! swap_part {
             material: $c,
             formulation: $f,
             integrator: $i,
+            damage: $d,
         }
     };
 }
 
-impl<K, N, C, Fs, I> SimulationBuilder<K, N, C, Fs, I>
+impl<K, N, C, Fs, I, D> SimulationBuilder<K, N, C, Fs, I, D>
 where
     K: Kernel,
     N: NeighbourSearch,
     C: Constitutive,
     Fs: FormulationSpec,
     I: TimeIntegrator,
+    D: DamageLaw,
 {
     /// The particles of the scene.
     pub fn particles(mut self, particles: Particles) -> Self {
@@ -134,7 +147,7 @@ where
     }
 
     /// The smoothing kernel; its smoothing length fixes `h`.
-    pub fn kernel<K2: Kernel>(self, kernel: K2) -> SimulationBuilder<K2, N, C, Fs, I> {
+    pub fn kernel<K2: Kernel>(self, kernel: K2) -> SimulationBuilder<K2, N, C, Fs, I, D> {
         swap_part!(
             self,
             Some(kernel),
@@ -149,7 +162,7 @@ where
     pub fn neighbour_search<N2: NeighbourSearch>(
         self,
         search: N2,
-    ) -> SimulationBuilder<K, N2, C, Fs, I> {
+    ) -> SimulationBuilder<K, N2, C, Fs, I, D> {
         swap_part!(
             self,
             self.kernel,
@@ -161,7 +174,7 @@ where
     }
 
     /// The constitutive model (with its density and elastic constants).
-    pub fn material<C2: Constitutive>(self, material: C2) -> SimulationBuilder<K, N, C2, Fs, I> {
+    pub fn material<C2: Constitutive>(self, material: C2) -> SimulationBuilder<K, N, C2, Fs, I, D> {
         swap_part!(
             self,
             self.kernel,
@@ -176,7 +189,7 @@ where
     pub fn formulation<F2: FormulationSpec>(
         self,
         formulation: F2,
-    ) -> SimulationBuilder<K, N, C, F2, I> {
+    ) -> SimulationBuilder<K, N, C, F2, I, D> {
         swap_part!(
             self,
             self.kernel,
@@ -191,7 +204,7 @@ where
     pub fn integrator<I2: TimeIntegrator>(
         self,
         integrator: I2,
-    ) -> SimulationBuilder<K, N, C, Fs, I2> {
+    ) -> SimulationBuilder<K, N, C, Fs, I2, D> {
         swap_part!(
             self,
             self.kernel,
@@ -200,6 +213,30 @@ where
             self.formulation,
             integrator
         )
+    }
+
+    /// The damage law (default [`NoDamage`]). Its crack-band width is set
+    /// to the particle spacing at build time; a law that would snap back
+    /// there is refused.
+    pub fn damage<D2: DamageLaw>(self, law: D2) -> SimulationBuilder<K, N, C, Fs, I, D2> {
+        swap_part!(self, self.kernel, self.search, self.material, self.formulation, self.integrator, law)
+    }
+
+    /// How a bond's damage follows from its particles' damage (default
+    /// [`BondDamageRule::Max`]) and the bond damage at which it breaks
+    /// (default 0.99).
+    pub fn bonds(mut self, rule: BondDamageRule, critical_damage: f64) -> Self {
+        self.common.bond_rule = Some(rule);
+        self.common.critical_damage = Some(critical_damage);
+        self
+    }
+
+    /// Cuts every bond crossing the segment from `a` to `b` (m) before the
+    /// start: a pre-existing crack (needs bonds, i.e. any formulation; the
+    /// cut pairs never interact except through crack closure).
+    pub fn pre_crack(mut self, a: DVec2, b: DVec2) -> Self {
+        self.common.pre_cracks.push((a, b));
+        self
     }
 
     /// How the time step is chosen (default: half the stable limit).
@@ -244,10 +281,7 @@ where
     /// ([`Error::InvalidParticles`]); a kernel whose support does not reach
     /// the nearest neighbour ([`Error::IncompatibleParts`]); a fixed time
     /// step above the stable limit ([`Error::TimeStepAboveLimit`]).
-    pub fn build(self) -> Result<Simulation<Fs::Solver<K, C, N>, I>>
-    where
-        Fs::Solver<K, C, N>: Formulation,
-    {
+    pub fn build(self) -> Result<Built<Fs, K, C, N, D, I>> {
         let common = self.common;
         let particles = common.particles.ok_or(Error::MissingPart {
             part: "particles",
@@ -306,6 +340,10 @@ where
                 search,
                 dx,
                 stiffness_damping: common.damping.beta,
+                damage: self.damage.with_band_width(dx)?,
+                bond_rule: common.bond_rule.unwrap_or(BondDamageRule::Max),
+                critical_damage: common.critical_damage.unwrap_or(DEFAULT_CRITICAL_DAMAGE),
+                pre_cracks: common.pre_cracks,
             },
             &particles,
         )?;
@@ -360,6 +398,12 @@ where
         })
     }
 }
+
+/// The simulation a builder with these parts builds.
+pub type Built<Fs, K, C, N, D, I> = Simulation<<Fs as FormulationSpec>::Solver<K, C, N, D>, I>;
+
+/// Bond damage at which a pseudo-spring breaks, unless set.
+pub const DEFAULT_CRITICAL_DAMAGE: f64 = 0.99;
 
 /// A simulation whose parts have been checked together.
 #[derive(Debug)]

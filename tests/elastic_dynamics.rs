@@ -5,6 +5,8 @@
 //! Run with `--nocapture` to see the measured values.
 
 use glam::{DMat2, DVec2};
+use sph_fracture::bonds::BondDamageRule;
+use sph_fracture::damage::NoDamage;
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian,
 };
@@ -45,13 +47,17 @@ fn block(nx: usize, ny: usize, dx: f64) -> Particles {
     p
 }
 
-fn parts(dx: f64, ratio: f64) -> SolverParts<CubicSpline, LinearElastic, CellGrid> {
+fn parts(dx: f64, ratio: f64) -> SolverParts<CubicSpline, LinearElastic, CellGrid, NoDamage> {
     SolverParts {
         kernel: CubicSpline::new(ratio * dx, Dimension::Two).unwrap(),
         material: LinearElastic::plane_strain(ROCK).unwrap(),
         search: CellGrid::new(),
         dx,
         stiffness_damping: 0.0,
+        damage: NoDamage,
+        bond_rule: BondDamageRule::Max,
+        critical_damage: 0.99,
+        pre_cracks: Vec::new(),
     }
 }
 
@@ -399,7 +405,7 @@ fn energy_is_conserved_without_viscosity() {
 /// A free block with a smooth, non-uniform initial velocity field.
 fn free_block_sim<Fs: FormulationSpec>(
     spec: Fs,
-) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid>, sph_fracture::integrator::Leapfrog>
+) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>, sph_fracture::integrator::Leapfrog>
 {
     let dx = 0.05;
     let mut p = block(20, 14, dx);

@@ -23,6 +23,8 @@ pub use pair_terms::{ArtificialStress, ArtificialViscosity};
 pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
 pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
 
+use crate::bonds::{BondDamageRule, PseudoSprings};
+use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::Result;
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
@@ -33,7 +35,7 @@ use glam::DVec2;
 
 /// The parts a formulation is assembled from.
 #[derive(Debug, Clone)]
-pub struct SolverParts<K, C, S> {
+pub struct SolverParts<K, C, S, D> {
     /// Smoothing kernel.
     pub kernel: K,
     /// Constitutive model.
@@ -45,21 +47,29 @@ pub struct SolverParts<K, C, S> {
     /// Stiffness-proportional Rayleigh damping `β` (s): a viscous stress
     /// `β C : ε̇` is added to the elastic stress.
     pub stiffness_damping: f64,
+    /// Damage law, with its crack-band width set.
+    pub damage: D,
+    /// How bond damage follows from the particles' damage.
+    pub bond_rule: BondDamageRule,
+    /// Bond damage at which a bond breaks for good.
+    pub critical_damage: f64,
+    /// Segments `(a, b)` (m) across which bonds are cut before the start.
+    pub pre_cracks: Vec<(DVec2, DVec2)>,
 }
 
 /// What a user chooses: a formulation and its options. The builder calls
 /// [`FormulationSpec::into_solver`] with the other parts.
 pub trait FormulationSpec: Clone + std::fmt::Debug {
     /// The solver this spec builds for a kernel, material and search.
-    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch>: Formulation;
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>: Formulation;
 
     /// Checks the options against the parts and builds the solver for the
     /// particles' initial state.
-    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
-        parts: SolverParts<K, C, S>,
+        parts: SolverParts<K, C, S, D>,
         particles: &Particles,
-    ) -> Result<Self::Solver<K, C, S>>;
+    ) -> Result<Self::Solver<K, C, S, D>>;
 }
 
 /// A formulation ready to run: the two passes of a step and its state.
@@ -131,4 +141,65 @@ pub trait Formulation: Send + Sync {
 
     /// The neighbour lists the formulation currently uses.
     fn neighbours(&self) -> &NeighbourList;
+
+    /// Damage state, where a damage law is active.
+    fn damage(&self) -> Option<&DamageHistory> {
+        None
+    }
+
+    /// The pseudo-spring bonds, where a damage law is active.
+    fn bonds(&self) -> Option<&PseudoSprings> {
+        None
+    }
+}
+
+/// The bond store of a damaging solver: the reference neighbours frozen
+/// into pseudo-springs, with the pre-cut cracks applied.
+pub(crate) fn build_bonds(
+    rule: BondDamageRule,
+    critical_damage: f64,
+    pre_cracks: &[(DVec2, DVec2)],
+    list: &NeighbourList,
+    x0: &[DVec2],
+) -> Result<PseudoSprings> {
+    let mut springs = PseudoSprings::new(list, x0, rule, critical_damage)?;
+    for (a, b) in pre_cracks {
+        springs.cut(x0, *a, *b);
+    }
+    Ok(springs)
+}
+
+/// Acceleration (m/s²) of particle `i` from crack closure: a bond that is
+/// damaged (`f < 1`) or broken and pushed shorter than its reference
+/// length `r0` carries the compression the damaged material no longer
+/// does, as a spring of stiffness `(1 - f) M dx / r0` per unit thickness
+/// (`M` the P-wave modulus), so that closed crack faces transmit
+/// compression and never interpenetrate. Tension is never transmitted.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn closure_acceleration(
+    springs: &PseudoSprings,
+    i: usize,
+    x: &[DVec2],
+    mass_i: f64,
+    modulus: f64,
+    dx: f64,
+) -> DVec2 {
+    use crate::bonds::BondStore;
+    let list = springs.bonds();
+    let mut a = DVec2::ZERO;
+    for c in list.offsets[i]..list.offsets[i + 1] {
+        let f = springs.factor(c);
+        if f >= 1.0 {
+            continue;
+        }
+        let j = list.indices[c] as usize;
+        let x_ij = x[i] - x[j];
+        let r = x_ij.length();
+        let r0 = springs.reference_length(c);
+        if r < r0 && r > 0.0 {
+            a += x_ij * ((1.0 - f) * modulus * dx * (r0 - r) / (r0 * r));
+        }
+    }
+    a * (0.5 / mass_i)
 }

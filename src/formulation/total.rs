@@ -3,7 +3,9 @@
 //! control.
 
 use super::updated::{invert_or_identity, outer};
-use super::{ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use super::{build_bonds, closure_acceleration, ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use crate::bonds::{BondStore, PseudoSprings};
+use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
@@ -78,13 +80,13 @@ impl TotalLagrangian {
 }
 
 impl FormulationSpec for TotalLagrangian {
-    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch> = TotalLagrangianSolver<K, C, S>;
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> = TotalLagrangianSolver<K, C, S, D>;
 
-    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
-        parts: SolverParts<K, C, S>,
+        parts: SolverParts<K, C, S, D>,
         particles: &Particles,
-    ) -> Result<Self::Solver<K, C, S>> {
+    ) -> Result<Self::Solver<K, C, S, D>> {
         if !(self.hourglass.is_finite() && self.hourglass >= 0.0) {
             return Err(Error::invalid(
                 "hourglass",
@@ -108,10 +110,14 @@ impl FormulationSpec for TotalLagrangian {
     }
 }
 
-/// The total-Lagrangian solver for one kernel, material and search.
+/// The total-Lagrangian solver for one kernel, material, search and
+/// damage law.
 #[derive(Debug, Clone)]
-pub struct TotalLagrangianSolver<K, C, S> {
+pub struct TotalLagrangianSolver<K, C, S, D> {
     opts: TotalLagrangian,
+    law: D,
+    history: DamageHistory,
+    springs: Option<PseudoSprings>,
     kernel: std::marker::PhantomData<K>,
     material: C,
     search: S,
@@ -136,8 +142,8 @@ pub struct TotalLagrangianSolver<K, C, S> {
     contacts: NeighbourList,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C, S> {
-    fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S>, p: &Particles) -> Result<Self> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> TotalLagrangianSolver<K, C, S, D> {
+    fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
         let n = p.len();
         let kernel = parts.kernel;
         let mut search = parts.search;
@@ -153,26 +159,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
                 w0[k] = kernel.value(x_ij.length());
             }
         }
-        let mut b = vec![DMat2::IDENTITY; n];
-        parallel::fill(&mut b, |i| {
-            let mut m = DMat2::ZERO;
-            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
-                let j = neighbours.indices[k] as usize;
-                m += outer(x0[j] - x0[i], grad0[k]) * p.volume[j];
-            }
-            invert_or_identity(m)
-        });
-        let mut grad_c = vec![DVec2::ZERO; grad0.len()];
-        for i in 0..n {
-            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
-                grad_c[k] = b[i].transpose() * grad0[k];
-            }
-        }
+        let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
+            Some(build_bonds(parts.bond_rule, parts.critical_damage, &parts.pre_cracks, &neighbours, &x0)?)
+        } else {
+            None
+        };
         let (kb, g) = (
             parts.material.bulk_modulus(),
             parts.material.shear_modulus(),
         );
-        Ok(Self {
+        let mut s = Self {
+            history: DamageHistory::new(n, parts.damage.threshold()),
+            law: parts.damage,
+            springs,
             opts,
             kernel: std::marker::PhantomData,
             material: parts.material,
@@ -183,16 +182,54 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
             young: 9.0 * kb * g / (3.0 * kb + g),
             reference: x0,
             neighbours,
+            grad_c: vec![DVec2::ZERO; grad0.len()],
             grad0,
-            grad_c,
             w0,
-            b,
+            b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
             f_dot: vec![DMat2::ZERO; n],
             piola: vec![DMat2::ZERO; n],
             stress: vec![SymTensor2::ZERO; n],
             contacts: NeighbourList::default(),
-        })
+        };
+        s.update_correction(p);
+        Ok(s)
+    }
+
+    /// Interaction factor of reference pair `k` (1 without bonds).
+    #[inline]
+    fn weight(&self, k: usize) -> f64 {
+        match &self.springs {
+            Some(s) => s.factor(k),
+            None => 1.0,
+        }
+    }
+
+    /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the corrected
+    /// gradients `B_iᵀ ∇W_ij`; with bonds, broken pairs drop out, so crack
+    /// faces are corrected as free surfaces.
+    fn update_correction(&mut self, p: &Particles) {
+        let mut b = std::mem::take(&mut self.b);
+        {
+            let this = &*self;
+            let nl = &this.neighbours;
+            parallel::fill(&mut b, |i| {
+                let mut m = DMat2::ZERO;
+                for k in nl.offsets[i]..nl.offsets[i + 1] {
+                    let j = nl.indices[k] as usize;
+                    m += outer(this.reference[j] - this.reference[i], this.grad0[k])
+                        * (p.volume[j] * this.weight(k));
+                }
+                invert_or_identity(m)
+            });
+        }
+        self.b = b;
+        let nl = &self.neighbours;
+        for i in 0..nl.len() {
+            for k in nl.offsets[i]..nl.offsets[i + 1] {
+                self.grad_c[k] = self.b[i].transpose() * self.grad0[k];
+            }
+        }
     }
 
     /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
@@ -202,7 +239,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
         let nl = &self.neighbours;
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            m += outer(field[j] - field[i], self.grad_c[k]) * p.volume[j];
+            m += outer(field[j] - field[i], self.grad_c[k]) * (p.volume[j] * self.weight(k));
         }
         m
     }
@@ -210,25 +247,34 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
     /// First Piola–Kirchhoff stress (in-plane) and the Cauchy stress for a
     /// deformation gradient `f` and its rate `f_dot`.
     #[inline]
-    fn piola_of(&self, f: DMat2, f_dot: DMat2) -> (DMat2, SymTensor2) {
+    fn piola_of(&self, f: DMat2, f_dot: DMat2, damage: f64) -> (DMat2, SymTensor2) {
+        // Secant damage: σ = (1 - D) C : ε, and the stiffness damping uses
+        // the damaged stiffness.
+        let keep = 1.0 - damage;
         match self.opts.strain {
             StrainMeasure::Small => {
                 let eps = SymTensor2::from_mat2_sym(f - DMat2::IDENTITY, 0.0);
-                let sigma = self.material.stress(&eps);
+                let mut sigma = self.material.stress(&eps);
+                if D::ACTIVE {
+                    sigma = sigma * keep;
+                }
                 let mut p = sigma.to_mat2();
                 if self.beta > 0.0 {
                     let rate = SymTensor2::from_mat2_sym(f_dot, 0.0);
-                    p += self.material.stress(&rate).to_mat2() * self.beta;
+                    p += self.material.stress(&rate).to_mat2() * (self.beta * keep);
                 }
                 (p, sigma)
             }
             StrainMeasure::GreenLagrange => {
                 let e = SymTensor2::from_mat2_sym((f.transpose() * f - DMat2::IDENTITY) * 0.5, 0.0);
-                let s2 = self.material.stress(&e);
+                let mut s2 = self.material.stress(&e);
+                if D::ACTIVE {
+                    s2 = s2 * keep;
+                }
                 let mut s_total = s2.to_mat2();
                 if self.beta > 0.0 {
                     let e_dot = SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0);
-                    s_total += self.material.stress(&e_dot).to_mat2() * self.beta;
+                    s_total += self.material.stress(&e_dot).to_mat2() * (self.beta * keep);
                 }
                 let p = f * s_total;
                 // Cauchy σ = F S Fᵀ / J.
@@ -259,7 +305,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
             let j = nl.indices[k] as usize;
             let g = self.grad0[k];
             let term = piola[i] * self.grad_c[k] + piola[j] * (self.b[j].transpose() * g);
-            a += term * p.volume[j];
+            let w = self.weight(k);
+            a += term * (p.volume[j] * w);
             if chg > 0.0 {
                 let x_ij = x[i] - x[j];
                 let r = x_ij.length();
@@ -267,7 +314,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
                     let big = self.reference[i] - self.reference[j];
                     let gamma = (f[i] + f[j]) * big * 0.5 - x_ij;
                     let r0sq = big.length_squared();
-                    let c = chg * self.young * p.volume[j] * self.w0[k]
+                    let c = chg * self.young * p.volume[j] * self.w0[k] * w
                         / (r0sq + 0.01 * self.h * self.h);
                     a += x_ij * (c * gamma.dot(x_ij) / (r * r));
                 }
@@ -276,13 +323,37 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
         a
     }
 
+    /// History, damage and dissipation of every particle from its strain,
+    /// then the bond factors.
+    fn update_damage(&mut self, p: &Particles) {
+        let strain = self.strain(p);
+        let (law, mat) = (&self.law, &self.material);
+        let h = &mut self.history;
+        let mut kappa = std::mem::take(&mut h.kappa);
+        let mut damage = std::mem::take(&mut h.damage);
+        let mut dissipated = std::mem::take(&mut h.dissipated);
+        parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
+            let full = mat.full_strain(&strain[i]);
+            let (k1, d1) = crate::damage::step(law, *k, *d, &full);
+            *w += mat.energy_density(&strain[i]) * (d1 - *d) * p.volume[i];
+            *k = k1;
+            *d = d1;
+        });
+        h.kappa = kappa;
+        h.damage = damage;
+        h.dissipated = dissipated;
+        if let Some(s) = &mut self.springs {
+            s.update(&self.history.damage);
+        }
+    }
+
     fn is_reference_pair(&self, i: usize, j: u32) -> bool {
         self.neighbours.neighbours(i).binary_search(&j).is_ok()
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
-    for TotalLagrangianSolver<K, C, S>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
+    for TotalLagrangianSolver<K, C, S, D>
 {
     type Saved = ();
 
@@ -304,6 +375,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
     fn advance(&mut self, _dt: f64, _p: &mut Particles) {}
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
+        if D::ACTIVE {
+            self.update_correction(p);
+        }
         let mut f = std::mem::take(&mut self.f);
         let mut fd = std::mem::take(&mut self.f_dot);
         {
@@ -318,12 +392,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
         }
         self.f = f;
         self.f_dot = fd;
+        if D::ACTIVE {
+            self.update_damage(p);
+        }
         let mut piola = std::mem::take(&mut self.piola);
         let mut stress = std::mem::take(&mut self.stress);
         {
             let this = &*self;
             parallel::fill2(&mut piola, &mut stress, |i, pi, si| {
-                let (pk, sig) = this.piola_of(this.f[i], this.f_dot[i]);
+                let d = if D::ACTIVE { this.history.damage[i] } else { 0.0 };
+                let (pk, sig) = this.piola_of(this.f[i], this.f_dot[i], d);
                 *pi = pk;
                 *si = sig;
             });
@@ -343,8 +421,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
                     let v_ij = p.velocity[i] - p.velocity[j];
                     let rho_bar = 0.5 * (p.density[i] + p.density[j]);
                     let pi = av.pi(v_ij, x_ij, this.h, c0, rho_bar);
-                    a -= this.grad0[k] * (pi * p.mass[j] * p.density[i]);
+                    a -= this.grad0[k] * (pi * p.mass[j] * p.density[i] * this.weight(k));
                 }
+            }
+            if let Some(springs) = &this.springs {
+                a += closure_acceleration(springs, i, &p.position, p.mass[i], this.material.p_wave_modulus(), this.dx)
+                    * p.density[i];
             }
             if let Some(d) = contact {
                 // Penalty E (d - r) per unit thickness, along the pair.
@@ -361,6 +443,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
             }
             a * (1.0 / p.density[i])
         });
+    }
+
+    fn damage(&self) -> Option<&DamageHistory> {
+        D::ACTIVE.then_some(&self.history)
+    }
+
+    fn bonds(&self) -> Option<&PseudoSprings> {
+        self.springs.as_ref()
     }
 
     fn save(&self, _p: &Particles) {}
@@ -428,7 +518,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C, S> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> TotalLagrangianSolver<K, C, S, D> {
     /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
     /// without the round-off of subtracting nearly equal positions twice.
     #[inline]
@@ -439,7 +529,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> TotalLagrangianSolver<K, C,
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
-            m += outer(uj - ui, self.grad_c[k]) * p.volume[j];
+            m += outer(uj - ui, self.grad_c[k]) * (p.volume[j] * self.weight(k));
         }
         m
     }

@@ -1,6 +1,11 @@
 //! Updated-Lagrangian SPH: the seed paper's equations (4)–(6).
 
-use super::{ArtificialStress, ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use super::{
+    build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Formulation, FormulationSpec,
+    SolverParts,
+};
+use crate::bonds::{BondStore, PseudoSprings};
+use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::{jaumann_rate, spin_rate, Constitutive, PlaneCondition};
@@ -99,13 +104,20 @@ impl UpdatedLagrangian {
 }
 
 impl FormulationSpec for UpdatedLagrangian {
-    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch> = UpdatedLagrangianSolver<K, C, S>;
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> = UpdatedLagrangianSolver<K, C, S, D>;
 
-    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch>(
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
-        parts: SolverParts<K, C, S>,
+        parts: SolverParts<K, C, S, D>,
         particles: &Particles,
-    ) -> Result<Self::Solver<K, C, S>> {
+    ) -> Result<Self::Solver<K, C, S, D>> {
+        if D::ACTIVE && self.stress == UlStress::EosDeviator {
+            return Err(Error::IncompatibleParts(
+                "damage needs the total-strain stress (UlStress::TotalStrain): a rate-form \
+                 deviator cannot unload along the secant"
+                    .into(),
+            ));
+        }
         if let Some(v) = &self.viscosity {
             v.validate()?;
         }
@@ -136,10 +148,16 @@ impl FormulationSpec for UpdatedLagrangian {
     }
 }
 
-/// The updated-Lagrangian solver for one kernel, material and search.
+/// The updated-Lagrangian solver for one kernel, material, search and
+/// damage law. With damage (or pre-cut cracks) the neighbours are the
+/// pseudo-springs of the initial configuration, never searched again.
 #[derive(Debug, Clone)]
-pub struct UpdatedLagrangianSolver<K, C, S> {
+pub struct UpdatedLagrangianSolver<K, C, S, D> {
     opts: UpdatedLagrangian,
+    law: D,
+    history: DamageHistory,
+    springs: Option<PseudoSprings>,
+    dx: f64,
     kernel: K,
     material: C,
     search: S,
@@ -180,11 +198,23 @@ pub struct UlSaved {
     density: Vec<f64>,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, C, S> {
-    fn new(opts: UpdatedLagrangian, parts: SolverParts<K, C, S>, p: &Particles) -> Result<Self> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagrangianSolver<K, C, S, D> {
+    fn new(opts: UpdatedLagrangian, mut parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
         let n = p.len();
         let h = parts.kernel.smoothing_length();
+        let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
+            let mut list = NeighbourList::default();
+            let radius = parts.kernel.support_radius();
+            parts.search.search(&p.position, radius, &mut list)?;
+            Some(build_bonds(parts.bond_rule, parts.critical_damage, &parts.pre_cracks, &list, &p.position)?)
+        } else {
+            None
+        };
         let mut s = Self {
+            history: DamageHistory::new(n, parts.damage.threshold()),
+            law: parts.damage.clone(),
+            springs,
+            dx: parts.dx,
             inv_w_dx: 1.0 / parts.kernel.value(parts.dx),
             volume: p.mass.iter().zip(&p.density).map(|(m, r)| m / r).collect(),
             kernel: parts.kernel,
@@ -216,6 +246,15 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
         s.update_pairs(p);
         s.update_correction(p);
         Ok(s)
+    }
+
+    /// Interaction factor of pair `c` (1 without bonds).
+    #[inline]
+    fn weight(&self, c: usize) -> f64 {
+        match &self.springs {
+            Some(s) => s.factor(c),
+            None => 1.0,
+        }
     }
 
     fn search_radius(&self) -> f64 {
@@ -255,16 +294,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
         if !self.opts.kernel_correction {
             return;
         }
+        let mut correction = std::mem::take(&mut self.correction);
         let (nl, pg) = (&self.neighbours, &self.pair_grad);
-        parallel::fill(&mut self.correction, |i| {
+        parallel::fill(&mut correction, |i| {
             let xi = p.position[i];
             let mut m = DMat2::ZERO;
             for c in nl.offsets[i]..nl.offsets[i + 1] {
                 let j = nl.indices[c] as usize;
-                m += outer(p.position[j] - xi, pg[c]) * p.mass[j] / p.density[j];
+                m += outer(p.position[j] - xi, pg[c]) * (p.mass[j] / p.density[j] * self.weight(c));
             }
             invert_or_identity(m)
         });
+        self.correction = correction;
     }
 
     /// Velocity gradient `Σ_j V_j (v_j - v_i) ⊗ L_i ∇_i W_ij` of the field
@@ -277,7 +318,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
         for c in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[c] as usize;
             let gw = self.corrected(li, self.pair_grad[c]);
-            g += outer(v[j] - v[i], gw) * self.volume[j];
+            g += outer(v[j] - v[i], gw) * (self.volume[j] * self.weight(c));
         }
         g
     }
@@ -323,6 +364,31 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> UpdatedLagrangianSolver<K, 
     }
 }
 
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagrangianSolver<K, C, S, D> {
+    /// History, damage and dissipation of every particle from its total
+    /// strain, then the bond factors.
+    fn update_damage(&mut self, p: &Particles) {
+        let (law, mat, state) = (&self.law, &self.material, &self.state);
+        let h = &mut self.history;
+        let mut kappa = std::mem::take(&mut h.kappa);
+        let mut damage = std::mem::take(&mut h.damage);
+        let mut dissipated = std::mem::take(&mut h.dissipated);
+        parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
+            let full = mat.full_strain(&state[i]);
+            let (k1, d1) = crate::damage::step(law, *k, *d, &full);
+            *w += mat.energy_density(&state[i]) * (d1 - *d) * (p.mass[i] / p.density[i]);
+            *k = k1;
+            *d = d1;
+        });
+        h.kappa = kappa;
+        h.damage = damage;
+        h.dissipated = dissipated;
+        if let Some(s) = &mut self.springs {
+            s.update(&self.history.damage);
+        }
+    }
+}
+
 /// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).
 #[inline]
 pub(crate) fn outer(a: DVec2, b: DVec2) -> DMat2 {
@@ -342,8 +408,8 @@ pub(crate) fn invert_or_identity(m: DMat2) -> DMat2 {
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
-    for UpdatedLagrangianSolver<K, C, S>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
+    for UpdatedLagrangianSolver<K, C, S, D>
 {
     type Saved = UlSaved;
 
@@ -353,12 +419,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
 
     fn compute_rates(&mut self, p: &Particles) -> Result<()> {
         let skin = self.opts.neighbour_skin * self.kernel.support_radius();
+        let bonded = self.springs.is_some();
         let moved = self
             .searched_at
             .iter()
             .zip(&p.position)
             .fold(0.0_f64, |m, (a, b)| m.max((*a - *b).length_squared()));
-        if moved.is_nan() || 4.0 * moved >= skin * skin {
+        if !bonded && (moved.is_nan() || 4.0 * moved >= skin * skin) {
             self.search
                 .search(&p.position, self.search_radius(), &mut self.neighbours)?;
             self.searched_at.clone_from(&p.position);
@@ -385,8 +452,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
                     let j = nl.indices[c] as usize;
                     let gw = this.pair_grad[c];
                     let v_ji = p.velocity[j] - vi;
-                    g += outer(v_ji, this.corrected(li, gw)) * this.volume[j];
-                    d -= p.mass[j] * v_ji.dot(gw);
+                    let w = this.weight(c);
+                    g += outer(v_ji, this.corrected(li, gw)) * (this.volume[j] * w);
+                    d -= p.mass[j] * w * v_ji.dot(gw);
                 }
                 *gi = g;
                 *di = d;
@@ -441,6 +509,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
     }
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
+        if D::ACTIVE {
+            self.update_damage(p);
+        }
         let beta = self.beta;
         let mut stress = std::mem::take(&mut self.stress);
         let mut scaled = std::mem::take(&mut self.stress_total);
@@ -491,6 +562,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
                 let g = this.pair_grad[c];
                 let mj = p.mass[j];
                 let sj = this.stress_total[j];
+                let w = this.weight(c);
                 let force = si.dot_vec(this.corrected(li, g))
                     + sj.dot_vec(this.corrected(this.correction[j], g));
                 let mut pi = 0.0;
@@ -509,16 +581,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch> Formulation
                     let f = asr.pair_factor(this.pair_w[c], this.inv_w_dx);
                     t += (ri + this.art[j]).dot_vec(g) * f;
                 }
-                a += t * mj;
+                a += t * (mj * w);
                 if energy {
                     let tv = (si + sj - SymTensor2::IDENTITY * pi).dot_vec(g);
-                    e -= 0.5 * mj * (vi - p.velocity[j]).dot(tv);
+                    e -= 0.5 * mj * w * (vi - p.velocity[j]).dot(tv);
                 }
+            }
+            if let Some(springs) = &this.springs {
+                a += closure_acceleration(springs, i, &p.position, p.mass[i], this.material.p_wave_modulus(), this.dx);
             }
             *a_out = a;
             *e_out = e;
         });
         self.energy_rate = de;
+    }
+
+    fn damage(&self) -> Option<&DamageHistory> {
+        D::ACTIVE.then_some(&self.history)
+    }
+
+    fn bonds(&self) -> Option<&PseudoSprings> {
+        self.springs.as_ref()
     }
 
     fn drift_correction(&self) -> Option<&[DVec2]> {

@@ -8,11 +8,11 @@ use std::path::Path;
 use std::sync::Once;
 
 /// Font family name under which the bundled font is registered.
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 static REGISTER_FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER_FONT.call_once(|| {
         // The bundled font is a valid TTF, so registration cannot fail; if
         // it somehow did, text would be missing but drawing would go on.
@@ -218,7 +218,7 @@ impl LineChart {
     }
 }
 
-fn draw_error(path: &Path, e: impl std::fmt::Display) -> Error {
+pub(crate) fn draw_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Drawing {
         path: path.display().to_string(),
         message: e.to_string(),

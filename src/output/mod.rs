@@ -1,14 +1,17 @@
-//! Writing results: CSV tables, VTK files for ParaView, PNG and SVG charts.
+//! Writing results: CSV tables, VTK files for ParaView, PNG and SVG charts
+//! and field maps.
 //!
 //! Charts draw their text with the DejaVu Sans font compiled into the
 //! library, so they look the same on every machine and need no system font.
 
 mod chart;
 mod csv;
+mod field_map;
 mod vtk;
 
 pub use chart::{Axis, LineChart, Series};
 pub use csv::write_csv;
+pub use field_map::{ColourScale, FieldMap};
 pub use vtk::{write_vtu, PointField, PvdSeries};
 
 use crate::error::{io_error, Result};

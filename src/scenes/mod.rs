@@ -1,10 +1,14 @@
 //! Validation scenes with known answers, built from the public API, shared
 //! by the examples, the tests and users who want to reproduce them.
 
+mod bar;
+mod notched;
 mod plate;
 mod probes;
 mod rings;
 
+pub use bar::{pull_bar, BarResult};
+pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
 pub use rings::{count_clusters, CollidingRings};

@@ -1,0 +1,199 @@
+//! Pseudo-springs (Chakraborty & Shaw 2013): the initial neighbours, frozen.
+
+use super::BondStore;
+use crate::error::{Error, Result};
+use crate::neighbour::NeighbourList;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// How a bond's damage follows from its two particles' damage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BondDamageRule {
+    /// `D_ij = max(D_i, D_j)`: a crack band one particle wide cuts every
+    /// bond of its particles, so the band opens into two free faces. The
+    /// default.
+    Max,
+    /// `D_ij = (D_i + D_j) / 2`: a bond breaks only when both ends are
+    /// damaged; a one-particle band leaves its bonds half intact.
+    Mean,
+}
+
+/// Pseudo-springs: one bond per initial neighbour pair (within the kernel
+/// support at t = 0), with its reference length, `f_ij = 1 - D_ij`, broken
+/// permanently (`f_ij = 0`) once `D_ij ≥ critical`.
+#[derive(Debug, Clone)]
+pub struct PseudoSprings {
+    list: NeighbourList,
+    length: Vec<f64>,
+    factor: Vec<f64>,
+    broken: Vec<bool>,
+    rule: BondDamageRule,
+    critical: f64,
+    broken_count: usize,
+}
+
+impl PseudoSprings {
+    /// Bonds for every pair of `list` at reference positions `x0` (m), with
+    /// `rule` and breaking damage `critical` in `(0, 1]`.
+    pub fn new(list: &NeighbourList, x0: &[DVec2], rule: BondDamageRule, critical: f64) -> Result<Self> {
+        if !(critical.is_finite() && critical > 0.0 && critical <= 1.0) {
+            return Err(Error::invalid("critical bond damage", critical, "must lie in (0, 1]"));
+        }
+        let mut length = vec![0.0; list.pair_count()];
+        for i in 0..list.len() {
+            for c in list.offsets[i]..list.offsets[i + 1] {
+                length[c] = (x0[i] - x0[list.indices[c] as usize]).length();
+            }
+        }
+        Ok(Self {
+            list: list.clone(),
+            factor: vec![1.0; length.len()],
+            broken: vec![false; length.len()],
+            length,
+            rule,
+            critical,
+            broken_count: 0,
+        })
+    }
+
+    /// The rule in use.
+    pub fn rule(&self) -> BondDamageRule {
+        self.rule
+    }
+
+    /// Factors of all bonds, in CSR order.
+    pub fn factors(&self) -> &[f64] {
+        &self.factor
+    }
+
+    /// Breaks every bond that crosses the segment from `a` to `b` (m) in the
+    /// reference configuration `x0`: a pre-cut crack or notch.
+    pub fn cut(&mut self, x0: &[DVec2], a: DVec2, b: DVec2) -> usize {
+        let mut n = 0;
+        for i in 0..self.list.len() {
+            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
+                let j = self.list.indices[c] as usize;
+                if !self.broken[c] && segments_cross(x0[i], x0[j], a, b) {
+                    self.broken[c] = true;
+                    self.factor[c] = 0.0;
+                    n += 1;
+                }
+            }
+        }
+        self.broken_count += n;
+        n
+    }
+}
+
+fn segments_cross(p1: DVec2, p2: DVec2, q1: DVec2, q2: DVec2) -> bool {
+    let d1 = (p2 - p1).perp_dot(q1 - p1);
+    let d2 = (p2 - p1).perp_dot(q2 - p1);
+    let d3 = (q2 - q1).perp_dot(p1 - q1);
+    let d4 = (q2 - q1).perp_dot(p2 - q1);
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+impl BondStore for PseudoSprings {
+    fn bonds(&self) -> &NeighbourList {
+        &self.list
+    }
+
+    #[inline]
+    fn factor(&self, c: usize) -> f64 {
+        self.factor[c]
+    }
+
+    fn is_broken(&self, c: usize) -> bool {
+        self.broken[c]
+    }
+
+    fn reference_length(&self, c: usize) -> f64 {
+        self.length[c]
+    }
+
+    fn update(&mut self, damage: &[f64]) -> usize {
+        let mut newly = 0;
+        for i in 0..self.list.len() {
+            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
+                if self.broken[c] {
+                    continue;
+                }
+                let j = self.list.indices[c] as usize;
+                let d = match self.rule {
+                    BondDamageRule::Max => damage[i].max(damage[j]),
+                    BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
+                };
+                if d >= self.critical {
+                    self.broken[c] = true;
+                    self.factor[c] = 0.0;
+                    newly += 1;
+                } else {
+                    self.factor[c] = 1.0 - d;
+                }
+            }
+        }
+        self.broken_count += newly;
+        newly
+    }
+
+    fn broken_fraction(&self) -> f64 {
+        if self.broken.is_empty() {
+            0.0
+        } else {
+            self.broken_count as f64 / self.broken.len() as f64
+        }
+    }
+
+    fn broken_pairs(&self, reference: &[DVec2]) -> Vec<(u32, u32, DVec2)> {
+        let mut out = Vec::new();
+        for i in 0..self.list.len() {
+            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
+                let j = self.list.indices[c];
+                if self.broken[c] && (i as u32) < j {
+                    out.push((i as u32, j, 0.5 * (reference[i] + reference[j as usize])));
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbour::{BruteForce, NeighbourSearch};
+
+    fn row(n: usize) -> (Vec<DVec2>, NeighbourList) {
+        let x: Vec<DVec2> = (0..n).map(|i| DVec2::new(i as f64, 0.0)).collect();
+        let mut l = NeighbourList::default();
+        BruteForce.search(&x, 1.5, &mut l).unwrap();
+        (x, l)
+    }
+
+    #[test]
+    fn max_rule_cuts_every_bond_of_a_damaged_particle_mean_rule_does_not() {
+        let (x, l) = row(5);
+        let damage = [0.0, 0.0, 0.995, 0.0, 0.0];
+        let mut max = PseudoSprings::new(&l, &x, BondDamageRule::Max, 0.99).unwrap();
+        let mut mean = PseudoSprings::new(&l, &x, BondDamageRule::Mean, 0.99).unwrap();
+        // Particle 2's bonds (to 1 and 3) counted from both ends: 4 entries.
+        assert_eq!(max.update(&damage), 4);
+        assert_eq!(mean.update(&damage), 0);
+        let c = l.offsets[1] + l.neighbours(1).iter().position(|&j| j == 2).unwrap();
+        assert!(max.is_broken(c) && max.factor(c) == 0.0);
+        assert!((mean.factor(c) - (1.0 - 0.4975)).abs() < 1e-12);
+        assert_eq!(max.broken_pairs(&x).len(), 2);
+        // Broken for good: healing the damage does not restore the bond.
+        max.update(&[0.0; 5]);
+        assert!(max.is_broken(c));
+        assert!((max.broken_fraction() - 4.0 / 8.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn cut_breaks_bonds_across_a_segment() {
+        let (x, l) = row(4);
+        let mut s = PseudoSprings::new(&l, &x, BondDamageRule::Max, 0.99).unwrap();
+        assert_eq!(s.cut(&x, DVec2::new(1.5, -1.0), DVec2::new(1.5, 1.0)), 2);
+        assert!(PseudoSprings::new(&l, &x, BondDamageRule::Max, 0.0).is_err());
+    }
+}

@@ -1,0 +1,54 @@
+//! Per-particle damage state: history variable, damage, dissipated energy.
+
+use super::DamageLaw;
+use crate::tensor::SymTensor2;
+
+/// The damage state of every particle.
+///
+/// `κ` only grows (no healing); the damage follows from it; the dissipated
+/// energy accumulates `Y ΔD V` with the energy release rate
+/// `Y = ½ ε : C : ε` of the undamaged material.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DamageHistory {
+    /// History variable `κ` (largest equivalent strain seen).
+    pub kappa: Vec<f64>,
+    /// Damage `D` of each particle.
+    pub damage: Vec<f64>,
+    /// Energy dissipated by each particle (J per metre of thickness).
+    pub dissipated: Vec<f64>,
+}
+
+impl DamageHistory {
+    /// Undamaged state for `n` particles with threshold `kappa0`.
+    pub fn new(n: usize, kappa0: f64) -> Self {
+        Self {
+            kappa: vec![kappa0; n],
+            damage: vec![0.0; n],
+            dissipated: vec![0.0; n],
+        }
+    }
+
+    /// Updates particle `i` for its full strain `strain`, undamaged energy
+    /// density `y` (J/m³) and volume `volume` (m²); returns the damage.
+    #[inline]
+    pub fn update<D: DamageLaw>(&mut self, law: &D, i: usize, strain: &SymTensor2, y: f64, volume: f64) -> f64 {
+        let (k, d) = step(law, self.kappa[i], self.damage[i], strain);
+        self.dissipated[i] += y * (d - self.damage[i]) * volume;
+        self.kappa[i] = k;
+        self.damage[i] = d;
+        d
+    }
+
+    /// Total dissipated energy (J per metre of thickness).
+    pub fn total_dissipated(&self) -> f64 {
+        self.dissipated.iter().sum()
+    }
+}
+
+/// One update of `(κ, D)` for a strain: `κ ← max(κ, ε_eq)`, `D = D(κ)`,
+/// never below the previous damage.
+#[inline]
+pub fn step<D: DamageLaw>(law: &D, kappa: f64, damage: f64, strain: &SymTensor2) -> (f64, f64) {
+    let k = kappa.max(law.equivalent_strain(strain));
+    (k, law.damage(k).max(damage))
+}

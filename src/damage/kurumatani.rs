@@ -1,0 +1,83 @@
+//! Kurumatani et al. (2016), the seed paper's eq. (7).
+
+use super::{modified_von_mises, DamageLaw, FractureMaterial, D_MAX};
+use crate::error::{require_positive, Result};
+use crate::tensor::SymTensor2;
+use serde::{Deserialize, Serialize};
+
+/// `D(κ) = 1 - (κ0/κ) exp(-(E κ0 h / G_f)(κ - κ0))` for `κ > κ0`, else 0,
+/// driven by the modified von Mises equivalent strain with `k = f_c/f_t`.
+///
+/// With secant unloading it dissipates `G_f + h f_t²/(2E)` per unit crack
+/// area: `1 + h/(2 ℓ_ch)` times `G_f` (1.82 for the seed's concrete at
+/// `h = 0.5 m`). [`super::Oliver`] is the energy-exact alternative.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Kurumatani {
+    material: FractureMaterial,
+    band_width: Option<f64>,
+}
+
+impl Kurumatani {
+    /// The law for `material`; the crack-band width is set by the builder
+    /// (the particle spacing).
+    pub fn new(material: FractureMaterial) -> Result<Self> {
+        material.validate()?;
+        Ok(Self {
+            material,
+            band_width: None,
+        })
+    }
+
+    /// The fracture properties.
+    pub fn material(&self) -> &FractureMaterial {
+        &self.material
+    }
+
+    /// The crack-band width (m), once set.
+    pub fn band_width(&self) -> Option<f64> {
+        self.band_width
+    }
+
+    /// Dissipated energy per unit crack area over `G_f` predicted by
+    /// crack-band theory: `1 + h / (2 ℓ_ch)`.
+    pub fn energy_ratio(&self, h: f64) -> f64 {
+        1.0 + h / (2.0 * self.material.characteristic_length())
+    }
+}
+
+impl DamageLaw for Kurumatani {
+    const ACTIVE: bool = true;
+
+    fn name(&self) -> &'static str {
+        "kurumatani"
+    }
+
+    fn with_band_width(mut self, h: f64) -> Result<Self> {
+        require_positive("crack-band width", h)?;
+        self.band_width = Some(h);
+        Ok(self)
+    }
+
+    #[inline]
+    fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
+        modified_von_mises(strain, self.material.strength_ratio(), self.material.poisson_ratio)
+    }
+
+    #[inline]
+    fn damage(&self, kappa: f64) -> f64 {
+        let k0 = self.material.threshold();
+        if kappa <= k0 {
+            return 0.0;
+        }
+        // Without a band width (not built yet) the law is not regularised;
+        // the builder always sets it.
+        let h = self.band_width.unwrap_or(0.0);
+        let m = &self.material;
+        let d = 1.0 - (k0 / kappa) * (-(m.young_modulus * k0 * h / m.fracture_energy) * (kappa - k0)).exp();
+        d.min(D_MAX)
+    }
+
+    fn threshold(&self) -> f64 {
+        self.material.threshold()
+    }
+}

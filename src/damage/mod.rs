@@ -1,0 +1,117 @@
+//! Damage: the laws that soften a material as it cracks, and the
+//! equivalent strain they are driven by.
+//!
+//! A law maps a history variable `κ` (the largest equivalent strain a
+//! particle has seen) to a damage `D ∈ [0, D_MAX]`; the stress is
+//! `σ = (1 - D) C : ε` (secant unloading, no healing). Laws are generic
+//! parameters of the formulations: with [`NoDamage`] the damage work is
+//! compiled away.
+
+mod equivalent_strain;
+mod history;
+mod kurumatani;
+mod no_damage;
+mod oliver;
+
+pub use equivalent_strain::modified_von_mises;
+pub use history::{step, DamageHistory};
+pub use kurumatani::Kurumatani;
+pub use no_damage::NoDamage;
+pub use oliver::Oliver;
+
+use crate::error::{require_positive, Error, Result};
+use crate::tensor::SymTensor2;
+use serde::{Deserialize, Serialize};
+
+/// Largest damage a particle reaches: just below 1, so that a fully
+/// cracked particle keeps a trace of stiffness and the equations stay
+/// regular.
+pub const D_MAX: f64 = 0.999;
+
+/// A damage law.
+pub trait DamageLaw: Clone + Send + Sync + std::fmt::Debug {
+    /// False for [`NoDamage`]: formulations then skip all damage work.
+    const ACTIVE: bool;
+
+    /// Short name for reports.
+    fn name(&self) -> &'static str;
+
+    /// The law for crack-band width `h` (m), the particle spacing, with the
+    /// check that it can be used there (no snap-back).
+    fn with_band_width(self, h: f64) -> Result<Self>;
+
+    /// Equivalent strain (dimensionless) of a full strain tensor (with its
+    /// out-of-plane component).
+    fn equivalent_strain(&self, strain: &SymTensor2) -> f64;
+
+    /// Damage for history variable `kappa` (dimensionless), in `[0, D_MAX]`.
+    fn damage(&self, kappa: f64) -> f64;
+
+    /// Damage threshold `κ0` (dimensionless).
+    fn threshold(&self) -> f64;
+}
+
+/// The fracture properties of a quasi-brittle material.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FractureMaterial {
+    /// Young's modulus `E` (Pa).
+    pub young_modulus: f64,
+    /// Poisson's ratio `ν`.
+    pub poisson_ratio: f64,
+    /// Tensile strength `f_t` (Pa).
+    pub tensile_strength: f64,
+    /// Compressive strength `f_c` (Pa).
+    pub compressive_strength: f64,
+    /// Fracture energy `G_f` (J/m², i.e. N/m).
+    pub fracture_energy: f64,
+}
+
+impl FractureMaterial {
+    /// The seed paper's concrete: `E = 31.03 GPa`, `ν = 0.2`,
+    /// `f_t = 3.19 MPa`, `f_c = 31.9 MPa`, `G_f = 100 N/m`
+    /// (`ε0 = f_t/E ≈ 1e-4`, `ℓ_ch = 0.305 m`).
+    pub fn koyna_concrete() -> Self {
+        Self {
+            young_modulus: 31.03e9,
+            poisson_ratio: 0.2,
+            tensile_strength: 3.19e6,
+            compressive_strength: 31.9e6,
+            fracture_energy: 100.0,
+        }
+    }
+
+    /// Checks every property is positive (and `ν` in `(-1, 0.5)`, `f_c ≥ f_t`).
+    pub fn validate(&self) -> Result<()> {
+        require_positive("young_modulus", self.young_modulus)?;
+        require_positive("tensile_strength", self.tensile_strength)?;
+        require_positive("compressive_strength", self.compressive_strength)?;
+        require_positive("fracture_energy", self.fracture_energy)?;
+        let nu = self.poisson_ratio;
+        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
+            return Err(Error::invalid("poisson_ratio", nu, "must lie strictly between -1 and 0.5"));
+        }
+        if self.compressive_strength < self.tensile_strength {
+            return Err(Error::invalid(
+                "compressive_strength",
+                self.compressive_strength,
+                format!("must not be below the tensile strength {} Pa", self.tensile_strength),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Damage threshold `κ0 = f_t / E`.
+    pub fn threshold(&self) -> f64 {
+        self.tensile_strength / self.young_modulus
+    }
+
+    /// Strength ratio `k = f_c / f_t`.
+    pub fn strength_ratio(&self) -> f64 {
+        self.compressive_strength / self.tensile_strength
+    }
+
+    /// Characteristic length `ℓ_ch = E G_f / f_t²` (m).
+    pub fn characteristic_length(&self) -> f64 {
+        self.young_modulus * self.fracture_energy / (self.tensile_strength * self.tensile_strength)
+    }
+}

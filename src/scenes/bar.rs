@@ -1,0 +1,103 @@
+//! The 1D crack-band bar (VALIDATION.md A, "fracture energy, 1D").
+
+use crate::damage::{step, DamageLaw, FractureMaterial};
+use crate::error::{require_positive, Error, Result};
+use crate::tensor::SymTensor2;
+use serde::Serialize;
+
+/// The result of pulling a bar apart.
+#[derive(Debug, Clone, Serialize)]
+pub struct BarResult {
+    /// Number of particles along the bar.
+    pub particles: usize,
+    /// Particle spacing = crack-band width (m).
+    pub band_width: f64,
+    /// Energy dissipated per unit cross-section (J/m²).
+    pub dissipated: f64,
+    /// `dissipated / G_f`.
+    pub ratio: f64,
+    /// Peak stress (Pa).
+    pub peak_stress: f64,
+    /// Bar stress (Pa) against elongation (m), for charts.
+    pub curve: Vec<(f64, f64)>,
+}
+
+/// Pulls a bar of `n` particles in series (length `length` m, unit
+/// cross-section, uniaxial stress) quasi-statically apart, one particle
+/// 1 % weaker in tension, each particle a crack band of width
+/// `length / n`. `make_law` builds the damage law for a material (it is
+/// called for the bar's material and the weak particle's); `band_width`
+/// overrides the band width the laws get (the spacing when `None`: the
+/// regularised case).
+///
+/// Equilibrium gives one stress along the bar. The weak particle's strain
+/// is driven monotonically to complete softening (damage at its cap); the
+/// others, never above their strength, stay elastic and give back what
+/// they stored. The dissipated energy is the work of the softening
+/// particle, `dx ∫ σ dε`.
+pub fn pull_bar<D: DamageLaw>(
+    material: FractureMaterial,
+    make_law: impl Fn(FractureMaterial) -> Result<D>,
+    n: usize,
+    length: f64,
+    band_width: Option<f64>,
+) -> Result<BarResult> {
+    require_positive("length", length)?;
+    if n < 2 {
+        return Err(Error::invalid("particles", n, "a bar needs at least 2 particles"));
+    }
+    let dx = length / n as f64;
+    let h = band_width.unwrap_or(dx);
+    let mut weak = material;
+    weak.tensile_strength *= 0.99;
+    let law = make_law(weak)?.with_band_width(h)?;
+    let e = material.young_modulus;
+    let nu = material.poisson_ratio;
+    let uniaxial = |eps: f64| SymTensor2::new(eps, -nu * eps, 0.0, -nu * eps);
+    let k0 = law.threshold();
+    let (mut kappa, mut d) = (k0, 0.0);
+    let mut work = 0.0;
+    let mut peak: f64 = 0.0;
+    let mut curve = Vec::new();
+    let steps = 400_000;
+    // Strain from 0 to the threshold, then geometrically on, until the
+    // damage reaches its cap.
+    let mut eps_prev = 0.0;
+    let mut sigma_prev = 0.0;
+    let mut s = 0;
+    loop {
+        s += 1;
+        let eps = if s <= 1000 {
+            k0 * s as f64 / 1000.0
+        } else {
+            k0 * (1.0_f64 + 1e-4).powi(s - 1000)
+        };
+        let (k1, d1) = step(&law, kappa, d, &uniaxial(eps));
+        kappa = k1;
+        d = d1;
+        let sigma = (1.0 - d) * e * eps;
+        work += 0.5 * (sigma + sigma_prev) * (eps - eps_prev);
+        peak = peak.max(sigma);
+        if s % 200 == 0 {
+            // Elongation: the weak particle's strain plus the elastic rest.
+            curve.push((eps * dx + sigma / e * (length - dx), sigma));
+        }
+        eps_prev = eps;
+        sigma_prev = sigma;
+        if d >= crate::damage::D_MAX || s as usize > steps {
+            break;
+        }
+    }
+    // The tail beyond the cap, where the stress decays exponentially with
+    // the strain, is not dissipated: its share is below 1 % for the
+    // spacings the bar is meant for (dx ≳ ℓ_ch / 3).
+    let dissipated = work * dx;
+    Ok(BarResult {
+        particles: n,
+        band_width: h,
+        dissipated,
+        ratio: dissipated / material.fracture_energy,
+        peak_stress: peak,
+        curve,
+    })
+}
