@@ -241,8 +241,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagran
             stress_total: vec![SymTensor2::ZERO; n],
             art: vec![SymTensor2::ZERO; n],
         };
-        s.search
-            .search(&p.position, s.search_radius(), &mut s.neighbours)?;
+        match &s.springs {
+            Some(springs) => s.neighbours = springs.bonds().clone(),
+            None => s
+                .search
+                .search(&p.position, s.search_radius(), &mut s.neighbours)?,
+        }
         s.update_pairs(p);
         s.update_correction(p);
         Ok(s)

@@ -1,0 +1,215 @@
+//! Fracture with pseudo-springs: crack path from a notch, crack closure,
+//! and the damage machinery's silence where nothing can break.
+
+use glam::DVec2;
+use sph_fracture::bonds::BondStore;
+use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
+use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian};
+use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::loads::ConstantVelocity;
+use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::neighbour::CellGrid;
+use sph_fracture::scenes::NotchedPlate;
+use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};
+
+fn elastic(m: &FractureMaterial, density: f64) -> LinearElastic {
+    LinearElastic::plane_strain(ElasticMaterial {
+        young_modulus: m.young_modulus,
+        poisson_ratio: m.poisson_ratio,
+        density,
+    })
+    .unwrap()
+}
+
+/// Pulls the notched plate apart; returns (largest distance of a cracked
+/// particle beyond the tip from the notch line, in dx; furthest x reached
+/// by the crack / plate size; dissipated energy J/m).
+fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f64) {
+    let scene = NotchedPlate::concrete(n);
+    let m = scene.material;
+    let (a, b) = scene.notch();
+    let mut sim = SimulationBuilder::new()
+        .particles(scene.particles().unwrap())
+        .spacing(scene.dx)
+        .kernel(CubicSpline::new(ratio * scene.dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(elastic(&m, scene.density))
+        .formulation(spec)
+        .damage(Kurumatani::new(m).unwrap())
+        .pre_crack(a, b)
+        .prescribed_motion(ConstantVelocity { velocity: DVec2::new(0.0, scene.pull_speed) })
+        .build()
+        .unwrap();
+    sim.run_until(0.008, 1000, |_| Ok(())).unwrap();
+    let d = &sim.formulation().damage().unwrap().damage;
+    let x0 = &sim.formulation().bonds().unwrap().bonds().clone();
+    let _ = x0;
+    let tip = scene.notch_tip();
+    let (mut dev, mut reach) = (0.0_f64, 0.0_f64);
+    let n_side = (scene.size / scene.dx).round() as usize + 1;
+    for (k, &dk) in d.iter().enumerate() {
+        let x = DVec2::new((k % n_side) as f64, (k / n_side) as f64) * scene.dx;
+        if dk >= 0.9 && x.x > tip.x {
+            dev = dev.max((x.y - tip.y).abs() / scene.dx);
+            reach = reach.max(x.x / scene.size);
+        }
+    }
+    (dev, reach, sim.formulation().damage().unwrap().total_dissipated())
+}
+
+#[test]
+fn notched_plate_crack_runs_straight_from_the_tip() {
+    // The seed's neighbourhood (8 neighbours) keeps the crack band one
+    // particle wide: within 2 dx of the line.
+    let (dev, reach, w) = notched(TotalLagrangian::st_venant_kirchhoff(), 0.9, 41);
+    println!("notched plate, total-Lagrangian, h = 0.9 dx: cracked particles within {dev:.2} dx of the notch line, crack reaches x = {reach:.2} L, dissipated {w:.1} J/m");
+    assert!(dev <= 2.0, "crack strays {dev} dx from the line");
+    assert!(reach >= 0.95, "crack stopped at {reach}");
+    // A wider kernel smears the band over three rows (measured 2.5 dx, one
+    // particle at the far edge): reported, and held to 3 dx.
+    let (dev, reach, w) = notched(TotalLagrangian::st_venant_kirchhoff(), 1.3, 41);
+    println!("notched plate, total-Lagrangian, h = 1.3 dx: within {dev:.2} dx, reaches x = {reach:.2} L, dissipated {w:.1} J/m");
+    assert!(dev <= 3.0 && reach >= 0.95, "{dev} {reach}");
+    let ul = UpdatedLagrangian::seed();
+    assert_eq!(ul.stress, UlStress::TotalStrain);
+    let (dev, reach, _) = notched(ul, 0.9, 41);
+    println!("notched plate, updated-Lagrangian (seed), h = 0.9 dx: within {dev:.2} dx, reaches {reach:.2} L");
+    assert!(dev <= 2.0 && reach >= 0.95, "UL: {dev} {reach}");
+}
+
+/// A column of particles with every bond across y = 0.5 cut, loaded by a
+/// piston at the bottom: returns the mean velocity (m/s) of the part above
+/// the crack after the pulse has had time to cross.
+fn across_crack(v_piston: f64) -> f64 {
+    let dx = 0.02;
+    let (nx, ny) = (11, 51);
+    let mut p = Particles::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            p.push(ParticleInit {
+                position: DVec2::new(i as f64, j as f64) * dx,
+                velocity: DVec2::ZERO,
+                volume: dx * dx,
+                density: 2400.0,
+                region: 0,
+                flags: if j == 0 { ParticleFlags::DRIVEN } else { ParticleFlags::NONE },
+            });
+        }
+    }
+    let m = FractureMaterial::koyna_concrete();
+    let crack_y = 0.5 + 0.5 * dx;
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(elastic(&m, 2400.0))
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0, crack_y))
+        .prescribed_motion(ConstantVelocity { velocity: DVec2::new(0.0, v_piston) })
+        .build()
+        .unwrap();
+    let c_p = 3612.0;
+    sim.run_until(0.9 / c_p, 1000, |_| Ok(())).unwrap();
+    let p = sim.particles();
+    let above: Vec<usize> = (0..p.len()).filter(|&i| p.position[i].y > crack_y + 0.05).collect();
+    above.iter().map(|&i| p.velocity[i].y).sum::<f64>() / above.len() as f64
+}
+
+#[test]
+fn closed_crack_transmits_compression_but_not_tension() {
+    let v = 0.05;
+    let push = across_crack(v);
+    let pull = across_crack(-v);
+    println!("across a cut crack: pushed at {v} m/s the far side moves at {push:.4} m/s; pulled, {pull:.4} m/s");
+    // Compression crosses the closed crack (the far side is set moving
+    // toward +y), tension does not.
+    assert!(push > 0.3 * v, "compression not transmitted: {push}");
+    assert!(pull.abs() < 0.02 * v, "tension transmitted across a cut crack: {pull}");
+}
+
+#[test]
+fn damage_machinery_is_silent_where_nothing_breaks() {
+    // A plate vibrating well below its strength: with Kurumatani's law (and
+    // its bonds, history and closure) the run is bitwise the elastic one.
+    let strong = FractureMaterial {
+        tensile_strength: 1e12,
+        compressive_strength: 1e13,
+        ..FractureMaterial::koyna_concrete()
+    };
+    let run = |with_damage: bool| {
+        let scene = NotchedPlate::concrete(21);
+        let mut p = scene.particles().unwrap();
+        for i in 0..p.len() {
+            p.flags[i] = ParticleFlags::NONE;
+            let x = p.position[i];
+            p.velocity[i] = DVec2::new(0.01 * (3.0 * x.y).sin(), 0.02 * (2.0 * x.x).cos());
+        }
+        let b = SimulationBuilder::new()
+            .particles(p)
+            .spacing(scene.dx)
+            .kernel(CubicSpline::new(1.3 * scene.dx, Dimension::Two).unwrap())
+            .neighbour_search(CellGrid::new())
+            .material(elastic(&strong, scene.density))
+            .formulation(TotalLagrangian::st_venant_kirchhoff());
+        if with_damage {
+            let mut s = b.damage(Kurumatani::new(strong).unwrap()).build().unwrap();
+            for _ in 0..200 {
+                s.step().unwrap();
+            }
+            assert_eq!(s.formulation().bonds().unwrap().broken_fraction(), 0.0);
+            assert!(s.formulation().damage().unwrap().damage.iter().all(|d| *d == 0.0));
+            s.particles().clone()
+        } else {
+            let mut s = b.damage(NoDamage).build().unwrap();
+            for _ in 0..200 {
+                s.step().unwrap();
+            }
+            assert!(s.formulation().damage().is_none() && s.formulation().bonds().is_none());
+            s.particles().clone()
+        }
+    };
+    let elastic_run = run(false);
+    let damage_run = run(true);
+    assert_eq!(elastic_run.position, damage_run.position);
+    assert_eq!(elastic_run.velocity, damage_run.velocity);
+}
+
+#[test]
+fn builder_refuses_snap_back_and_rate_form_damage() {
+    let m = FractureMaterial::koyna_concrete();
+    let scene = NotchedPlate {
+        dx: 1.0,
+        size: 20.0,
+        ..NotchedPlate::concrete(21)
+    };
+    let base = || {
+        SimulationBuilder::new()
+            .particles(scene.particles().unwrap())
+            .spacing(scene.dx)
+            .kernel(CubicSpline::new(1.3 * scene.dx, Dimension::Two).unwrap())
+            .neighbour_search(CellGrid::new())
+            .material(elastic(&m, scene.density))
+    };
+    // dx = 1 m > 2 ℓ_ch = 0.61 m: Oliver's law would snap back.
+    let e = base()
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .damage(Oliver::new(m).unwrap())
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
+    assert!(e.to_string().contains("refine the spacing"), "{e}");
+    // Kurumatani's law has no such limit.
+    assert!(base()
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .damage(Kurumatani::new(m).unwrap())
+        .build()
+        .is_ok());
+    // Damage with the rate-form deviator is refused.
+    let e = base()
+        .formulation(UpdatedLagrangian::gray())
+        .damage(Kurumatani::new(m).unwrap())
+        .build()
+        .unwrap_err();
+    assert!(e.to_string().contains("TotalStrain"), "{e}");
+}
