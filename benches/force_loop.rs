@@ -2,11 +2,15 @@
 //! dam–foundation scene at 0.5 m), for the seed paper's neighbourhood
 //! (h = 0.9 dx: 8 neighbours) and for h = 1.3 dx (20 neighbours).
 //!
+//! The `damage_cost` group compares the total-Lagrangian step with no
+//! damage law (the elastic path) and with Kurumatani's law on intact
+//! concrete (bonds, history and closure all running).
+//!
 //! Run: `cargo bench --bench force_loop`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
-use sph_fracture::damage::NoDamage;
+use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon};
 use sph_fracture::integrator::Leapfrog;
@@ -39,10 +43,10 @@ fn koyna_particles() -> Particles {
     p
 }
 
-fn sim<Fs: FormulationSpec>(
+fn builder<Fs: FormulationSpec>(
     spec: Fs,
     ratio: f64,
-) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>, Leapfrog> {
+) -> SimulationBuilder<CubicSpline, CellGrid, LinearElastic, Fs, Leapfrog> {
     SimulationBuilder::new()
         .particles(koyna_particles())
         .spacing(DX)
@@ -58,8 +62,13 @@ fn sim<Fs: FormulationSpec>(
         )
         .formulation(spec)
         .gravity(DVec2::new(0.0, -9.81))
-        .build()
-        .unwrap()
+}
+
+fn sim<Fs: FormulationSpec>(
+    spec: Fs,
+    ratio: f64,
+) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>, Leapfrog> {
+    builder(spec, ratio).build().unwrap()
 }
 
 fn bench(c: &mut Criterion) {
@@ -85,6 +94,22 @@ fn bench(c: &mut Criterion) {
             UpdatedLagrangian::gray().with_kernel_correction()
         );
     }
+    group.finish();
+    let mut group = c.benchmark_group("damage_cost");
+    group.sample_size(20);
+    let mut elastic = sim(TotalLagrangian::st_venant_kirchhoff(), 0.9);
+    let mut damaged = builder(TotalLagrangian::st_venant_kirchhoff(), 0.9)
+        .damage(Kurumatani::new(FractureMaterial::koyna_concrete()).unwrap())
+        .build()
+        .unwrap();
+    let n = elastic.particles().len() as u64;
+    group.throughput(Throughput::Elements(n));
+    group.bench_function(BenchmarkId::new("no_damage", n), |b| {
+        b.iter(|| elastic.step().unwrap())
+    });
+    group.bench_function(BenchmarkId::new("kurumatani_intact", n), |b| {
+        b.iter(|| damaged.step().unwrap())
+    });
     group.finish();
 }
 

@@ -219,7 +219,15 @@ where
     /// to the particle spacing at build time; a law that would snap back
     /// there is refused.
     pub fn damage<D2: DamageLaw>(self, law: D2) -> SimulationBuilder<K, N, C, Fs, I, D2> {
-        swap_part!(self, self.kernel, self.search, self.material, self.formulation, self.integrator, law)
+        swap_part!(
+            self,
+            self.kernel,
+            self.search,
+            self.material,
+            self.formulation,
+            self.integrator,
+            law
+        )
     }
 
     /// How a bond's damage follows from its particles' damage (default

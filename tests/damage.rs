@@ -1,7 +1,9 @@
 //! Damage laws against the seed paper's eq. (7), crack-band theory and
 //! PHYSICS.md §5; the elastic path is untouched by the damage machinery.
 
-use sph_fracture::damage::{DamageHistory, DamageLaw, FractureMaterial, Kurumatani, NoDamage, Oliver, D_MAX};
+use sph_fracture::damage::{
+    DamageHistory, DamageLaw, FractureMaterial, Kurumatani, NoDamage, Oliver, D_MAX,
+};
 use sph_fracture::scenes::pull_bar;
 use sph_fracture::tensor::SymTensor2;
 use sph_fracture::Error;
@@ -28,13 +30,19 @@ fn kurumatani_equals_seed_equation_7() {
         let expected = if kappa <= k0 {
             0.0
         } else {
-            (1.0 - (k0 / kappa) * (-(m.young_modulus * k0 * h / m.fracture_energy) * (kappa - k0)).exp()).min(D_MAX)
+            (1.0 - (k0 / kappa)
+                * (-(m.young_modulus * k0 * h / m.fracture_energy) * (kappa - k0)).exp())
+            .min(D_MAX)
         };
         assert!((law.damage(kappa) - expected).abs() <= 1e-12, "κ = {kappa}");
     }
     assert_eq!(law.damage(k0), 0.0);
     assert_eq!(law.damage(1.0), D_MAX);
-    assert!((law.energy_ratio(h) - 1.82).abs() < 0.005, "{}", law.energy_ratio(h));
+    assert!(
+        (law.energy_ratio(h) - 1.82).abs() < 0.005,
+        "{}",
+        law.energy_ratio(h)
+    );
 }
 
 #[test]
@@ -57,7 +65,10 @@ fn oliver_formula_and_snap_back_refusal() {
     let msg = e.to_string();
     assert!(matches!(e, Error::IncompatibleParts(_)));
     assert!(msg.contains("0.7") && msg.contains("0.61"), "{msg}");
-    assert!(msg.contains("refine the spacing") && msg.contains("lower the tensile strength"), "{msg}");
+    assert!(
+        msg.contains("refine the spacing") && msg.contains("lower the tensile strength"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -102,7 +113,11 @@ fn fracture_energy_of_a_bar_follows_crack_band_theory() {
             "bar N = {n} (dx = {} m): Kurumatani {:.4} (theory {theory:.4}), Oliver {:.4} (theory 1)",
             k.band_width, k.ratio, o.ratio
         );
-        assert!((k.ratio / theory - 1.0).abs() < 0.05, "Kurumatani N={n}: {} vs {theory}", k.ratio);
+        assert!(
+            (k.ratio / theory - 1.0).abs() < 0.05,
+            "Kurumatani N={n}: {} vs {theory}",
+            k.ratio
+        );
         assert!((o.ratio - 1.0).abs() < 0.05, "Oliver N={n}: {}", o.ratio);
         assert!((k.peak_stress / (0.99 * m.tensile_strength) - 1.0).abs() < 1e-3);
     }

@@ -405,8 +405,10 @@ fn energy_is_conserved_without_viscosity() {
 /// A free block with a smooth, non-uniform initial velocity field.
 fn free_block_sim<Fs: FormulationSpec>(
     spec: Fs,
-) -> Simulation<Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>, sph_fracture::integrator::Leapfrog>
-{
+) -> Simulation<
+    Fs::Solver<CubicSpline, LinearElastic, CellGrid, NoDamage>,
+    sph_fracture::integrator::Leapfrog,
+> {
     let dx = 0.05;
     let mut p = block(20, 14, dx);
     for i in 0..p.len() {

@@ -4,7 +4,9 @@
 use glam::DVec2;
 use sph_fracture::bonds::BondStore;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
-use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian};
+use sph_fracture::formulation::{
+    Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
+};
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
@@ -37,7 +39,9 @@ fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f6
         .formulation(spec)
         .damage(Kurumatani::new(m).unwrap())
         .pre_crack(a, b)
-        .prescribed_motion(ConstantVelocity { velocity: DVec2::new(0.0, scene.pull_speed) })
+        .prescribed_motion(ConstantVelocity {
+            velocity: DVec2::new(0.0, scene.pull_speed),
+        })
         .build()
         .unwrap();
     sim.run_until(0.008, 1000, |_| Ok(())).unwrap();
@@ -54,7 +58,11 @@ fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f6
             reach = reach.max(x.x / scene.size);
         }
     }
-    (dev, reach, sim.formulation().damage().unwrap().total_dissipated())
+    (
+        dev,
+        reach,
+        sim.formulation().damage().unwrap().total_dissipated(),
+    )
 }
 
 #[test]
@@ -92,7 +100,11 @@ fn across_crack(v_piston: f64) -> f64 {
                 volume: dx * dx,
                 density: 2400.0,
                 region: 0,
-                flags: if j == 0 { ParticleFlags::DRIVEN } else { ParticleFlags::NONE },
+                flags: if j == 0 {
+                    ParticleFlags::DRIVEN
+                } else {
+                    ParticleFlags::NONE
+                },
             });
         }
     }
@@ -106,13 +118,17 @@ fn across_crack(v_piston: f64) -> f64 {
         .material(elastic(&m, 2400.0))
         .formulation(TotalLagrangian::st_venant_kirchhoff())
         .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0, crack_y))
-        .prescribed_motion(ConstantVelocity { velocity: DVec2::new(0.0, v_piston) })
+        .prescribed_motion(ConstantVelocity {
+            velocity: DVec2::new(0.0, v_piston),
+        })
         .build()
         .unwrap();
     let c_p = 3612.0;
     sim.run_until(0.9 / c_p, 1000, |_| Ok(())).unwrap();
     let p = sim.particles();
-    let above: Vec<usize> = (0..p.len()).filter(|&i| p.position[i].y > crack_y + 0.05).collect();
+    let above: Vec<usize> = (0..p.len())
+        .filter(|&i| p.position[i].y > crack_y + 0.05)
+        .collect();
     above.iter().map(|&i| p.velocity[i].y).sum::<f64>() / above.len() as f64
 }
 
@@ -125,7 +141,10 @@ fn closed_crack_transmits_compression_but_not_tension() {
     // Compression crosses the closed crack (the far side is set moving
     // toward +y), tension does not.
     assert!(push > 0.3 * v, "compression not transmitted: {push}");
-    assert!(pull.abs() < 0.02 * v, "tension transmitted across a cut crack: {pull}");
+    assert!(
+        pull.abs() < 0.02 * v,
+        "tension transmitted across a cut crack: {pull}"
+    );
 }
 
 #[test]
@@ -158,7 +177,13 @@ fn damage_machinery_is_silent_where_nothing_breaks() {
                 s.step().unwrap();
             }
             assert_eq!(s.formulation().bonds().unwrap().broken_fraction(), 0.0);
-            assert!(s.formulation().damage().unwrap().damage.iter().all(|d| *d == 0.0));
+            assert!(s
+                .formulation()
+                .damage()
+                .unwrap()
+                .damage
+                .iter()
+                .all(|d| *d == 0.0));
             s.particles().clone()
         } else {
             let mut s = b.damage(NoDamage).build().unwrap();

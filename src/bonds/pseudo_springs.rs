@@ -35,9 +35,18 @@ pub struct PseudoSprings {
 impl PseudoSprings {
     /// Bonds for every pair of `list` at reference positions `x0` (m), with
     /// `rule` and breaking damage `critical` in `(0, 1]`.
-    pub fn new(list: &NeighbourList, x0: &[DVec2], rule: BondDamageRule, critical: f64) -> Result<Self> {
+    pub fn new(
+        list: &NeighbourList,
+        x0: &[DVec2],
+        rule: BondDamageRule,
+        critical: f64,
+    ) -> Result<Self> {
         if !(critical.is_finite() && critical > 0.0 && critical <= 1.0) {
-            return Err(Error::invalid("critical bond damage", critical, "must lie in (0, 1]"));
+            return Err(Error::invalid(
+                "critical bond damage",
+                critical,
+                "must lie in (0, 1]",
+            ));
         }
         let mut length = vec![0.0; list.pair_count()];
         for i in 0..list.len() {

@@ -30,7 +30,10 @@ mod tests {
     fn uniaxial_tension_and_compression() {
         let (e, nu, k) = (31.03e9, 0.2, 10.0);
         let t = modified_von_mises(&uniaxial_stress_strain(3.0e6, e, nu), k, nu);
-        assert!((t - 3.0e6 / e).abs() < 1e-12 * t.abs().max(1e-30) + 1e-18, "{t}");
+        assert!(
+            (t - 3.0e6 / e).abs() < 1e-12 * t.abs().max(1e-30) + 1e-18,
+            "{t}"
+        );
         let c = modified_von_mises(&uniaxial_stress_strain(-3.0e6, e, nu), k, nu);
         assert!((c - 3.0e6 / (k * e)).abs() < 1e-18, "{c}");
         // Rotating the axes does not change it.

@@ -31,7 +31,14 @@ impl DamageHistory {
     /// Updates particle `i` for its full strain `strain`, undamaged energy
     /// density `y` (J/m³) and volume `volume` (m²); returns the damage.
     #[inline]
-    pub fn update<D: DamageLaw>(&mut self, law: &D, i: usize, strain: &SymTensor2, y: f64, volume: f64) -> f64 {
+    pub fn update<D: DamageLaw>(
+        &mut self,
+        law: &D,
+        i: usize,
+        strain: &SymTensor2,
+        y: f64,
+        volume: f64,
+    ) -> f64 {
         let (k, d) = step(law, self.kappa[i], self.damage[i], strain);
         self.dissipated[i] += y * (d - self.damage[i]) * volume;
         self.kappa[i] = k;

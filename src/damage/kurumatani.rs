@@ -60,7 +60,11 @@ impl DamageLaw for Kurumatani {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        modified_von_mises(strain, self.material.strength_ratio(), self.material.poisson_ratio)
+        modified_von_mises(
+            strain,
+            self.material.strength_ratio(),
+            self.material.poisson_ratio,
+        )
     }
 
     #[inline]
@@ -73,7 +77,8 @@ impl DamageLaw for Kurumatani {
         // the builder always sets it.
         let h = self.band_width.unwrap_or(0.0);
         let m = &self.material;
-        let d = 1.0 - (k0 / kappa) * (-(m.young_modulus * k0 * h / m.fracture_energy) * (kappa - k0)).exp();
+        let d = 1.0
+            - (k0 / kappa) * (-(m.young_modulus * k0 * h / m.fracture_energy) * (kappa - k0)).exp();
         d.min(D_MAX)
     }
 

@@ -88,13 +88,20 @@ impl FractureMaterial {
         require_positive("fracture_energy", self.fracture_energy)?;
         let nu = self.poisson_ratio;
         if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return Err(Error::invalid("poisson_ratio", nu, "must lie strictly between -1 and 0.5"));
+            return Err(Error::invalid(
+                "poisson_ratio",
+                nu,
+                "must lie strictly between -1 and 0.5",
+            ));
         }
         if self.compressive_strength < self.tensile_strength {
             return Err(Error::invalid(
                 "compressive_strength",
                 self.compressive_strength,
-                format!("must not be below the tensile strength {} Pa", self.tensile_strength),
+                format!(
+                    "must not be below the tensile strength {} Pa",
+                    self.tensile_strength
+                ),
             ));
         }
         Ok(())

@@ -19,7 +19,10 @@ impl Oliver {
     /// The law for `material`; the crack-band width is set by the builder.
     pub fn new(material: FractureMaterial) -> Result<Self> {
         material.validate()?;
-        Ok(Self { material, a: f64::NAN })
+        Ok(Self {
+            material,
+            a: f64::NAN,
+        })
     }
 
     /// The fracture properties.
@@ -58,7 +61,11 @@ impl DamageLaw for Oliver {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        modified_von_mises(strain, self.material.strength_ratio(), self.material.poisson_ratio)
+        modified_von_mises(
+            strain,
+            self.material.strength_ratio(),
+            self.material.poisson_ratio,
+        )
     }
 
     #[inline]

@@ -3,7 +3,10 @@
 //! control.
 
 use super::updated::{invert_or_identity, outer};
-use super::{build_bonds, closure_acceleration, ArtificialViscosity, Formulation, FormulationSpec, SolverParts};
+use super::{
+    build_bonds, closure_acceleration, ArtificialViscosity, Formulation, FormulationSpec,
+    SolverParts,
+};
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
@@ -80,7 +83,8 @@ impl TotalLagrangian {
 }
 
 impl FormulationSpec for TotalLagrangian {
-    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> = TotalLagrangianSolver<K, C, S, D>;
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
+        TotalLagrangianSolver<K, C, S, D>;
 
     fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
@@ -142,7 +146,9 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     contacts: NeighbourList,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> TotalLagrangianSolver<K, C, S, D> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    TotalLagrangianSolver<K, C, S, D>
+{
     fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
         let n = p.len();
         let kernel = parts.kernel;
@@ -160,7 +166,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> TotalLagrangi
             }
         }
         let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
-            Some(build_bonds(parts.bond_rule, parts.critical_damage, &parts.pre_cracks, &neighbours, &x0)?)
+            Some(build_bonds(
+                parts.bond_rule,
+                parts.critical_damage,
+                &parts.pre_cracks,
+                &neighbours,
+                &x0,
+            )?)
         } else {
             None
         };
@@ -400,7 +412,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         {
             let this = &*self;
             parallel::fill2(&mut piola, &mut stress, |i, pi, si| {
-                let d = if D::ACTIVE { this.history.damage[i] } else { 0.0 };
+                let d = if D::ACTIVE {
+                    this.history.damage[i]
+                } else {
+                    0.0
+                };
                 let (pk, sig) = this.piola_of(this.f[i], this.f_dot[i], d);
                 *pi = pk;
                 *si = sig;
@@ -425,8 +441,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                 }
             }
             if let Some(springs) = &this.springs {
-                a += closure_acceleration(springs, i, &p.position, p.mass[i], this.material.p_wave_modulus(), this.dx)
-                    * p.density[i];
+                a += closure_acceleration(
+                    springs,
+                    i,
+                    &p.position,
+                    p.mass[i],
+                    this.material.p_wave_modulus(),
+                    this.dx,
+                ) * p.density[i];
             }
             if let Some(d) = contact {
                 // Penalty E (d - r) per unit thickness, along the pair.
@@ -518,7 +540,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> TotalLagrangianSolver<K, C, S, D> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    TotalLagrangianSolver<K, C, S, D>
+{
     /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
     /// without the round-off of subtracting nearly equal positions twice.
     #[inline]

@@ -1,8 +1,8 @@
 //! Updated-Lagrangian SPH: the seed paper's equations (4)–(6).
 
 use super::{
-    build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Formulation, FormulationSpec,
-    SolverParts,
+    build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Formulation,
+    FormulationSpec, SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::damage::{DamageHistory, DamageLaw};
@@ -104,7 +104,8 @@ impl UpdatedLagrangian {
 }
 
 impl FormulationSpec for UpdatedLagrangian {
-    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> = UpdatedLagrangianSolver<K, C, S, D>;
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
+        UpdatedLagrangianSolver<K, C, S, D>;
 
     fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
@@ -198,15 +199,27 @@ pub struct UlSaved {
     density: Vec<f64>,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagrangianSolver<K, C, S, D> {
-    fn new(opts: UpdatedLagrangian, mut parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    UpdatedLagrangianSolver<K, C, S, D>
+{
+    fn new(
+        opts: UpdatedLagrangian,
+        mut parts: SolverParts<K, C, S, D>,
+        p: &Particles,
+    ) -> Result<Self> {
         let n = p.len();
         let h = parts.kernel.smoothing_length();
         let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
             let mut list = NeighbourList::default();
             let radius = parts.kernel.support_radius();
             parts.search.search(&p.position, radius, &mut list)?;
-            Some(build_bonds(parts.bond_rule, parts.critical_damage, &parts.pre_cracks, &list, &p.position)?)
+            Some(build_bonds(
+                parts.bond_rule,
+                parts.critical_damage,
+                &parts.pre_cracks,
+                &list,
+                &p.position,
+            )?)
         } else {
             None
         };
@@ -368,7 +381,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagran
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> UpdatedLagrangianSolver<K, C, S, D> {
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    UpdatedLagrangianSolver<K, C, S, D>
+{
     /// History, damage and dissipation of every particle from its total
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
@@ -592,7 +607,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                 }
             }
             if let Some(springs) = &this.springs {
-                a += closure_acceleration(springs, i, &p.position, p.mass[i], this.material.p_wave_modulus(), this.dx);
+                a += closure_acceleration(
+                    springs,
+                    i,
+                    &p.position,
+                    p.mass[i],
+                    this.material.p_wave_modulus(),
+                    this.dx,
+                );
             }
             *a_out = a;
             *e_out = e;

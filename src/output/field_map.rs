@@ -43,7 +43,11 @@ fn lerp(a: (f64, f64, f64), b: (f64, f64, f64), t: f64) -> RGBColor {
 }
 
 fn colour(scale: ColourScale, t: f64) -> RGBColor {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     match scale {
         ColourScale::Heat => {
             let stops = [
@@ -111,7 +115,9 @@ impl FieldMap<'_> {
             .values
             .iter()
             .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
         match self.scale {
             ColourScale::Diverging => {
                 let m = lo.abs().max(hi.abs()).max(1e-300);
@@ -166,7 +172,10 @@ impl FieldMap<'_> {
         chart
             .draw_series(self.positions.iter().zip(self.values).map(|(p, v)| {
                 let c = colour(self.scale, (v - v0) / (v1 - v0));
-                Rectangle::new([(p.x - half, p.y - half), (p.x + half, p.y + half)], c.filled())
+                Rectangle::new(
+                    [(p.x - half, p.y - half), (p.x + half, p.y + half)],
+                    c.filled(),
+                )
             }))
             .map_err(|e| err(&e))?;
         // Colour bar.
@@ -189,7 +198,10 @@ impl FieldMap<'_> {
         bar.draw_series((0..n).map(|k| {
             let a = v0 + (v1 - v0) * k as f64 / n as f64;
             let b = v0 + (v1 - v0) * (k + 1) as f64 / n as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], colour(self.scale, (k as f64 + 0.5) / n as f64).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour(self.scale, (k as f64 + 0.5) / n as f64).filled(),
+            )
         }))
         .map_err(|e| err(&e))?;
         Ok(())
@@ -204,7 +216,9 @@ mod tests {
     fn draws_a_map_and_refuses_mismatched_input() {
         let dir = std::env::temp_dir().join(format!("sph_map_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let pos: Vec<DVec2> = (0..200).map(|k| DVec2::new((k % 20) as f64, (k / 20) as f64)).collect();
+        let pos: Vec<DVec2> = (0..200)
+            .map(|k| DVec2::new((k % 20) as f64, (k / 20) as f64))
+            .collect();
         let val: Vec<f64> = pos.iter().map(|p| p.x / 19.0).collect();
         let map = FieldMap {
             title: "damage".into(),
@@ -217,7 +231,10 @@ mod tests {
         };
         map.write_png(&dir.join("m.png"), 600).unwrap();
         assert_eq!(&std::fs::read(dir.join("m.png")).unwrap()[1..4], b"PNG");
-        let bad = FieldMap { values: &val[..10], ..map.clone() };
+        let bad = FieldMap {
+            values: &val[..10],
+            ..map.clone()
+        };
         assert!(bad.write_png(&dir.join("b.png"), 600).is_err());
         assert_eq!(colour(ColourScale::Heat, 0.0), RGBColor(255, 255, 255));
         assert_eq!(colour(ColourScale::Diverging, 0.5), RGBColor(255, 255, 255));

@@ -44,7 +44,11 @@ pub fn pull_bar<D: DamageLaw>(
 ) -> Result<BarResult> {
     require_positive("length", length)?;
     if n < 2 {
-        return Err(Error::invalid("particles", n, "a bar needs at least 2 particles"));
+        return Err(Error::invalid(
+            "particles",
+            n,
+            "a bar needs at least 2 particles",
+        ));
     }
     let dx = length / n as f64;
     let h = band_width.unwrap_or(dx);

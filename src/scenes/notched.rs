@@ -65,7 +65,11 @@ impl NotchedPlate {
         require_positive("dx", self.dx)?;
         self.material.validate()?;
         if !(self.notch_fraction > 0.0 && self.notch_fraction < 1.0) {
-            return Err(Error::invalid("notch_fraction", self.notch_fraction, "must lie in (0, 1)"));
+            return Err(Error::invalid(
+                "notch_fraction",
+                self.notch_fraction,
+                "must lie in (0, 1)",
+            ));
         }
         let n = (self.size / self.dx).round() as usize + 1;
         let mut p = Particles::with_capacity(n * n);

@@ -1,0 +1,273 @@
+//! A concrete plate with an edge notch pulled apart: the crack runs from
+//! the notch tip across the plate. Writes a damage map (PNG, SVG), the
+//! crack path (broken bonds, CSV), the load history (CSV, PNG), a VTK
+//! series and `summary.json`.
+//!
+//! Run: `cargo run --release --example notched_plate` (`--help` for options).
+
+#[path = "common/mod.rs"]
+mod common;
+
+use common::{Args, Progress};
+use glam::DVec2;
+use serde::Serialize;
+use sph_fracture::bonds::BondStore;
+use sph_fracture::damage::Kurumatani;
+use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::integrator::Leapfrog;
+use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::loads::ConstantVelocity;
+use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::neighbour::CellGrid;
+use sph_fracture::output::{
+    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField,
+    PvdSeries, Series,
+};
+use sph_fracture::scenes::NotchedPlate;
+use sph_fracture::{Simulation, SimulationBuilder};
+use std::path::PathBuf;
+
+const HELP: &str = "notched_plate [options]
+  --formulation NAME   total-lagrangian (default) or updated-lagrangian (the seed's scheme)
+  --n N                particles along a side (default 81)
+  --h-ratio R          h / dx (default 0.9, the seed's neighbourhood)
+  --duration T         simulated time in s (default 0.008)
+  --out DIR            output folder (default out/notched_plate)
+  --quick              41 particles a side";
+
+#[derive(Serialize)]
+struct Summary {
+    formulation: String,
+    particles: usize,
+    dx_m: f64,
+    h_m: f64,
+    steps: u64,
+    dt_s: f64,
+    wall_time_s: f64,
+    notch_tip_m: [f64; 2],
+    crack_reach_x_m: f64,
+    crack_max_offset_dx: f64,
+    broken_bond_fraction: f64,
+    dissipated_energy_j_per_m: f64,
+    expected_energy_j_per_m: f64,
+    max_damage: f64,
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let mut a = Args::from_env();
+    if a.flag("help") {
+        println!("{HELP}");
+        return Ok(());
+    }
+    let quick = a.flag("quick");
+    let formulation: String = a.value("formulation", "total-lagrangian".to_string())?;
+    let n: usize = a.value("n", if quick { 41 } else { 81 })?;
+    let ratio: f64 = a.value("h-ratio", 0.9)?;
+    let duration: f64 = a.value("duration", 0.008)?;
+    let out = PathBuf::from(a.value("out", "out/notched_plate".to_string())?);
+    a.finish()?;
+    match formulation.as_str() {
+        "total-lagrangian" => simulate(
+            TotalLagrangian::st_venant_kirchhoff(),
+            n,
+            ratio,
+            duration,
+            &out,
+        ),
+        "updated-lagrangian" => simulate(UpdatedLagrangian::seed(), n, ratio, duration, &out),
+        other => Err(format!("unknown formulation `{other}` (try --help)").into()),
+    }
+}
+
+type Sim<Fs> = Simulation<
+    <Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+    Leapfrog,
+>;
+
+fn simulate<Fs: FormulationSpec>(
+    spec: Fs,
+    n: usize,
+    ratio: f64,
+    duration: f64,
+    out: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    ensure_dir(out)?;
+    let scene = NotchedPlate::concrete(n);
+    let m = scene.material;
+    let (a, b) = scene.notch();
+    let mut sim: Sim<Fs> = SimulationBuilder::new()
+        .particles(scene.particles()?)
+        .spacing(scene.dx)
+        .kernel(CubicSpline::new(ratio * scene.dx, Dimension::Two)?)
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(ElasticMaterial {
+            young_modulus: m.young_modulus,
+            poisson_ratio: m.poisson_ratio,
+            density: scene.density,
+        })?)
+        .formulation(spec)
+        .damage(Kurumatani::new(m)?)
+        .pre_crack(a, b)
+        .prescribed_motion(ConstantVelocity {
+            velocity: DVec2::new(0.0, scene.pull_speed),
+        })
+        .build()?;
+    println!(
+        "notched plate: {} with Kurumatani damage, {} particles, dx = {:.4} m, h = {:.4} m, dt = {:.3e} s, {duration} s",
+        sim.formulation().name(),
+        sim.particles().len(),
+        scene.dx,
+        ratio * scene.dx,
+        sim.dt()
+    );
+    let x0 = sim.particles().position.clone();
+    let top: Vec<usize> = (0..x0.len())
+        .filter(|&i| x0[i].y > scene.size - 0.5 * scene.dx)
+        .collect();
+    let steps_total = (duration / sim.dt()).ceil() as u64;
+    let every = (steps_total / 400).max(1);
+    let frame_every = (steps_total / 16).max(1);
+    let mut series = PvdSeries::new(out, "plate");
+    let mut history = Vec::new();
+    let mut progress = Progress::new("notched plate");
+    let mut failure = None;
+    sim.run_until(duration, every, |s| {
+        // Load: the vertical force the top row's neighbours exert, from
+        // the stress of the row below it.
+        let stress: f64 = top.iter().map(|&i| s.stress()[i - n].yy).sum::<f64>() * scene.dx;
+        let dmg = s
+            .formulation()
+            .damage()
+            .map_or(0.0, |d| d.total_dissipated());
+        history.push(vec![s.time(), scene.pull_speed * s.time(), stress, dmg]);
+        if s.steps() % frame_every < every {
+            if let Err(e) = frame(&mut series, s) {
+                failure = Some(e);
+            }
+        }
+        progress.update(s.time(), duration, s.steps());
+        Ok(())
+    })?;
+    let wall = progress.finish();
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    let p = sim.particles();
+    let damage = sim.formulation().damage().ok_or("no damage state")?;
+    let bonds = sim.formulation().bonds().ok_or("no bonds")?;
+    let tip = scene.notch_tip();
+    let (mut reach, mut offset): (f64, f64) = (tip.x, 0.0);
+    for (x, d) in x0.iter().zip(&damage.damage) {
+        if *d >= 0.9 && x.x > tip.x {
+            reach = reach.max(x.x);
+            offset = offset.max((x.y - tip.y).abs() / scene.dx);
+        }
+    }
+    let crack: Vec<Vec<f64>> = bonds
+        .broken_pairs(&x0)
+        .into_iter()
+        .map(|(i, j, mid)| vec![i as f64, j as f64, mid.x, mid.y])
+        .collect();
+    write_csv(
+        &out.join("crack_bonds.csv"),
+        &["i", "j", "x_m", "y_m"],
+        &crack,
+    )?;
+    write_csv(
+        &out.join("history.csv"),
+        &[
+            "time_s",
+            "top_displacement_m",
+            "top_force_n_per_m",
+            "dissipated_j_per_m",
+        ],
+        &history,
+    )?;
+    let map = FieldMap {
+        title: format!(
+            "Damage at t = {duration} s ({}, h = {ratio} dx)",
+            sim.formulation().name()
+        ),
+        label: "damage D (-)".into(),
+        positions: &p.position,
+        values: &damage.damage,
+        dx: scene.dx,
+        scale: ColourScale::Heat,
+        range: Some((0.0, 1.0)),
+    };
+    map.write_png(&out.join("damage.png"), 800)?;
+    map.write_svg(&out.join("damage.svg"), 800)?;
+    LineChart {
+        title: "Load against opening".into(),
+        x: Axis::linear("top displacement (m)"),
+        y: Axis::linear("force on the top row (N/m)"),
+        series: vec![Series::line(
+            "force",
+            history.iter().map(|r| (r[1], r[2])).collect(),
+        )],
+    }
+    .write_png(&out.join("load.png"), (800, 450))?;
+    let expected =
+        (scene.size - tip.x) * m.fracture_energy * Kurumatani::new(m)?.energy_ratio(scene.dx);
+    let summary = Summary {
+        formulation: sim.formulation().name().into(),
+        particles: p.len(),
+        dx_m: scene.dx,
+        h_m: ratio * scene.dx,
+        steps: sim.steps(),
+        dt_s: sim.dt(),
+        wall_time_s: wall,
+        notch_tip_m: [tip.x, tip.y],
+        crack_reach_x_m: reach,
+        crack_max_offset_dx: offset,
+        broken_bond_fraction: bonds.broken_fraction(),
+        dissipated_energy_j_per_m: damage.total_dissipated(),
+        expected_energy_j_per_m: expected,
+        max_damage: damage.damage.iter().cloned().fold(0.0, f64::max),
+    };
+    write_json(&out.join("summary.json"), &summary)?;
+    println!(
+        "crack from the notch tip ({:.3}, {:.3}) m to x = {:.3} m, within {:.1} dx of the notch line; {:.1} % of bonds broken",
+        tip.x,
+        tip.y,
+        reach,
+        offset,
+        100.0 * bonds.broken_fraction()
+    );
+    println!(
+        "dissipated {:.1} J/m; a straight crack of G_f with the crack-band factor would dissipate {:.1} J/m; wrote {}",
+        summary.dissipated_energy_j_per_m,
+        expected,
+        out.display()
+    );
+    Ok(())
+}
+
+fn frame<F: Formulation>(
+    series: &mut PvdSeries,
+    s: &Simulation<F, Leapfrog>,
+) -> sph_fracture::Result<()> {
+    let p = s.particles();
+    let zero = vec![0.0; p.len()];
+    let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
+    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
+    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
+    series.write_frame(
+        s.time(),
+        &p.position,
+        &[
+            PointField::Scalar("damage", d),
+            PointField::Scalar("sigma_1", &s1),
+            PointField::Scalar("sigma_2", &s2),
+            PointField::Vector("velocity", &p.velocity),
+        ],
+    )?;
+    Ok(())
+}
