@@ -232,7 +232,7 @@ where
 
     /// How a bond's damage follows from its particles' damage (default
     /// [`BondDamageRule::Max`]) and the bond damage at which it breaks
-    /// (default 0.99).
+    /// (default [`DEFAULT_CRITICAL_DAMAGE`]).
     pub fn bonds(mut self, rule: BondDamageRule, critical_damage: f64) -> Self {
         self.common.bond_rule = Some(rule);
         self.common.critical_damage = Some(critical_damage);
@@ -410,8 +410,11 @@ where
 /// The simulation a builder with these parts builds.
 pub type Built<Fs, K, C, N, D, I> = Simulation<<Fs as FormulationSpec>::Solver<K, C, N, D>, I>;
 
-/// Bond damage at which a pseudo-spring breaks, unless set.
-pub const DEFAULT_CRITICAL_DAMAGE: f64 = 0.99;
+/// Bond damage at which a pseudo-spring breaks, unless set: the damage
+/// cap itself, so that a crack band dissipates its whole softening curve
+/// (breaking at 0.99 cut a third of the energy of a 1 m notched plate at
+/// dx = 12.5 mm, where `h ≪ ℓ_ch` makes the softening tail long).
+pub const DEFAULT_CRITICAL_DAMAGE: f64 = crate::damage::D_MAX;
 
 /// A simulation whose parts have been checked together.
 #[derive(Debug)]

@@ -11,7 +11,8 @@ use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::scenes::NotchedPlate;
+use sph_fracture::damage::DamageLaw;
+use sph_fracture::scenes::{softening_work, NotchedPlate, StrainPath};
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};
 
 fn elastic(m: &FractureMaterial, density: f64) -> LinearElastic {
@@ -44,7 +45,7 @@ fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f6
         })
         .build()
         .unwrap();
-    sim.run_until(0.008, 1000, |_| Ok(())).unwrap();
+    sim.run_until(0.012, 1000, |_| Ok(())).unwrap();
     let d = &sim.formulation().damage().unwrap().damage;
     let x0 = &sim.formulation().bonds().unwrap().bonds().clone();
     let _ = x0;
@@ -237,4 +238,38 @@ fn builder_refuses_snap_back_and_rate_form_damage() {
         .build()
         .unwrap_err();
     assert!(e.to_string().contains("TotalStrain"), "{e}");
+}
+
+#[test]
+fn notched_plate_dissipates_what_its_crack_band_absorbs_at_every_spacing() {
+    // The crack band is one particle wide and held laterally, so each of
+    // its particles absorbs the law's softening work along uniaxial strain
+    // (for the modified von Mises strain with k = 10 that is 0.47 of the
+    // uniaxial-stress value G_f/h + f_t²/2E). The plate should dissipate
+    // that times the band's volume, whatever the spacing.
+    let m = FractureMaterial::koyna_concrete();
+    let mut ratios = Vec::new();
+    for n in [21, 41, 81] {
+        let (dev, reach, w) = notched(TotalLagrangian::st_venant_kirchhoff(), 0.9, n);
+        let scene = NotchedPlate::concrete(n);
+        let law = Kurumatani::new(m).unwrap().with_band_width(scene.dx).unwrap();
+        let band = softening_work(&law, m.young_modulus, m.poisson_ratio, StrainPath::UniaxialStrain);
+        let uniaxial = softening_work(&law, m.young_modulus, m.poisson_ratio, StrainPath::UniaxialStress);
+        let crack = (scene.size - scene.notch_tip().x) * scene.dx;
+        let ratio = w / (band * crack);
+        println!(
+            "notched plate n = {n} (dx = {:.4} m): dissipated {w:.1} J/m = {ratio:.3} of the band's uniaxial-strain work ({:.1} J/m); that work is {:.3} of the uniaxial-stress one",
+            scene.dx,
+            band * crack,
+            band / uniaxial
+        );
+        assert!(dev <= 2.0 && reach >= 0.95);
+        ratios.push(ratio);
+    }
+    for r in &ratios {
+        assert!((r - 1.0).abs() < 0.12, "ratio {r}");
+    }
+    // Measured 1.11, 1.02, 0.98: the coarsest plate (20 spacings across)
+    // damages a few particles off the band; the two finer ones agree.
+    assert!((ratios[1] - ratios[2]).abs() < 0.05, "dissipation depends on the spacing: {ratios:?}");
 }

@@ -105,3 +105,53 @@ pub fn pull_bar<D: DamageLaw>(
         curve,
     })
 }
+
+/// A monotonic strain path for [`softening_work`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum StrainPath {
+    /// Uniaxial stress (a free bar): `ε = ε (1, -ν, -ν)`.
+    UniaxialStress,
+    /// Uniaxial strain in plane strain (a crack band held by the material
+    /// on either side): `ε = ε (0, 1, 0)` along the opening.
+    UniaxialStrain,
+}
+
+/// Work per unit volume (J/m³) that a particle absorbs along `path` until
+/// `law` reaches its damage cap: the energy its crack band dissipates per
+/// unit volume. For uniaxial stress this is `G_f/h + f_t²/(2E)`
+/// (Kurumatani) or `G_f/h` (Oliver), less the tail beyond the cap.
+pub fn softening_work<D: DamageLaw>(law: &D, young: f64, poisson: f64, path: StrainPath) -> f64 {
+    let nu = poisson;
+    let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let mu = young / (2.0 * (1.0 + nu));
+    let (strain, modulus): (Box<dyn Fn(f64) -> SymTensor2>, f64) = match path {
+        StrainPath::UniaxialStress => (
+            Box::new(move |e| SymTensor2::new(e, -nu * e, 0.0, -nu * e)),
+            young,
+        ),
+        StrainPath::UniaxialStrain => (Box::new(|e| SymTensor2::new(0.0, e, 0.0, 0.0)), lambda + 2.0 * mu),
+    };
+    // Strain at which damage starts along this path.
+    let start = law.threshold() / law.equivalent_strain(&strain(1.0)).max(1e-300);
+    let (mut kappa, mut d) = (law.threshold(), 0.0);
+    let (mut work, mut e_prev, mut s_prev) = (0.0, 0.0, 0.0);
+    let mut s = 0;
+    loop {
+        s += 1;
+        let e = if s <= 1000 {
+            start * s as f64 / 1000.0
+        } else {
+            start * (1.0_f64 + 1e-4).powi(s - 1000)
+        };
+        let (k1, d1) = step(law, kappa, d, &strain(e));
+        kappa = k1;
+        d = d1;
+        let sigma = (1.0 - d) * modulus * e;
+        work += 0.5 * (sigma + s_prev) * (e - e_prev);
+        e_prev = e;
+        s_prev = sigma;
+        if d >= crate::damage::D_MAX || s > 2_000_000 {
+            return work;
+        }
+    }
+}

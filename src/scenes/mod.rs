@@ -7,7 +7,7 @@ mod plate;
 mod probes;
 mod rings;
 
-pub use bar::{pull_bar, BarResult};
+pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
 pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
