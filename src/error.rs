@@ -134,3 +134,16 @@ pub(crate) fn require_positive(name: &'static str, value: f64) -> Result<f64> {
         ))
     }
 }
+
+/// Checks that Poisson's ratio lies strictly between -1 and 0.5.
+pub(crate) fn require_poisson(nu: f64) -> Result<f64> {
+    if nu.is_finite() && nu > -1.0 && nu < 0.5 {
+        Ok(nu)
+    } else {
+        Err(Error::invalid(
+            "poisson_ratio",
+            nu,
+            "must lie strictly between -1 and 0.5",
+        ))
+    }
+}

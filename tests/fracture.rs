@@ -3,6 +3,7 @@
 
 use glam::DVec2;
 use sph_fracture::bonds::BondStore;
+use sph_fracture::damage::DamageLaw;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
@@ -11,7 +12,6 @@ use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::damage::DamageLaw;
 use sph_fracture::scenes::{softening_work, NotchedPlate, StrainPath};
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};
 
@@ -252,9 +252,22 @@ fn notched_plate_dissipates_what_its_crack_band_absorbs_at_every_spacing() {
     for n in [21, 41, 81] {
         let (dev, reach, w) = notched(TotalLagrangian::st_venant_kirchhoff(), 0.9, n);
         let scene = NotchedPlate::concrete(n);
-        let law = Kurumatani::new(m).unwrap().with_band_width(scene.dx).unwrap();
-        let band = softening_work(&law, m.young_modulus, m.poisson_ratio, StrainPath::UniaxialStrain);
-        let uniaxial = softening_work(&law, m.young_modulus, m.poisson_ratio, StrainPath::UniaxialStress);
+        let law = Kurumatani::new(m)
+            .unwrap()
+            .with_band_width(scene.dx)
+            .unwrap();
+        let band = softening_work(
+            &law,
+            m.young_modulus,
+            m.poisson_ratio,
+            StrainPath::UniaxialStrain,
+        );
+        let uniaxial = softening_work(
+            &law,
+            m.young_modulus,
+            m.poisson_ratio,
+            StrainPath::UniaxialStress,
+        );
         let crack = (scene.size - scene.notch_tip().x) * scene.dx;
         let ratio = w / (band * crack);
         println!(
@@ -271,5 +284,8 @@ fn notched_plate_dissipates_what_its_crack_band_absorbs_at_every_spacing() {
     }
     // Measured 1.11, 1.02, 0.98: the coarsest plate (20 spacings across)
     // damages a few particles off the band; the two finer ones agree.
-    assert!((ratios[1] - ratios[2]).abs() < 0.05, "dissipation depends on the spacing: {ratios:?}");
+    assert!(
+        (ratios[1] - ratios[2]).abs() < 0.05,
+        "dissipation depends on the spacing: {ratios:?}"
+    );
 }

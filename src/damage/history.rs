@@ -1,6 +1,8 @@
 //! Per-particle damage state: history variable, damage, dissipated energy.
 
 use super::DamageLaw;
+use crate::material::Constitutive;
+use crate::parallel;
 use crate::tensor::SymTensor2;
 
 /// The damage state of every particle.
@@ -44,6 +46,30 @@ impl DamageHistory {
         self.kappa[i] = k;
         self.damage[i] = d;
         d
+    }
+
+    /// Updates every particle from its in-plane small strain `strain[i]`
+    /// (the out-of-plane part follows from `material`'s plane condition)
+    /// and volume `volume(i)` (m²), in parallel.
+    pub fn update_all<D, C, V>(&mut self, law: &D, material: &C, strain: &[SymTensor2], volume: V)
+    where
+        D: DamageLaw,
+        C: Constitutive,
+        V: Fn(usize) -> f64 + Sync + Send,
+    {
+        let mut kappa = std::mem::take(&mut self.kappa);
+        let mut damage = std::mem::take(&mut self.damage);
+        let mut dissipated = std::mem::take(&mut self.dissipated);
+        parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
+            let full = material.full_strain(&strain[i]);
+            let (k1, d1) = step(law, *k, *d, &full);
+            *w += material.energy_density(&strain[i]) * (d1 - *d) * volume(i);
+            *k = k1;
+            *d = d1;
+        });
+        self.kappa = kappa;
+        self.damage = damage;
+        self.dissipated = dissipated;
     }
 
     /// Total dissipated energy (J per metre of thickness).

@@ -19,7 +19,7 @@ pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;
 pub use oliver::Oliver;
 
-use crate::error::{require_positive, Error, Result};
+use crate::error::{require_poisson, require_positive, Error, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
 
@@ -86,14 +86,7 @@ impl FractureMaterial {
         require_positive("tensile_strength", self.tensile_strength)?;
         require_positive("compressive_strength", self.compressive_strength)?;
         require_positive("fracture_energy", self.fracture_energy)?;
-        let nu = self.poisson_ratio;
-        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return Err(Error::invalid(
-                "poisson_ratio",
-                nu,
-                "must lie strictly between -1 and 0.5",
-            ));
-        }
+        require_poisson(self.poisson_ratio)?;
         if self.compressive_strength < self.tensile_strength {
             return Err(Error::invalid(
                 "compressive_strength",

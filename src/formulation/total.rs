@@ -339,21 +339,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
         let strain = self.strain(p);
-        let (law, mat) = (&self.law, &self.material);
-        let h = &mut self.history;
-        let mut kappa = std::mem::take(&mut h.kappa);
-        let mut damage = std::mem::take(&mut h.damage);
-        let mut dissipated = std::mem::take(&mut h.dissipated);
-        parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
-            let full = mat.full_strain(&strain[i]);
-            let (k1, d1) = crate::damage::step(law, *k, *d, &full);
-            *w += mat.energy_density(&strain[i]) * (d1 - *d) * p.volume[i];
-            *k = k1;
-            *d = d1;
-        });
-        h.kappa = kappa;
-        h.damage = damage;
-        h.dissipated = dissipated;
+        self.history
+            .update_all(&self.law, &self.material, &strain, |i| p.volume[i]);
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }

@@ -387,21 +387,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// History, damage and dissipation of every particle from its total
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
-        let (law, mat, state) = (&self.law, &self.material, &self.state);
-        let h = &mut self.history;
-        let mut kappa = std::mem::take(&mut h.kappa);
-        let mut damage = std::mem::take(&mut h.damage);
-        let mut dissipated = std::mem::take(&mut h.dissipated);
-        parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
-            let full = mat.full_strain(&state[i]);
-            let (k1, d1) = crate::damage::step(law, *k, *d, &full);
-            *w += mat.energy_density(&state[i]) * (d1 - *d) * (p.mass[i] / p.density[i]);
-            *k = k1;
-            *d = d1;
-        });
-        h.kappa = kappa;
-        h.damage = damage;
-        h.dissipated = dissipated;
+        self.history
+            .update_all(&self.law, &self.material, &self.state, |i| {
+                p.mass[i] / p.density[i]
+            });
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }

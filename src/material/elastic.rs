@@ -1,7 +1,7 @@
 //! Isotropic linear elasticity in plane strain or plane stress.
 
 use super::Constitutive;
-use crate::error::{require_positive, Error, Result};
+use crate::error::{require_poisson, require_positive, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
 
@@ -31,14 +31,7 @@ impl ElasticMaterial {
     pub fn validate(&self) -> Result<()> {
         require_positive("young_modulus", self.young_modulus)?;
         require_positive("density", self.density)?;
-        let nu = self.poisson_ratio;
-        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return Err(Error::invalid(
-                "poisson_ratio",
-                nu,
-                "must lie strictly between -1 and 0.5",
-            ));
-        }
+        require_poisson(self.poisson_ratio)?;
         Ok(())
     }
 

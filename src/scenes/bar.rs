@@ -56,42 +56,23 @@ pub fn pull_bar<D: DamageLaw>(
     weak.tensile_strength *= 0.99;
     let law = make_law(weak)?.with_band_width(h)?;
     let e = material.young_modulus;
-    let nu = material.poisson_ratio;
-    let uniaxial = |eps: f64| SymTensor2::new(eps, -nu * eps, 0.0, -nu * eps);
-    let k0 = law.threshold();
-    let (mut kappa, mut d) = (k0, 0.0);
-    let mut work = 0.0;
     let mut peak: f64 = 0.0;
     let mut curve = Vec::new();
-    let steps = 400_000;
-    // Strain from 0 to the threshold, then geometrically on, until the
-    // damage reaches its cap.
-    let mut eps_prev = 0.0;
-    let mut sigma_prev = 0.0;
-    let mut s = 0;
-    loop {
-        s += 1;
-        let eps = if s <= 1000 {
-            k0 * s as f64 / 1000.0
-        } else {
-            k0 * (1.0_f64 + 1e-4).powi(s - 1000)
-        };
-        let (k1, d1) = step(&law, kappa, d, &uniaxial(eps));
-        kappa = k1;
-        d = d1;
-        let sigma = (1.0 - d) * e * eps;
-        work += 0.5 * (sigma + sigma_prev) * (eps - eps_prev);
-        peak = peak.max(sigma);
-        if s % 200 == 0 {
-            // Elongation: the weak particle's strain plus the elastic rest.
-            curve.push((eps * dx + sigma / e * (length - dx), sigma));
-        }
-        eps_prev = eps;
-        sigma_prev = sigma;
-        if d >= crate::damage::D_MAX || s as usize > steps {
-            break;
-        }
-    }
+    let mut k = 0;
+    let work = walk_softening(
+        &law,
+        e,
+        material.poisson_ratio,
+        StrainPath::UniaxialStress,
+        |eps, sigma| {
+            peak = peak.max(sigma);
+            k += 1;
+            if k % 200 == 0 {
+                // Elongation: the weak particle's strain plus the elastic rest.
+                curve.push((eps * dx + sigma / e * (length - dx), sigma));
+            }
+        },
+    );
     // The tail beyond the cap, where the stress decays exponentially with
     // the strain, is not dissipated: its share is below 1 % for the
     // spacings the bar is meant for (dx ≳ ℓ_ch / 3).
@@ -121,6 +102,20 @@ pub enum StrainPath {
 /// unit volume. For uniaxial stress this is `G_f/h + f_t²/(2E)`
 /// (Kurumatani) or `G_f/h` (Oliver), less the tail beyond the cap.
 pub fn softening_work<D: DamageLaw>(law: &D, young: f64, poisson: f64, path: StrainPath) -> f64 {
+    walk_softening(law, young, poisson, path, |_, _| {})
+}
+
+/// Drives one particle along `path` until its damage cap, calling
+/// `visit(strain, stress)` at each increment, and returns the work per unit
+/// volume (J/m³). The strain rises linearly to the damage threshold, then
+/// geometrically (1e-4 per increment) through the softening.
+fn walk_softening<D: DamageLaw>(
+    law: &D,
+    young: f64,
+    poisson: f64,
+    path: StrainPath,
+    mut visit: impl FnMut(f64, f64),
+) -> f64 {
     let nu = poisson;
     let lambda = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
     let mu = young / (2.0 * (1.0 + nu));
@@ -129,7 +124,10 @@ pub fn softening_work<D: DamageLaw>(law: &D, young: f64, poisson: f64, path: Str
             Box::new(move |e| SymTensor2::new(e, -nu * e, 0.0, -nu * e)),
             young,
         ),
-        StrainPath::UniaxialStrain => (Box::new(|e| SymTensor2::new(0.0, e, 0.0, 0.0)), lambda + 2.0 * mu),
+        StrainPath::UniaxialStrain => (
+            Box::new(|e| SymTensor2::new(0.0, e, 0.0, 0.0)),
+            lambda + 2.0 * mu,
+        ),
     };
     // Strain at which damage starts along this path.
     let start = law.threshold() / law.equivalent_strain(&strain(1.0)).max(1e-300);
@@ -148,6 +146,7 @@ pub fn softening_work<D: DamageLaw>(law: &D, young: f64, poisson: f64, path: Str
         d = d1;
         let sigma = (1.0 - d) * modulus * e;
         work += 0.5 * (sigma + s_prev) * (e - e_prev);
+        visit(e, sigma);
         e_prev = e;
         s_prev = sigma;
         if d >= crate::damage::D_MAX || s > 2_000_000 {
