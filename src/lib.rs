@@ -29,6 +29,7 @@
 pub mod bonds;
 pub mod damage;
 pub mod error;
+pub mod excitation;
 pub mod formulation;
 pub mod geometry;
 pub mod integrator;
