@@ -2,12 +2,14 @@
 //! by the examples, the tests and users who want to reproduce them.
 
 mod bar;
+mod koyna;
 mod notched;
 mod plate;
 mod probes;
 mod rings;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
+pub use koyna::{KoynaDam, DAM, FOUNDATION};
 pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;

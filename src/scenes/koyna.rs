@@ -1,0 +1,138 @@
+//! The Koyna dam of the seed paper: every number it uses, named.
+
+use crate::damage::FractureMaterial;
+use crate::error::Result;
+use crate::excitation::Sinusoid;
+use crate::formulation::ArtificialViscosity;
+use crate::geometry::{GravityDamSection, Lattice, Polygon};
+use crate::loads::RayleighDamping;
+use crate::material::ElasticMaterial;
+use crate::particles::{ParticleFlags, Particles};
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// Region id of the dam's particles.
+pub const DAM: u32 = 0;
+/// Region id of the foundation's particles.
+pub const FOUNDATION: u32 = 1;
+
+/// The Koyna dam–foundation scene with the seed paper's numbers
+/// (VALIDATION.md B). Every field is documented and can be changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KoynaDam {
+    /// The dam section (Koyna: 103 m high, 70 m base, neck at 66.5 m).
+    pub section: GravityDamSection,
+    /// Particle spacing (m); the seed's 0.5 m.
+    pub dx: f64,
+    /// Smoothing length over spacing; the seed's 0.45 m on 0.5 m = 0.9.
+    pub h_ratio: f64,
+    /// Foundation block width (m), centred under the dam's base; the
+    /// seed's 70 m (8 601 particles with the 30 m depth at 0.5 m).
+    pub foundation_width: f64,
+    /// Foundation depth (m); 30 m.
+    pub foundation_depth: f64,
+    /// Concrete fracture properties (E 31.03 GPa, ν 0.2, f_t 3.19 MPa,
+    /// f_c 31.9 MPa, G_f 100 N/m).
+    pub concrete: FractureMaterial,
+    /// Concrete density (kg/m³); 2643, the standard Koyna value (the seed
+    /// does not state it).
+    pub density: f64,
+    /// Foundation rock: the concrete's elastic constants, no damage (the
+    /// seed does not give the rock's).
+    pub rock: ElasticMaterial,
+    /// Artificial viscosity, the seed's `η1 = 1, η2 = 2`.
+    pub viscosity: ArtificialViscosity,
+    /// Rayleigh damping, the seed's `α = 1.616 1/s`, `β = 0.0008 s`.
+    pub damping: RayleighDamping,
+    /// The seed's fixed time step (s), 5e-6.
+    pub dt: f64,
+    /// Simulated time (s), 10.
+    pub duration: f64,
+}
+
+impl KoynaDam {
+    /// The seed paper's scene.
+    pub fn seed_paper() -> Self {
+        let concrete = FractureMaterial::koyna_concrete();
+        Self {
+            section: GravityDamSection::koyna(),
+            dx: 0.5,
+            h_ratio: 0.9,
+            foundation_width: 70.0,
+            foundation_depth: 30.0,
+            concrete,
+            density: 2643.0,
+            rock: ElasticMaterial {
+                young_modulus: concrete.young_modulus,
+                poisson_ratio: concrete.poisson_ratio,
+                density: 2643.0,
+            },
+            viscosity: ArtificialViscosity::seed(),
+            damping: RayleighDamping::seed(),
+            dt: 5e-6,
+            duration: 10.0,
+        }
+    }
+
+    /// The seed's sinusoidal test (Niwa & Clough): 0.1 g, 0.3 s, 10 s.
+    pub fn niwa_motion(&self) -> Sinusoid {
+        Sinusoid::niwa()
+    }
+
+    /// Elastic constants of the concrete.
+    pub fn concrete_elastic(&self) -> ElasticMaterial {
+        ElasticMaterial {
+            young_modulus: self.concrete.young_modulus,
+            poisson_ratio: self.concrete.poisson_ratio,
+            density: self.density,
+        }
+    }
+
+    /// The dam alone on a rigid base: particles of the section, the base
+    /// row (y = 0) fixed.
+    pub fn dam_on_rigid_base(&self) -> Result<Particles> {
+        let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&self.section.polygon()?)?;
+        let mut p = Particles::new();
+        p.add_sites(&sites, self.density, DAM, ParticleFlags::NONE)?;
+        for i in 0..p.len() {
+            if p.position[i].y < 0.25 * self.dx {
+                p.flags[i] = ParticleFlags::FIXED;
+            }
+        }
+        Ok(p)
+    }
+
+    /// Dam and foundation on one lattice: the interface row belongs to the
+    /// foundation, whose bottom row is driven (base excitation).
+    pub fn dam_and_foundation(&self) -> Result<Particles> {
+        let s = &self.section;
+        let x0 = 0.5 * (s.base_width - self.foundation_width);
+        let x1 = x0 + self.foundation_width;
+        let d = -self.foundation_depth;
+        let mut outline = vec![DVec2::new(x0, d), DVec2::new(x1, d)];
+        if x1 > s.base_width {
+            outline.push(DVec2::new(x1, 0.0));
+        }
+        outline.extend_from_slice(&s.polygon()?.vertices()[1..]);
+        if x0 < 0.0 {
+            outline.push(DVec2::new(x0, 0.0));
+        }
+        let system = Polygon::new(outline)?;
+        let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&system)?;
+        let (rock, dam): (Vec<_>, Vec<_>) = sites.into_iter().partition(|s| s.position.y <= 0.25 * self.dx);
+        let mut p = Particles::new();
+        p.add_sites(&rock, self.rock.density, FOUNDATION, ParticleFlags::NONE)?;
+        p.add_sites(&dam, self.density, DAM, ParticleFlags::NONE)?;
+        for i in 0..p.len() {
+            if p.position[i].y < d + 0.25 * self.dx {
+                p.flags[i] = ParticleFlags::DRIVEN;
+            }
+        }
+        Ok(p)
+    }
+
+    /// Natural frequencies of the dam on a rigid base, empty reservoir,
+    /// from an independent plane-strain finite-element model (VALIDATION.md
+    /// B): 3.069, 8.108, 11.075, 15.932 Hz.
+    pub const FE_FREQUENCIES_HZ: [f64; 4] = [3.069, 8.108, 11.075, 15.932];
+}
