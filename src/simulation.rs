@@ -6,7 +6,8 @@ use crate::damage::{DamageLaw, NoDamage};
 use crate::error::{require_positive, Error, Result};
 use crate::formulation::{Formulation, FormulationSpec, SolverParts, UpdatedLagrangian};
 use crate::integrator::{
-    predict_stability_limit, Leapfrog, Loads, StabilityLimit, System, TimeIntegrator, TimeStep,
+    predict_stability_limit, AbsorbingBoundary, Leapfrog, Loads, StabilityLimit, System,
+    TimeIntegrator, TimeStep,
 };
 use crate::kernel::{CubicSpline, Kernel};
 use crate::loads::{PrescribedMotion, RayleighDamping};
@@ -85,6 +86,8 @@ struct Common {
     bond_rule: Option<BondDamageRule>,
     critical_damage: Option<f64>,
     pre_cracks: Vec<(DVec2, DVec2)>,
+    base_acceleration: Option<Box<dyn PrescribedMotion>>,
+    absorbing: Option<AbsorbingBoundary>,
 }
 
 impl Default for SimulationBuilder {
@@ -239,6 +242,20 @@ where
         self
     }
 
+    /// Rigid-base (relative) excitation: the body force `-a_g(t)` of the
+    /// ground acceleration on every free particle; fix the base particles.
+    /// Displacements are then relative to the ground.
+    pub fn rigid_base_excitation(mut self, ground: impl PrescribedMotion + 'static) -> Self {
+        self.common.base_acceleration = Some(Box::new(ground));
+        self
+    }
+
+    /// Lysmer–Kuhlemeyer dashpots on boundary particles.
+    pub fn absorbing_boundary(mut self, boundary: AbsorbingBoundary) -> Self {
+        self.common.absorbing = Some(boundary);
+        self
+    }
+
     /// Cuts every bond crossing the segment from `a` to `b` (m) before the
     /// start: a pre-existing crack (needs bonds, i.e. any formulation; the
     /// cut pairs never interact except through crack closure).
@@ -341,6 +358,34 @@ where
             ));
         }
         particles.validate()?;
+        if let Some(b) = &common.absorbing {
+            let n = b.particles.len();
+            if b.normals.len() != n || b.length.len() != n {
+                return Err(Error::invalid(
+                    "absorbing boundary",
+                    format!(
+                        "{n} particles, {} normals, {} lengths",
+                        b.normals.len(),
+                        b.length.len()
+                    ),
+                    "needs one normal and one length per particle",
+                ));
+            }
+            if let Some(&i) = b.particles.iter().find(|&&i| i >= particles.len()) {
+                return Err(Error::invalid(
+                    "absorbing boundary particle",
+                    i,
+                    "is not a particle index",
+                ));
+            }
+            for (name, v) in [
+                ("density", b.density),
+                ("p_wave_speed", b.p_wave_speed),
+                ("s_wave_speed", b.s_wave_speed),
+            ] {
+                require_positive(name, v)?;
+            }
+        }
         let mut formulation = spec.into_solver(
             SolverParts {
                 kernel,
@@ -395,6 +440,8 @@ where
             gravity: common.gravity,
             mass_damping: common.damping.alpha,
             motion: common.motion,
+            base_acceleration: common.base_acceleration,
+            absorbing: common.absorbing,
         };
         Ok(Simulation {
             system: System::new(particles, formulation, loads),
@@ -486,6 +533,72 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         self.system
             .formulation
             .strain_energy(&self.system.particles)
+    }
+
+    /// Force (N per metre of thickness) the supports apply to the fixed
+    /// and driven particles at the last force evaluation: at static
+    /// equilibrium under gravity, the structure's weight.
+    pub fn base_reaction(&self) -> DVec2 {
+        self.system.reaction
+    }
+
+    /// Brings the scene to static equilibrium under its loads by dynamic
+    /// relaxation: steps with mass damping `alpha` (1/s; near twice the
+    /// fundamental angular frequency is fastest) until the kinetic energy
+    /// has fallen below `tolerance` times its peak and the free particles'
+    /// largest speed is below `tolerance` times the largest speed seen, or
+    /// `max_steps` pass. Then velocities are zeroed and the clock reset to
+    /// zero, so shaking starts from the static state. Returns the steps
+    /// taken.
+    ///
+    /// Errors: [`Error::Unstable`] as in [`Simulation::step`], or
+    /// [`Error::InvalidParameter`] if it did not converge.
+    pub fn relax(&mut self, alpha: f64, tolerance: f64, max_steps: u64) -> Result<u64> {
+        require_positive("relaxation damping", alpha)?;
+        require_positive("relaxation tolerance", tolerance)?;
+        let saved_alpha = self.system.loads.mass_damping;
+        self.system.loads.mass_damping = alpha;
+        let saved_motion = self.system.loads.motion.take();
+        let saved_base = self.system.loads.base_acceleration.take();
+        let (mut peak_ke, mut peak_v) = (0.0_f64, 0.0_f64);
+        let mut steps = 0;
+        let mut converged = false;
+        while steps < max_steps {
+            self.step()?;
+            steps += 1;
+            let ke = self.kinetic_energy();
+            let vmax = self
+                .system
+                .particles
+                .velocity
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(v.length()));
+            peak_ke = peak_ke.max(ke);
+            peak_v = peak_v.max(vmax);
+            if steps > 10 && ke <= tolerance * peak_ke && vmax <= tolerance * peak_v {
+                converged = true;
+                break;
+            }
+        }
+        self.system.loads.mass_damping = saved_alpha;
+        self.system.loads.motion = saved_motion;
+        self.system.loads.base_acceleration = saved_base;
+        if !converged {
+            return Err(Error::invalid(
+                "relaxation",
+                steps,
+                format!("did not reach static equilibrium to {tolerance} in {max_steps} steps; allow more steps or adjust alpha"),
+            ));
+        }
+        self.system
+            .particles
+            .velocity
+            .iter_mut()
+            .for_each(|v| *v = DVec2::ZERO);
+        self.system.time = 0.0;
+        self.steps = 0;
+        self.system.acc_valid = false;
+        Ok(steps)
     }
 
     /// Total linear momentum (kg·m/s per metre of thickness).

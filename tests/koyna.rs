@@ -38,7 +38,10 @@ fn fundamental_frequency_on_a_rigid_base() {
         }
     }
     let crest = (0..p.len())
-        .max_by(|&a, &b| (p.position[a].y + 1e-3 * p.position[a].x).total_cmp(&(p.position[b].y + 1e-3 * p.position[b].x)))
+        .max_by(|&a, &b| {
+            (p.position[a].y + 1e-3 * p.position[a].x)
+                .total_cmp(&(p.position[b].y + 1e-3 * p.position[b].x))
+        })
         .unwrap();
     let mut sim = SimulationBuilder::new()
         .particles(p)
@@ -67,4 +70,206 @@ fn fundamental_frequency_on_a_rigid_base() {
         100.0 * (f / f_fe - 1.0)
     );
     assert!((f / f_fe - 1.0).abs() < 0.05, "f1 = {f} Hz");
+}
+
+#[test]
+fn static_gravity_base_reaction_equals_the_weight_and_nothing_cracks() {
+    use sph_fracture::damage::Kurumatani;
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 1.0;
+    let p = k.dam_on_rigid_base().unwrap();
+    let weight = p.total_mass() * 9.81;
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(k.dx)
+        .kernel(CubicSpline::new(k.h_ratio * k.dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(k.concrete_elastic()).unwrap())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .damage(Kurumatani::new(k.concrete).unwrap())
+        .gravity(DVec2::new(0.0, -9.81))
+        .build()
+        .unwrap();
+    let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
+    let steps = sim.relax(2.0 * omega1, 1e-6, 50_000).unwrap();
+    sim.step().unwrap();
+    let r = sim.base_reaction();
+    let max_d = sim
+        .formulation()
+        .damage()
+        .unwrap()
+        .damage
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    println!(
+        "static gravity after {steps} relaxation steps: base reaction {:.5e} N/m against weight {weight:.5e} N/m ({:+.3} %), horizontal {:.2e}; max damage {max_d}",
+        r.y,
+        100.0 * (r.y / weight - 1.0),
+        r.x
+    );
+    assert!(
+        (r.y / weight - 1.0).abs() < 0.01,
+        "reaction {} vs weight {weight}",
+        r.y
+    );
+    assert!(r.x.abs() < 0.01 * weight);
+    assert_eq!(max_d, 0.0, "gravity alone damaged the dam");
+    assert_eq!(sim.time(), sim.dt());
+}
+
+/// A velocity pulse of `duration` s, then rest.
+#[derive(Debug)]
+struct Pulse {
+    v: f64,
+    duration: f64,
+}
+
+impl sph_fracture::loads::PrescribedMotion for Pulse {
+    fn displacement(&self, t: f64) -> DVec2 {
+        DVec2::new(self.v * t.clamp(0.0, self.duration), 0.0)
+    }
+    fn velocity(&self, t: f64) -> DVec2 {
+        DVec2::new(if t < self.duration { self.v } else { 0.0 }, 0.0)
+    }
+    fn acceleration(&self, _t: f64) -> DVec2 {
+        DVec2::ZERO
+    }
+}
+
+/// Wave energy left in a block after a pulse has had time to cross it
+/// twice, as a fraction of the energy it held when the pulse was inside.
+fn energy_left(absorbing: bool) -> f64 {
+    use sph_fracture::integrator::AbsorbingBoundary;
+    use sph_fracture::material::Constitutive;
+    use sph_fracture::{ParticleFlags, ParticleInit, Particles};
+    let dx = 0.02;
+    let (nx, ny) = (61, 31);
+    let k = KoynaDam::seed_paper();
+    let mut p = Particles::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            p.push(ParticleInit {
+                position: DVec2::new(i as f64, j as f64) * dx,
+                velocity: DVec2::ZERO,
+                volume: dx * dx,
+                density: k.density,
+                region: 0,
+                flags: if i == 0 {
+                    ParticleFlags::DRIVEN
+                } else {
+                    ParticleFlags::NONE
+                },
+            });
+        }
+    }
+    let mat = LinearElastic::plane_strain(k.concrete_elastic()).unwrap();
+    let (cp, cs) = (mat.p_wave_speed(), mat.shear_wave_speed());
+    let mut b = SimulationBuilder::new()
+        .particles(p.clone())
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(mat)
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .prescribed_motion(Pulse {
+            v: 0.01,
+            duration: 0.2 / cp,
+        });
+    if absorbing {
+        let (mut idx, mut nrm, mut len) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..p.len() {
+            let (ix, iy) = (i % nx, i / nx);
+            let mut n = DVec2::ZERO;
+            if ix == nx - 1 {
+                n.x += 1.0;
+            }
+            if iy == 0 {
+                n.y -= 1.0;
+            }
+            if iy == ny - 1 {
+                n.y += 1.0;
+            }
+            if ix > 0 && n != DVec2::ZERO {
+                idx.push(i);
+                nrm.push(n.normalize());
+                len.push(dx);
+            }
+        }
+        b = b.absorbing_boundary(AbsorbingBoundary {
+            particles: idx,
+            normals: nrm,
+            length: len,
+            density: k.density,
+            p_wave_speed: cp,
+            s_wave_speed: cs,
+        });
+    }
+    let mut sim = b.build().unwrap();
+    let mut peak = 0.0_f64;
+    sim.run_until(3.0 * 1.2 / cp, 5, |s| {
+        if s.time() < 0.8 / cp {
+            peak = peak.max(s.kinetic_energy() + s.strain_energy());
+        }
+        Ok(())
+    })
+    .unwrap();
+    (sim.kinetic_energy() + sim.strain_energy()) / peak
+}
+
+#[test]
+fn absorbing_boundary_lets_waves_out() {
+    let free = energy_left(false);
+    let absorbed = energy_left(true);
+    println!("wave energy left after two crossings: free faces {free:.3}, Lysmer–Kuhlemeyer dashpots {absorbed:.3}");
+    assert!(free > 0.8, "free block lost its energy: {free}");
+    assert!(absorbed < 0.15, "dashpots kept {absorbed} of the energy");
+}
+
+#[test]
+fn rigid_base_relative_formulation_matches_a_driven_base() {
+    use sph_fracture::excitation::Sinusoid;
+    use sph_fracture::loads::PrescribedMotion;
+    use sph_fracture::ParticleFlags;
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 2.0;
+    let shaking = Sinusoid::horizontal(0.1, 0.3, 10.0).unwrap();
+    let fixed = k.dam_on_rigid_base().unwrap();
+    let mut driven = fixed.clone();
+    for f in driven.flags.iter_mut() {
+        if *f == ParticleFlags::FIXED {
+            *f = ParticleFlags::DRIVEN;
+        }
+    }
+    let crest = (0..fixed.len())
+        .max_by(|&a, &b| fixed.position[a].y.total_cmp(&fixed.position[b].y))
+        .unwrap();
+    let build = |p| {
+        SimulationBuilder::new()
+            .particles(p)
+            .spacing(k.dx)
+            .kernel(CubicSpline::new(1.3 * k.dx, Dimension::Two).unwrap())
+            .neighbour_search(CellGrid::new())
+            .material(LinearElastic::plane_strain(k.concrete_elastic()).unwrap())
+            .formulation(TotalLagrangian::st_venant_kirchhoff())
+    };
+    let mut total = build(driven).prescribed_motion(shaking).build().unwrap();
+    let mut relative = build(fixed).rigid_base_excitation(shaking).build().unwrap();
+    let x0 = total.particles().position[crest].x;
+    let (mut worst, mut peak) = (0.0_f64, 0.0_f64);
+    for _ in 0..(1.0 / total.dt()) as usize {
+        total.step().unwrap();
+        relative.step().unwrap();
+        let u_total =
+            total.particles().position[crest].x - x0 - shaking.displacement(total.time()).x;
+        let u_rel = relative.particles().position[crest].x - x0;
+        worst = worst.max((u_total - u_rel).abs());
+        peak = peak.max(u_rel.abs());
+    }
+    println!("crest displacement relative to the ground over 1 s: peak {peak:.3e} m, largest difference between the formulations {worst:.2e} m");
+    assert!(peak > 1e-3, "the dam barely moved: {peak}");
+    assert!(
+        worst < 0.01 * peak,
+        "formulations differ by {worst} on {peak}"
+    );
 }

@@ -25,6 +25,30 @@ pub struct Loads {
     pub mass_damping: f64,
     /// Motion of the driven particles (`None`: driven particles stay put).
     pub motion: Option<Box<dyn PrescribedMotion>>,
+    /// Rigid-base (relative) excitation: the body force `-a_g(t)` on every
+    /// free particle, with the base held fixed.
+    pub base_acceleration: Option<Box<dyn PrescribedMotion>>,
+    /// Lysmer–Kuhlemeyer dashpots on boundary particles.
+    pub absorbing: Option<AbsorbingBoundary>,
+}
+
+/// Viscous boundary (Lysmer & Kuhlemeyer 1969) that absorbs waves leaving
+/// a truncated domain: tractions `-ρ c_p v_n` and `-ρ c_s v_s` on the
+/// velocity relative to the ground, over each boundary particle's length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AbsorbingBoundary {
+    /// Boundary particles.
+    pub particles: Vec<usize>,
+    /// Outward unit normal at each.
+    pub normals: Vec<DVec2>,
+    /// Boundary length each represents (m).
+    pub length: Vec<f64>,
+    /// Density (kg/m³), P- and S-wave speeds (m/s) of the material.
+    pub density: f64,
+    /// P-wave speed (m/s).
+    pub p_wave_speed: f64,
+    /// S-wave speed (m/s).
+    pub s_wave_speed: f64,
 }
 
 /// The moving state: particles, the formulation's internal state, the last
@@ -38,6 +62,8 @@ pub struct System<F> {
     pub(crate) time: f64,
     pub(crate) loads: Loads,
     pub(crate) acc_valid: bool,
+    /// Force the supports apply to the fixed and driven particles (N/m).
+    pub(crate) reaction: DVec2,
 }
 
 impl<F: Formulation> System<F> {
@@ -52,6 +78,7 @@ impl<F: Formulation> System<F> {
             time: 0.0,
             loads,
             acc_valid: false,
+            reaction: DVec2::ZERO,
         }
     }
 
@@ -66,17 +93,35 @@ impl<F: Formulation> System<F> {
     pub(crate) fn forces(&mut self, t: f64) {
         self.formulation
             .accelerations(&self.particles, &mut self.acc);
-        let g = self.loads.gravity;
+        let inertial = self
+            .loads
+            .base_acceleration
+            .as_ref()
+            .map_or(DVec2::ZERO, |m| m.acceleration(t));
+        let g = self.loads.gravity - inertial;
         let alpha = self.loads.mass_damping;
         let vg = self.ground_velocity(t);
         let p = &self.particles;
+        if let Some(b) = &self.loads.absorbing {
+            for (k, &i) in b.particles.iter().enumerate() {
+                let n = b.normals[k];
+                let v = p.velocity[i] - vg;
+                let vn = n * v.dot(n);
+                let traction = -(vn * b.p_wave_speed + (v - vn) * b.s_wave_speed) * b.density;
+                self.acc[i] += traction * (b.length[k] / p.mass[i]);
+            }
+        }
+        let mut reaction = DVec2::ZERO;
         for (i, a) in self.acc.iter_mut().enumerate() {
             if p.flags[i].is_free() {
                 *a += g - (p.velocity[i] - vg) * alpha;
             } else {
+                // The support supplies what keeps the particle on its path.
+                reaction -= (*a + g) * p.mass[i];
                 *a = DVec2::ZERO;
             }
         }
+        self.reaction = reaction;
         self.acc_valid = true;
     }
 

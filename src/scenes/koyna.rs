@@ -119,7 +119,9 @@ impl KoynaDam {
         }
         let system = Polygon::new(outline)?;
         let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&system)?;
-        let (rock, dam): (Vec<_>, Vec<_>) = sites.into_iter().partition(|s| s.position.y <= 0.25 * self.dx);
+        let (rock, dam): (Vec<_>, Vec<_>) = sites
+            .into_iter()
+            .partition(|s| s.position.y <= 0.25 * self.dx);
         let mut p = Particles::new();
         p.add_sites(&rock, self.rock.density, FOUNDATION, ParticleFlags::NONE)?;
         p.add_sites(&dam, self.density, DAM, ParticleFlags::NONE)?;
