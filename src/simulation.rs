@@ -88,6 +88,7 @@ struct Common {
     pre_cracks: Vec<(DVec2, DVec2)>,
     base_acceleration: Option<Box<dyn PrescribedMotion>>,
     absorbing: Option<AbsorbingBoundary>,
+    undamaged_regions: Vec<u32>,
 }
 
 impl Default for SimulationBuilder {
@@ -250,6 +251,13 @@ where
         self
     }
 
+    /// Particles of `region` never damage (foundation rock, say), whatever
+    /// the damage law.
+    pub fn undamaged_region(mut self, region: u32) -> Self {
+        self.common.undamaged_regions.push(region);
+        self
+    }
+
     /// Lysmer–Kuhlemeyer dashpots on boundary particles.
     pub fn absorbing_boundary(mut self, boundary: AbsorbingBoundary) -> Self {
         self.common.absorbing = Some(boundary);
@@ -397,6 +405,13 @@ where
                 bond_rule: common.bond_rule.unwrap_or(BondDamageRule::Max),
                 critical_damage: common.critical_damage.unwrap_or(DEFAULT_CRITICAL_DAMAGE),
                 pre_cracks: common.pre_cracks,
+                can_damage: (!common.undamaged_regions.is_empty()).then(|| {
+                    particles
+                        .region
+                        .iter()
+                        .map(|r| !common.undamaged_regions.contains(r))
+                        .collect()
+                }),
             },
             &particles,
         )?;

@@ -58,6 +58,7 @@ fn parts(dx: f64, ratio: f64) -> SolverParts<CubicSpline, LinearElastic, CellGri
         bond_rule: BondDamageRule::Max,
         critical_damage: 0.99,
         pre_cracks: Vec::new(),
+        can_damage: None,
     }
 }
 

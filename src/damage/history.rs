@@ -50,9 +50,16 @@ impl DamageHistory {
 
     /// Updates every particle from its in-plane small strain `strain[i]`
     /// (the out-of-plane part follows from `material`'s plane condition)
-    /// and volume `volume(i)` (m²), in parallel.
-    pub fn update_all<D, C, V>(&mut self, law: &D, material: &C, strain: &[SymTensor2], volume: V)
-    where
+    /// and volume `volume(i)` (m²), in parallel; particles with
+    /// `can_damage[i] == false` stay undamaged.
+    pub fn update_all<D, C, V>(
+        &mut self,
+        law: &D,
+        material: &C,
+        strain: &[SymTensor2],
+        volume: V,
+        can_damage: Option<&[bool]>,
+    ) where
         D: DamageLaw,
         C: Constitutive,
         V: Fn(usize) -> f64 + Sync + Send,
@@ -61,6 +68,9 @@ impl DamageHistory {
         let mut damage = std::mem::take(&mut self.damage);
         let mut dissipated = std::mem::take(&mut self.dissipated);
         parallel::fill3(&mut kappa, &mut damage, &mut dissipated, |i, k, d, w| {
+            if can_damage.is_some_and(|c| !c[i]) {
+                return;
+            }
             let full = material.full_strain(&strain[i]);
             let (k1, d1) = step(law, *k, *d, &full);
             *w += material.energy_density(&strain[i]) * (d1 - *d) * volume(i);

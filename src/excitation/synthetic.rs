@@ -112,7 +112,7 @@ impl SyntheticSpec {
             v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
         }
         let name = format!(
-            "SYNTHETIC Kanai-Tajimi (omega_g {} rad/s, zeta_g {}, seed {}), peak {} g, {} s",
+            "Kanai-Tajimi noise (omega_g {} rad/s, zeta_g {}, seed {}), peak {} g, {} s",
             self.omega_g, self.zeta_g, self.seed, self.peak_g, self.duration
         );
         Ok(Record::from_samples(&name, self.dt, acc, direction)?

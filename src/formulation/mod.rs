@@ -55,6 +55,8 @@ pub struct SolverParts<K, C, S, D> {
     pub critical_damage: f64,
     /// Segments `(a, b)` (m) across which bonds are cut before the start.
     pub pre_cracks: Vec<(DVec2, DVec2)>,
+    /// Which particles may damage (`None`: all).
+    pub can_damage: Option<Vec<bool>>,
 }
 
 /// What a user chooses: a formulation and its options. The builder calls

@@ -121,6 +121,7 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     opts: TotalLagrangian,
     law: D,
     history: DamageHistory,
+    can_damage: Option<Vec<bool>>,
     springs: Option<PseudoSprings>,
     kernel: std::marker::PhantomData<K>,
     material: C,
@@ -182,6 +183,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         );
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
+            can_damage: parts.can_damage.clone(),
             law: parts.damage,
             springs,
             opts,
@@ -340,7 +342,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn update_damage(&mut self, p: &Particles) {
         let strain = self.strain(p);
         self.history
-            .update_all(&self.law, &self.material, &strain, |i| p.volume[i]);
+            .update_all(&self.law, &self.material, &strain, |i| p.volume[i], self.can_damage.as_deref());
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }

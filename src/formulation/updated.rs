@@ -157,6 +157,7 @@ pub struct UpdatedLagrangianSolver<K, C, S, D> {
     opts: UpdatedLagrangian,
     law: D,
     history: DamageHistory,
+    can_damage: Option<Vec<bool>>,
     springs: Option<PseudoSprings>,
     dx: f64,
     kernel: K,
@@ -225,6 +226,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         };
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
+            can_damage: parts.can_damage.clone(),
             law: parts.damage.clone(),
             springs,
             dx: parts.dx,
@@ -388,9 +390,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
         self.history
-            .update_all(&self.law, &self.material, &self.state, |i| {
-                p.mass[i] / p.density[i]
-            });
+            .update_all(
+                &self.law,
+                &self.material,
+                &self.state,
+                |i| p.mass[i] / p.density[i],
+                self.can_damage.as_deref(),
+            );
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }

@@ -1,0 +1,451 @@
+//! The Koyna dam studies of the seed paper, shared by `niwa_sinusoidal`
+//! and `koyna_earthquake`: scene, loads, run, pictures and summary.
+
+#![allow(dead_code)]
+
+use crate::common::{Args, Progress};
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use sph_fracture::damage::Kurumatani;
+use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent, G};
+use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::integrator::{Leapfrog, TimeStep};
+use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::loads::PrescribedMotion;
+use sph_fracture::material::LinearElastic;
+use sph_fracture::neighbour::CellGrid;
+use sph_fracture::output::{ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField, PvdSeries, Series};
+use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
+use sph_fracture::{Simulation, SimulationBuilder};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Which of the seed's two studies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Study {
+    /// Sinusoidal base shaking (Niwa & Clough shaking-table test).
+    Niwa,
+    /// The Koyna 1967 earthquake, both components.
+    Koyna,
+}
+
+/// Everything a run needs; written to `summary.json` and readable with
+/// `--config FILE`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DamConfig {
+    /// The study.
+    pub study: Study,
+    /// The scene, with the seed's numbers unless changed.
+    pub scene: KoynaDam,
+    /// `total-lagrangian` or `updated-lagrangian`.
+    pub formulation: String,
+    /// `seed` (the seed's fixed 5e-6 s) or `stable` (half the predicted limit).
+    pub dt_policy: String,
+    /// Horizontal record file (`.AT2` or two columns); Koyna only.
+    pub record_horizontal: Option<String>,
+    /// Vertical record file; Koyna only.
+    pub record_vertical: Option<String>,
+    /// Seed of the synthetic record used when no file is given.
+    pub synthetic_seed: u64,
+    /// Sinusoid peak (g) and period (s); Niwa only.
+    pub sinusoid_peak_g: f64,
+    /// Sinusoid period (s).
+    pub sinusoid_period_s: f64,
+    /// VTK frames over the run.
+    pub frames: u64,
+    /// Output folder.
+    pub out: String,
+}
+
+impl DamConfig {
+    /// The seed's configuration of a study.
+    pub fn seed(study: Study) -> Self {
+        Self {
+            study,
+            scene: KoynaDam::seed_paper(),
+            formulation: "total-lagrangian".into(),
+            dt_policy: "seed".into(),
+            record_horizontal: None,
+            record_vertical: None,
+            synthetic_seed: 1967,
+            sinusoid_peak_g: 0.1,
+            sinusoid_period_s: 0.3,
+            frames: 40,
+            out: match study {
+                Study::Niwa => "out/niwa_sinusoidal".into(),
+                Study::Koyna => "out/koyna_earthquake".into(),
+            },
+        }
+    }
+}
+
+pub fn help(study: Study) -> String {
+    let name = match study {
+        Study::Niwa => "niwa_sinusoidal",
+        Study::Koyna => "koyna_earthquake",
+    };
+    format!(
+        "{name} [options]
+  --formulation NAME    total-lagrangian (default) or updated-lagrangian (the seed's scheme)
+  --dx M                particle spacing in m (default 0.5, the seed's)
+  --duration S          simulated time in s (default 10)
+  --dt POLICY           seed (the seed's fixed 5e-6 s, default) or stable (half the predicted limit)
+  --record-h FILE       horizontal record (.AT2 or two columns: time s, acceleration g)   [koyna]
+  --record-v FILE       vertical record                                                  [koyna]
+  --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
+  --frames N            VTK frames over the run (default 40)
+  --config FILE         read the whole configuration from a JSON file (as in summary.json)
+  --out DIR             output folder (default out/{name})
+  --quick               a short coarse run that exercises everything (2 m spacing, 0.3 s)"
+    )
+}
+
+/// A ground motion behind a box, so that sinusoids and records share a type.
+#[derive(Debug)]
+struct Ground(Box<dyn GroundMotion>);
+
+impl PrescribedMotion for Ground {
+    fn displacement(&self, t: f64) -> DVec2 {
+        self.0.displacement(t)
+    }
+    fn velocity(&self, t: f64) -> DVec2 {
+        self.0.velocity(t)
+    }
+    fn acceleration(&self, t: f64) -> DVec2 {
+        self.0.acceleration(t)
+    }
+}
+
+fn read_record(path: &str, direction: DVec2) -> sph_fracture::Result<Record> {
+    let p = Path::new(path);
+    if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2")) {
+        Record::read_at2(p, direction)
+    } else {
+        Record::read_two_column(p, direction)
+    }
+}
+
+fn ground(cfg: &DamConfig) -> sph_fracture::Result<Box<dyn GroundMotion>> {
+    let duration = cfg.scene.duration;
+    Ok(match cfg.study {
+        Study::Niwa => Box::new(Sinusoid::horizontal(cfg.sinusoid_peak_g, cfg.sinusoid_period_s, duration)?),
+        Study::Koyna => match (&cfg.record_horizontal, &cfg.record_vertical) {
+            (Some(h), Some(v)) => Box::new(TwoComponent {
+                horizontal: read_record(h, DVec2::X)?,
+                vertical: read_record(v, DVec2::Y)?,
+            }),
+            (Some(h), None) => Box::new(read_record(h, DVec2::X)?),
+            (None, Some(_)) => {
+                return Err(sph_fracture::Error::IncompatibleParts(
+                    "a vertical record needs a horizontal one (--record-h)".into(),
+                ))
+            }
+            (None, None) => Box::new(SyntheticRecord::koyna_1967(cfg.synthetic_seed)?),
+        },
+    })
+}
+
+/// Parses the command line into a configuration.
+pub fn config(study: Study) -> Result<Option<DamConfig>, Box<dyn std::error::Error>> {
+    let mut a = Args::from_env();
+    if a.flag("help") {
+        println!("{}", help(study));
+        return Ok(None);
+    }
+    let mut cfg = match a.text("config")? {
+        Some(path) => {
+            let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
+            serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?
+        }
+        None => DamConfig::seed(study),
+    };
+    if a.flag("quick") {
+        cfg.scene.dx = 2.0;
+        cfg.scene.duration = 0.3;
+        cfg.dt_policy = "stable".into();
+        cfg.frames = 3;
+    }
+    if let Some(f) = a.text("formulation")? {
+        cfg.formulation = f;
+    }
+    cfg.scene.dx = a.value("dx", cfg.scene.dx)?;
+    cfg.scene.duration = a.value("duration", cfg.scene.duration)?;
+    if let Some(p) = a.text("dt")? {
+        cfg.dt_policy = p;
+    }
+    if let Some(h) = a.text("record-h")? {
+        cfg.record_horizontal = Some(h);
+    }
+    if let Some(v) = a.text("record-v")? {
+        cfg.record_vertical = Some(v);
+    }
+    cfg.synthetic_seed = a.value("seed", cfg.synthetic_seed)?;
+    cfg.frames = a.value("frames", cfg.frames)?;
+    if let Some(o) = a.text("out")? {
+        cfg.out = o;
+    }
+    a.finish()?;
+    Ok(Some(cfg))
+}
+
+#[derive(Serialize)]
+struct Summary {
+    study: Study,
+    ground_motion: String,
+    synthetic_record: bool,
+    formulation: String,
+    particles: usize,
+    dam_particles: usize,
+    foundation_particles: usize,
+    steps: u64,
+    relaxation_steps: u64,
+    dt_s: f64,
+    stable_dt_limit_s: f64,
+    wall_time_s: f64,
+    base_reaction_over_weight: f64,
+    first_damage_time_s: Option<f64>,
+    first_damage_xy_m: Option<[f64; 2]>,
+    neck_crack_length_m: f64,
+    base_crack_length_m: f64,
+    max_damage: f64,
+    peak_crest_displacement_m: f64,
+    config: DamConfig,
+}
+
+/// Runs a study with its configuration.
+pub fn run(cfg: DamConfig) -> Result<(), Box<dyn std::error::Error>> {
+    match cfg.formulation.as_str() {
+        "total-lagrangian" => {
+            let mut tl = TotalLagrangian::st_venant_kirchhoff();
+            tl.viscosity = Some(cfg.scene.viscosity);
+            simulate(cfg, tl)
+        }
+        "updated-lagrangian" => {
+            let mut ul = UpdatedLagrangian::seed();
+            ul.viscosity = Some(cfg.scene.viscosity);
+            simulate(cfg, ul)
+        }
+        other => Err(format!("unknown formulation `{other}` (try --help)").into()),
+    }
+}
+
+type Sim<Fs> = Simulation<<Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, Kurumatani>, Leapfrog>;
+
+fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn std::error::Error>> {
+    let started = Instant::now();
+    let out = PathBuf::from(&cfg.out);
+    ensure_dir(&out)?;
+    let k = &cfg.scene;
+    let motion = ground(&cfg)?;
+    let synthetic = motion.is_synthetic();
+    let description = motion.describe();
+    let particles = k.dam_and_foundation()?;
+    let n_dam = particles.indices_in_region(DAM).len();
+    let n_rock = particles.indices_in_region(FOUNDATION).len();
+    let weight = particles.total_mass() * 9.81;
+    let time_step = match cfg.dt_policy.as_str() {
+        "seed" => TimeStep::Fixed(k.dt),
+        "stable" => TimeStep::StableFraction(0.5),
+        other => return Err(format!("--dt {other}: use seed or stable").into()),
+    };
+    let mut sim: Sim<Fs> = SimulationBuilder::new()
+        .particles(particles)
+        .spacing(k.dx)
+        .kernel(CubicSpline::new(k.h_ratio * k.dx, Dimension::Two)?)
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(k.concrete_elastic())?)
+        .formulation(spec)
+        .damage(Kurumatani::new(k.concrete)?)
+        .undamaged_region(FOUNDATION)
+        .damping(k.damping)
+        .gravity(DVec2::new(0.0, -9.81))
+        .time_step(time_step)
+        .prescribed_motion(Ground(motion))
+        .build()?;
+    let label = if synthetic { "  [SYNTHETIC ground motion]" } else { "" };
+    println!(
+        "{:?} study: {} dam + {} foundation particles at dx = {} m, {}, dt = {:.2e} s (stable limit {:.2e} s), {} s{label}",
+        cfg.study,
+        n_dam,
+        n_rock,
+        k.dx,
+        sim.formulation().name(),
+        sim.dt(),
+        sim.stability_limit().limit,
+        k.duration
+    );
+    println!("ground motion: {description}");
+    // Static state under gravity first.
+    let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
+    eprintln!("relaxing under gravity...");
+    let relax_steps = sim.relax(2.0 * omega1, 1e-5, 2_000_000)?;
+    sim.step()?;
+    let reaction = sim.base_reaction().y / weight;
+    println!("static state after {relax_steps} relaxation steps: base reaction / weight = {reaction:.4}");
+    // Probes.
+    let p0 = sim.particles().position.clone();
+    let crest = (0..p0.len())
+        .filter(|&i| sim.particles().region[i] == DAM)
+        .max_by(|&a, &b| (p0[a].y + 1e-6 * p0[a].x).total_cmp(&(p0[b].y + 1e-6 * p0[b].x)))
+        .ok_or("no dam particle")?;
+    let base = (0..p0.len())
+        .filter(|&i| !sim.particles().flags[i].is_free())
+        .min_by(|&a, &b| (p0[a] - DVec2::new(35.0, -30.0)).length().total_cmp(&(p0[b] - DVec2::new(35.0, -30.0)).length()))
+        .ok_or("no base particle")?;
+    let steps_total = (k.duration / sim.dt()).ceil() as u64;
+    let every = (steps_total / 4000).max(1);
+    let frame_every = (steps_total / cfg.frames.max(1)).max(1);
+    let mut series = PvdSeries::new(&out, "dam");
+    let mut history: Vec<Vec<f64>> = Vec::new();
+    let mut first_damage: Option<(f64, DVec2)> = None;
+    let mut failure = None;
+    let mut progress = Progress::new(match cfg.study {
+        Study::Niwa => "niwa",
+        Study::Koyna => "koyna",
+    });
+    let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
+    sim.run_until(k.duration, every, |s| {
+        let g = ground_ref(s);
+        let c = s.particles().position[crest] - p0[crest] - g;
+        let a_base = (s.particles().velocity[base]).x; // recorded as velocity; acceleration below
+        history.push(vec![s.time(), c.x, c.y, g.x, g.y, a_base]);
+        if first_damage.is_none() {
+            if let Some(d) = s.formulation().damage() {
+                if let Some(i) = (0..d.damage.len()).filter(|&i| d.damage[i] > 0.0).max_by(|&a, &b| d.damage[a].total_cmp(&d.damage[b])) {
+                    first_damage = Some((s.time(), p0[i]));
+                }
+            }
+        }
+        if s.steps() % frame_every < every {
+            if let Err(e) = frame(&mut series, s) {
+                failure = Some(e);
+            }
+        }
+        progress.update(s.time(), k.duration, s.steps());
+        Ok(())
+    })?;
+    let wall = progress.finish();
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    frame(&mut series, &sim)?;
+    // Base acceleration from the recorded base velocity.
+    for w in 1..history.len() {
+        let dt = history[w][0] - history[w - 1][0];
+        let a = if dt > 0.0 { (history[w][5] - history[w - 1][5]) / dt } else { 0.0 };
+        history[w - 1][5] = a / G;
+    }
+    if let Some(last) = history.last_mut() {
+        last[5] = 0.0;
+    }
+    write_csv(
+        &out.join("crest_and_base.csv"),
+        &["time_s", "crest_dx_m", "crest_dy_m", "ground_dx_m", "ground_dy_m", "base_ax_g"],
+        &history,
+    )?;
+    let tag = if synthetic { " (SYNTHETIC record)" } else { "" };
+    LineChart {
+        title: format!("Crest displacement relative to the ground{tag}"),
+        x: Axis::linear("time (s)"),
+        y: Axis::linear("displacement (m)"),
+        series: vec![
+            Series::line("horizontal", history.iter().map(|r| (r[0], r[1])).collect()),
+            Series::line("vertical", history.iter().map(|r| (r[0], r[2])).collect()),
+        ],
+    }
+    .write_png(&out.join("crest_displacement.png"), (900, 450))?;
+    LineChart {
+        title: format!("Base acceleration{tag}"),
+        x: Axis::linear("time (s)"),
+        y: Axis::linear("horizontal acceleration (g)"),
+        series: vec![Series::line("base", history.iter().map(|r| (r[0], r[5])).collect())],
+    }
+    .write_png(&out.join("base_acceleration.png"), (900, 450))?;
+    // Maps at the end (the seed's Figs. 3–6).
+    let p = sim.particles();
+    let damage = sim.formulation().damage().ok_or("no damage state")?;
+    let s1: Vec<f64> = sim.stress().iter().map(|t| t.principal().max / 1e6).collect();
+    let s2: Vec<f64> = sim.stress().iter().map(|t| t.principal().min / 1e6).collect();
+    for (file, title, label, values, scale, range) in [
+        ("damage", "Damage", "damage D (-)", &damage.damage, ColourScale::Heat, Some((0.0, 1.0))),
+        ("max_principal_stress", "Maximum principal stress", "σ1 (MPa)", &s1, ColourScale::Diverging, None),
+        ("min_principal_stress", "Minimum principal stress", "σ2 (MPa)", &s2, ColourScale::Diverging, None),
+    ] {
+        let map = FieldMap {
+            title: format!("{title} at t = {:.2} s{tag}", sim.time()),
+            label: label.into(),
+            positions: &p.position,
+            values,
+            dx: k.dx,
+            scale,
+            range,
+        };
+        map.write_png(&out.join(format!("{file}.png")), 900)?;
+    }
+    // Crack lengths: cracked (D ≥ 0.9) dam particles in the neck band and
+    // near the base, each a crack-band cell of side dx.
+    let cracked = |lo: f64, hi: f64| {
+        (0..p.len())
+            .filter(|&i| p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi)
+            .count() as f64
+            * k.dx
+    };
+    let neck = k.section.neck_height;
+    let summary = Summary {
+        study: cfg.study,
+        ground_motion: description,
+        synthetic_record: synthetic,
+        formulation: sim.formulation().name().into(),
+        particles: p.len(),
+        dam_particles: n_dam,
+        foundation_particles: n_rock,
+        steps: sim.steps(),
+        relaxation_steps: relax_steps,
+        dt_s: sim.dt(),
+        stable_dt_limit_s: sim.stability_limit().limit,
+        wall_time_s: started.elapsed().as_secs_f64().max(wall),
+        base_reaction_over_weight: reaction,
+        first_damage_time_s: first_damage.map(|f| f.0),
+        first_damage_xy_m: first_damage.map(|f| [f.1.x, f.1.y]),
+        neck_crack_length_m: cracked(neck - 12.0, neck + 12.0),
+        base_crack_length_m: cracked(0.0, 15.0),
+        max_damage: damage.damage.iter().cloned().fold(0.0, f64::max),
+        peak_crest_displacement_m: history.iter().fold(0.0_f64, |m, r| m.max(r[1].abs())),
+        config: cfg.clone(),
+    };
+    write_json(&out.join("summary.json"), &summary)?;
+    match summary.first_damage_time_s {
+        Some(t) => println!(
+            "first damage at t = {t:.3} s at ({:.1}, {:.1}) m; neck crack {:.1} m, base crack {:.1} m, max damage {:.3}",
+            summary.first_damage_xy_m.unwrap_or_default()[0],
+            summary.first_damage_xy_m.unwrap_or_default()[1],
+            summary.neck_crack_length_m,
+            summary.base_crack_length_m,
+            summary.max_damage
+        ),
+        None => println!("no damage in {:.2} s", sim.time()),
+    }
+    println!("{} steps in {:.1} s; wrote {}{label}", sim.steps(), summary.wall_time_s, out.display());
+    Ok(())
+}
+
+fn frame<F: Formulation>(series: &mut PvdSeries, s: &Simulation<F, Leapfrog>) -> sph_fracture::Result<()> {
+    let p = s.particles();
+    let zero = vec![0.0; p.len()];
+    let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
+    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
+    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
+    let region: Vec<f64> = p.region.iter().map(|r| *r as f64).collect();
+    series.write_frame(
+        s.time(),
+        &p.position,
+        &[
+            PointField::Scalar("damage", d),
+            PointField::Scalar("sigma_1_pa", &s1),
+            PointField::Scalar("sigma_2_pa", &s2),
+            PointField::Scalar("region", &region),
+            PointField::Vector("velocity", &p.velocity),
+        ],
+    )?;
+    Ok(())
+}

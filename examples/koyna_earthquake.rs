@@ -1,0 +1,22 @@
+//! The Koyna dam under the 1967 earthquake (the seed paper's §5.2): dam and
+//! foundation, both components of the ground motion, 10 s. Without record
+//! files it uses a synthetic accelerogram with the Koyna peaks (0.474 g
+//! horizontal, 0.312 g vertical), and says so in every output.
+//!
+//! Run: `cargo run --release --example koyna_earthquake` (`--help`).
+
+#[path = "common/mod.rs"]
+mod common;
+
+#[path = "common/dam.rs"]
+mod dam;
+
+fn main() {
+    match dam::config(dam::Study::Koyna).and_then(|c| c.map_or(Ok(()), dam::run)) {
+        Ok(()) => {}
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
+}

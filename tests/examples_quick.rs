@@ -1,0 +1,87 @@
+//! The examples' `--quick` runs finish and write every file they promise.
+//! `cargo test` builds the examples next to the test binaries; this test
+//! runs them from there.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn example(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().and_then(|d| d.parent()).unwrap().join("examples");
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is not built: run `cargo test --release` (which builds the examples) or `cargo build --release --examples` first",
+        path.display()
+    );
+    path
+}
+
+fn run_quick(name: &str, expected: &[&str]) -> String {
+    let out = std::env::temp_dir().join(format!("sph_quick_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let result = Command::new(example(name))
+        .args(["--quick", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&result.stdout).to_string();
+    assert!(
+        result.status.success(),
+        "{name} --quick failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    for f in expected {
+        let p = out.join(f);
+        let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 0, "{name} did not write {}", p.display());
+    }
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    std::fs::remove_dir_all(&out).ok();
+    summary
+}
+
+#[test]
+fn dam_examples_write_everything() {
+    let files = [
+        "summary.json",
+        "dam.pvd",
+        "dam_00000.vtu",
+        "damage.png",
+        "max_principal_stress.png",
+        "min_principal_stress.png",
+        "crest_and_base.csv",
+        "crest_displacement.png",
+        "base_acceleration.png",
+    ];
+    let keys = [
+        "\"particles\"",
+        "\"steps\"",
+        "\"dt_s\"",
+        "\"wall_time_s\"",
+        "\"synthetic_record\"",
+        "\"first_damage_time_s\"",
+        "\"first_damage_xy_m\"",
+        "\"neck_crack_length_m\"",
+        "\"base_crack_length_m\"",
+        "\"max_damage\"",
+        "\"config\"",
+    ];
+    let koyna = run_quick("koyna_earthquake", &files);
+    let niwa = run_quick("niwa_sinusoidal", &files);
+    for k in keys {
+        assert!(koyna.contains(k) && niwa.contains(k), "summary lacks {k}");
+    }
+    assert!(koyna.contains("\"synthetic_record\": true"));
+    assert!(niwa.contains("\"synthetic_record\": false"));
+}
+
+#[test]
+fn validation_examples_write_everything() {
+    let plate = run_quick("oscillating_plate", &["summary.json", "tip.csv", "tip.png", "tip.svg", "plate.pvd"]);
+    for k in ["\"formulation\"", "\"particles\"", "\"steps\"", "\"wall_time_s\"", "\"period_s\"", "\"analytical_period_s\"", "\"relative_error\""] {
+        assert!(plate.contains(k), "plate summary lacks {k}");
+    }
+    run_quick("notched_plate", &["summary.json", "damage.png", "damage.svg", "crack_bonds.csv", "history.csv", "plate.pvd"]);
+    run_quick("fracture_energy", &["summary.json", "softening.png", "energy_ratio.png", "energy_ratio.svg"]);
+}
