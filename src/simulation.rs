@@ -469,6 +469,9 @@ where
     }
 }
 
+/// Version of the checkpoint layout.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
 /// The simulation a builder with these parts builds.
 pub type Built<Fs, K, C, N, D, I> = Simulation<<Fs as FormulationSpec>::Solver<K, C, N, D>, I>;
 
@@ -614,6 +617,89 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         self.steps = 0;
         self.system.acc_valid = false;
         Ok(steps)
+    }
+
+    /// Writes everything that evolves (particles, the formulation's state,
+    /// the last accelerations, time and step count) to `path` as JSON with
+    /// exactly round-tripping numbers. [`Simulation::resume`] on a
+    /// simulation built the same way continues bitwise.
+    pub fn write_checkpoint(&self, path: &std::path::Path) -> Result<()> {
+        let value = serde_json::json!({
+            "format": CHECKPOINT_FORMAT,
+            "formulation": self.system.formulation.name(),
+            "integrator": self.integrator.name(),
+            "dt": self.dt,
+            "time": self.system.time,
+            "steps": self.steps,
+            "acc_valid": self.system.acc_valid,
+            "acc": self.system.acc,
+            "reaction": self.system.reaction,
+            "particles": self.system.particles,
+            "state": self.system.formulation.checkpoint(),
+        });
+        let text = serde_json::to_string(&value).map_err(|e| crate::error::io_error(path, e))?;
+        let tmp = path.with_extension("partial");
+        std::fs::write(&tmp, text).map_err(|e| crate::error::io_error(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| crate::error::io_error(path, e))
+    }
+
+    /// Continues from a checkpoint written by
+    /// [`Simulation::write_checkpoint`] for the same scene and parts.
+    ///
+    /// Errors: an unreadable file, another format, formulation, integrator,
+    /// time step or particle count.
+    pub fn resume(&mut self, path: &std::path::Path) -> Result<()> {
+        use crate::formulation::from_checkpoint;
+        let text = std::fs::read_to_string(path).map_err(|e| crate::error::io_error(path, e))?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| crate::error::io_error(path, e))?;
+        let field = |k: &str| v.get(k).cloned().unwrap_or(serde_json::Value::Null);
+        let mismatch = |what: &str, found: serde_json::Value, here: String| {
+            Error::IncompatibleParts(format!(
+                "checkpoint `{}` has {what} {found}, this simulation {here}",
+                path.display()
+            ))
+        };
+        if field("format") != serde_json::json!(CHECKPOINT_FORMAT) {
+            return Err(mismatch(
+                "format",
+                field("format"),
+                CHECKPOINT_FORMAT.to_string(),
+            ));
+        }
+        for (k, here) in [
+            ("formulation", self.system.formulation.name()),
+            ("integrator", self.integrator.name()),
+        ] {
+            if field(k) != serde_json::json!(here) {
+                return Err(mismatch(k, field(k), here.to_string()));
+            }
+        }
+        if field("dt") != serde_json::json!(self.dt) {
+            return Err(mismatch(
+                "time step",
+                field("dt"),
+                format!("{:e} s", self.dt),
+            ));
+        }
+        let particles: Particles = from_checkpoint(&v, "particles")?;
+        if particles.len() != self.system.particles.len() {
+            return Err(mismatch(
+                "particles",
+                serde_json::json!(particles.len()),
+                self.system.particles.len().to_string(),
+            ));
+        }
+        self.system
+            .formulation
+            .restore_checkpoint(&field("state"))?;
+        self.system.particles = particles;
+        self.system.acc = from_checkpoint(&v, "acc")?;
+        self.system.reaction = from_checkpoint(&v, "reaction")?;
+        self.system.time = from_checkpoint(&v, "time")?;
+        self.system.acc_valid = from_checkpoint(&v, "acc_valid")?;
+        self.steps = from_checkpoint(&v, "steps")?;
+        Ok(())
     }
 
     /// Total linear momentum (kg·m/s per metre of thickness).

@@ -7,7 +7,11 @@ use std::process::Command;
 
 fn example(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap().join("examples");
+    let dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .unwrap()
+        .join("examples");
     let path = dir.join(name);
     assert!(
         path.exists(),
@@ -20,9 +24,16 @@ fn example(name: &str) -> PathBuf {
 fn run_quick(name: &str, expected: &[&str]) -> String {
     let out = std::env::temp_dir().join(format!("sph_quick_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
+    let summary = run_in(name, &out, &[], expected);
+    std::fs::remove_dir_all(&out).ok();
+    summary
+}
+
+fn run_in(name: &str, out: &std::path::Path, extra: &[&str], expected: &[&str]) -> String {
     let result = Command::new(example(name))
         .args(["--quick", "--out"])
-        .arg(&out)
+        .arg(out)
+        .args(extra)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&result.stdout).to_string();
@@ -36,9 +47,7 @@ fn run_quick(name: &str, expected: &[&str]) -> String {
         let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
         assert!(len > 0, "{name} did not write {}", p.display());
     }
-    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    std::fs::remove_dir_all(&out).ok();
-    summary
+    std::fs::read_to_string(out.join("summary.json")).unwrap()
 }
 
 #[test]
@@ -78,10 +87,77 @@ fn dam_examples_write_everything() {
 
 #[test]
 fn validation_examples_write_everything() {
-    let plate = run_quick("oscillating_plate", &["summary.json", "tip.csv", "tip.png", "tip.svg", "plate.pvd"]);
-    for k in ["\"formulation\"", "\"particles\"", "\"steps\"", "\"wall_time_s\"", "\"period_s\"", "\"analytical_period_s\"", "\"relative_error\""] {
+    let plate = run_quick(
+        "oscillating_plate",
+        &["summary.json", "tip.csv", "tip.png", "tip.svg", "plate.pvd"],
+    );
+    for k in [
+        "\"formulation\"",
+        "\"particles\"",
+        "\"steps\"",
+        "\"wall_time_s\"",
+        "\"period_s\"",
+        "\"analytical_period_s\"",
+        "\"relative_error\"",
+    ] {
         assert!(plate.contains(k), "plate summary lacks {k}");
     }
-    run_quick("notched_plate", &["summary.json", "damage.png", "damage.svg", "crack_bonds.csv", "history.csv", "plate.pvd"]);
-    run_quick("fracture_energy", &["summary.json", "softening.png", "energy_ratio.png", "energy_ratio.svg"]);
+    run_quick(
+        "notched_plate",
+        &[
+            "summary.json",
+            "damage.png",
+            "damage.svg",
+            "crack_bonds.csv",
+            "history.csv",
+            "plate.pvd",
+        ],
+    );
+    run_quick(
+        "fracture_energy",
+        &[
+            "summary.json",
+            "softening.png",
+            "energy_ratio.png",
+            "energy_ratio.svg",
+        ],
+    );
+}
+
+#[test]
+fn dam_example_resumes_from_its_checkpoint_and_reads_its_config() {
+    let out = std::env::temp_dir().join(format!("sph_quick_resume_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let whole = run_in(
+        "niwa_sinusoidal",
+        &out,
+        &["--checkpoint-every", "1000"],
+        &["checkpoint.json", "checkpoint_run.json"],
+    );
+    let resumed = run_in("niwa_sinusoidal", &out, &["--resume"], &["dam_resumed.pvd"]);
+    let field = |s: &str, key: &str| -> String {
+        let i = s.find(key).unwrap();
+        s[i..].lines().next().unwrap().to_string()
+    };
+    // The resumed run ends where the whole one did.
+    for key in [
+        "\"steps\"",
+        "\"peak_crest_displacement_m\"",
+        "\"max_damage\"",
+    ] {
+        assert_eq!(field(&whole, key), field(&resumed, key), "{key}");
+    }
+    // The configuration in the summary runs again with --config.
+    let v: serde_json::Value = serde_json::from_str(&whole).unwrap();
+    let cfg = out.join("config.json");
+    std::fs::write(&cfg, serde_json::to_string_pretty(&v["config"]).unwrap()).unwrap();
+    let out2 = out.join("again");
+    let again = run_in(
+        "niwa_sinusoidal",
+        &out2,
+        &["--config", cfg.to_str().unwrap()],
+        &["summary.json"],
+    );
+    assert_eq!(field(&whole, "\"steps\""), field(&again, "\"steps\""));
+    std::fs::remove_dir_all(&out).ok();
 }

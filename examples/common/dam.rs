@@ -14,7 +14,10 @@ use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::PrescribedMotion;
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::output::{ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField, PvdSeries, Series};
+use sph_fracture::output::{
+    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField,
+    PvdSeries, Series,
+};
 use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
@@ -53,6 +56,9 @@ pub struct DamConfig {
     pub sinusoid_period_s: f64,
     /// VTK frames over the run.
     pub frames: u64,
+    /// Write `checkpoint.json` in the output folder every this many steps
+    /// (0: never).
+    pub checkpoint_every: u64,
     /// Output folder.
     pub out: String,
 }
@@ -71,6 +77,7 @@ impl DamConfig {
             sinusoid_peak_g: 0.1,
             sinusoid_period_s: 0.3,
             frames: 40,
+            checkpoint_every: 100_000,
             out: match study {
                 Study::Niwa => "out/niwa_sinusoidal".into(),
                 Study::Koyna => "out/koyna_earthquake".into(),
@@ -94,6 +101,8 @@ pub fn help(study: Study) -> String {
   --record-v FILE       vertical record                                                  [koyna]
   --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
   --frames N            VTK frames over the run (default 40)
+  --checkpoint-every N  write OUT/checkpoint.json every N steps (default 100000; 0: never)
+  --resume              continue from OUT/checkpoint.json (same configuration)
   --config FILE         read the whole configuration from a JSON file (as in summary.json)
   --out DIR             output folder (default out/{name})
   --quick               a short coarse run that exercises everything (2 m spacing, 0.3 s)"
@@ -128,7 +137,11 @@ fn read_record(path: &str, direction: DVec2) -> sph_fracture::Result<Record> {
 fn ground(cfg: &DamConfig) -> sph_fracture::Result<Box<dyn GroundMotion>> {
     let duration = cfg.scene.duration;
     Ok(match cfg.study {
-        Study::Niwa => Box::new(Sinusoid::horizontal(cfg.sinusoid_peak_g, cfg.sinusoid_period_s, duration)?),
+        Study::Niwa => Box::new(Sinusoid::horizontal(
+            cfg.sinusoid_peak_g,
+            cfg.sinusoid_period_s,
+            duration,
+        )?),
         Study::Koyna => match (&cfg.record_horizontal, &cfg.record_vertical) {
             (Some(h), Some(v)) => Box::new(TwoComponent {
                 horizontal: read_record(h, DVec2::X)?,
@@ -146,7 +159,7 @@ fn ground(cfg: &DamConfig) -> sph_fracture::Result<Box<dyn GroundMotion>> {
 }
 
 /// Parses the command line into a configuration.
-pub fn config(study: Study) -> Result<Option<DamConfig>, Box<dyn std::error::Error>> {
+pub fn config(study: Study) -> Result<Option<(DamConfig, bool)>, Box<dyn std::error::Error>> {
     let mut a = Args::from_env();
     if a.flag("help") {
         println!("{}", help(study));
@@ -159,6 +172,7 @@ pub fn config(study: Study) -> Result<Option<DamConfig>, Box<dyn std::error::Err
         }
         None => DamConfig::seed(study),
     };
+    let resume = a.flag("resume");
     if a.flag("quick") {
         cfg.scene.dx = 2.0;
         cfg.scene.duration = 0.3;
@@ -181,11 +195,12 @@ pub fn config(study: Study) -> Result<Option<DamConfig>, Box<dyn std::error::Err
     }
     cfg.synthetic_seed = a.value("seed", cfg.synthetic_seed)?;
     cfg.frames = a.value("frames", cfg.frames)?;
+    cfg.checkpoint_every = a.value("checkpoint-every", cfg.checkpoint_every)?;
     if let Some(o) = a.text("out")? {
         cfg.out = o;
     }
     a.finish()?;
-    Ok(Some(cfg))
+    Ok(Some((cfg, resume)))
 }
 
 #[derive(Serialize)]
@@ -212,26 +227,44 @@ struct Summary {
     config: DamConfig,
 }
 
-/// Runs a study with its configuration.
-pub fn run(cfg: DamConfig) -> Result<(), Box<dyn std::error::Error>> {
+/// What a resumed run needs besides the simulation's own checkpoint.
+#[derive(Serialize, Deserialize)]
+struct RunState {
+    history: Vec<Vec<f64>>,
+    first_damage: Option<(f64, [f64; 2])>,
+    relax_steps: u64,
+    reaction: f64,
+    frames: usize,
+}
+
+/// Runs a study with its configuration, from the start or from the
+/// output folder's checkpoint.
+pub fn run((cfg, resume): (DamConfig, bool)) -> Result<(), Box<dyn std::error::Error>> {
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff();
             tl.viscosity = Some(cfg.scene.viscosity);
-            simulate(cfg, tl)
+            simulate(cfg, tl, resume)
         }
         "updated-lagrangian" => {
             let mut ul = UpdatedLagrangian::seed();
             ul.viscosity = Some(cfg.scene.viscosity);
-            simulate(cfg, ul)
+            simulate(cfg, ul, resume)
         }
         other => Err(format!("unknown formulation `{other}` (try --help)").into()),
     }
 }
 
-type Sim<Fs> = Simulation<<Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, Kurumatani>, Leapfrog>;
+type Sim<Fs> = Simulation<
+    <Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+    Leapfrog,
+>;
 
-fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn std::error::Error>> {
+fn simulate<Fs: FormulationSpec>(
+    cfg: DamConfig,
+    spec: Fs,
+    resume: bool,
+) -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let out = PathBuf::from(&cfg.out);
     ensure_dir(&out)?;
@@ -262,7 +295,11 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
         .time_step(time_step)
         .prescribed_motion(Ground(motion))
         .build()?;
-    let label = if synthetic { "  [SYNTHETIC ground motion]" } else { "" };
+    let label = if synthetic {
+        "  [SYNTHETIC ground motion]"
+    } else {
+        ""
+    };
     println!(
         "{:?} study: {} dam + {} foundation particles at dx = {} m, {}, dt = {:.2e} s (stable limit {:.2e} s), {} s{label}",
         cfg.study,
@@ -275,30 +312,60 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
         k.duration
     );
     println!("ground motion: {description}");
-    // Static state under gravity first.
-    let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
-    eprintln!("relaxing under gravity...");
-    let relax_steps = sim.relax(2.0 * omega1, 1e-5, 2_000_000)?;
-    sim.step()?;
-    let reaction = sim.base_reaction().y / weight;
-    println!("static state after {relax_steps} relaxation steps: base reaction / weight = {reaction:.4}");
-    // Probes.
     let p0 = sim.particles().position.clone();
+    let checkpoint = out.join("checkpoint.json");
+    let state_file = out.join("checkpoint_run.json");
+    let mut state = if resume {
+        sim.resume(&checkpoint)?;
+        let text = std::fs::read_to_string(&state_file)
+            .map_err(|e| format!("{}: {e}", state_file.display()))?;
+        let st: RunState = serde_json::from_str(&text)?;
+        println!(
+            "resumed from {} at t = {:.4} s, step {}",
+            checkpoint.display(),
+            sim.time(),
+            sim.steps()
+        );
+        st
+    } else {
+        // Static state under gravity first.
+        let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
+        eprintln!("relaxing under gravity...");
+        let relax_steps = sim.relax(2.0 * omega1, 1e-5, 2_000_000)?;
+        sim.step()?;
+        let reaction = sim.base_reaction().y / weight;
+        println!("static state after {relax_steps} relaxation steps: base reaction / weight = {reaction:.4}");
+        RunState {
+            history: Vec::new(),
+            first_damage: None,
+            relax_steps,
+            reaction,
+            frames: 0,
+        }
+    };
+    let (relax_steps, reaction) = (state.relax_steps, state.reaction);
+    // Probes.
     let crest = (0..p0.len())
         .filter(|&i| sim.particles().region[i] == DAM)
         .max_by(|&a, &b| (p0[a].y + 1e-6 * p0[a].x).total_cmp(&(p0[b].y + 1e-6 * p0[b].x)))
         .ok_or("no dam particle")?;
     let base = (0..p0.len())
         .filter(|&i| !sim.particles().flags[i].is_free())
-        .min_by(|&a, &b| (p0[a] - DVec2::new(35.0, -30.0)).length().total_cmp(&(p0[b] - DVec2::new(35.0, -30.0)).length()))
+        .min_by(|&a, &b| {
+            (p0[a] - DVec2::new(35.0, -30.0))
+                .length()
+                .total_cmp(&(p0[b] - DVec2::new(35.0, -30.0)).length())
+        })
         .ok_or("no base particle")?;
     let steps_total = (k.duration / sim.dt()).ceil() as u64;
     let every = (steps_total / 4000).max(1);
     let frame_every = (steps_total / cfg.frames.max(1)).max(1);
-    let mut series = PvdSeries::new(&out, "dam");
-    let mut history: Vec<Vec<f64>> = Vec::new();
-    let mut first_damage: Option<(f64, DVec2)> = None;
-    let mut failure = None;
+    // A resumed run writes a second series, so earlier frames stay.
+    let mut series = PvdSeries::new(&out, if resume { "dam_resumed" } else { "dam" });
+    let mut history: Vec<Vec<f64>> = std::mem::take(&mut state.history);
+    let mut first_damage: Option<(f64, DVec2)> =
+        state.first_damage.map(|(t, x)| (t, DVec2::new(x[0], x[1])));
+    let mut failure: Option<Box<dyn std::error::Error>> = None;
     let mut progress = Progress::new(match cfg.study {
         Study::Niwa => "niwa",
         Study::Koyna => "koyna",
@@ -311,13 +378,36 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
         history.push(vec![s.time(), c.x, c.y, g.x, g.y, a_base]);
         if first_damage.is_none() {
             if let Some(d) = s.formulation().damage() {
-                if let Some(i) = (0..d.damage.len()).filter(|&i| d.damage[i] > 0.0).max_by(|&a, &b| d.damage[a].total_cmp(&d.damage[b])) {
+                if let Some(i) = (0..d.damage.len())
+                    .filter(|&i| d.damage[i] > 0.0)
+                    .max_by(|&a, &b| d.damage[a].total_cmp(&d.damage[b]))
+                {
                     first_damage = Some((s.time(), p0[i]));
                 }
             }
         }
         if s.steps() % frame_every < every {
             if let Err(e) = frame(&mut series, s) {
+                failure = Some(e.into());
+            }
+        }
+        if cfg.checkpoint_every > 0 && s.steps() % cfg.checkpoint_every < every {
+            let run_state = RunState {
+                history: history.clone(),
+                first_damage: first_damage.map(|(t, x)| (t, [x.x, x.y])),
+                relax_steps,
+                reaction,
+                frames: series.len(),
+            };
+            let written = s
+                .write_checkpoint(&checkpoint)
+                .map_err(|e| e.into())
+                .and_then(|_| {
+                    serde_json::to_string(&run_state)
+                        .map_err(|e| e.into())
+                        .and_then(|t| std::fs::write(&state_file, t).map_err(|e| e.into()))
+                });
+            if let Err(e) = written {
                 failure = Some(e);
             }
         }
@@ -326,13 +416,17 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
     })?;
     let wall = progress.finish();
     if let Some(e) = failure {
-        return Err(e.into());
+        return Err(e);
     }
     frame(&mut series, &sim)?;
     // Base acceleration from the recorded base velocity.
     for w in 1..history.len() {
         let dt = history[w][0] - history[w - 1][0];
-        let a = if dt > 0.0 { (history[w][5] - history[w - 1][5]) / dt } else { 0.0 };
+        let a = if dt > 0.0 {
+            (history[w][5] - history[w - 1][5]) / dt
+        } else {
+            0.0
+        };
         history[w - 1][5] = a / G;
     }
     if let Some(last) = history.last_mut() {
@@ -340,7 +434,14 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
     }
     write_csv(
         &out.join("crest_and_base.csv"),
-        &["time_s", "crest_dx_m", "crest_dy_m", "ground_dx_m", "ground_dy_m", "base_ax_g"],
+        &[
+            "time_s",
+            "crest_dx_m",
+            "crest_dy_m",
+            "ground_dx_m",
+            "ground_dy_m",
+            "base_ax_g",
+        ],
         &history,
     )?;
     let tag = if synthetic { " (SYNTHETIC record)" } else { "" };
@@ -358,18 +459,50 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
         title: format!("Base acceleration{tag}"),
         x: Axis::linear("time (s)"),
         y: Axis::linear("horizontal acceleration (g)"),
-        series: vec![Series::line("base", history.iter().map(|r| (r[0], r[5])).collect())],
+        series: vec![Series::line(
+            "base",
+            history.iter().map(|r| (r[0], r[5])).collect(),
+        )],
     }
     .write_png(&out.join("base_acceleration.png"), (900, 450))?;
     // Maps at the end (the seed's Figs. 3–6).
     let p = sim.particles();
     let damage = sim.formulation().damage().ok_or("no damage state")?;
-    let s1: Vec<f64> = sim.stress().iter().map(|t| t.principal().max / 1e6).collect();
-    let s2: Vec<f64> = sim.stress().iter().map(|t| t.principal().min / 1e6).collect();
+    let s1: Vec<f64> = sim
+        .stress()
+        .iter()
+        .map(|t| t.principal().max / 1e6)
+        .collect();
+    let s2: Vec<f64> = sim
+        .stress()
+        .iter()
+        .map(|t| t.principal().min / 1e6)
+        .collect();
     for (file, title, label, values, scale, range) in [
-        ("damage", "Damage", "damage D (-)", &damage.damage, ColourScale::Heat, Some((0.0, 1.0))),
-        ("max_principal_stress", "Maximum principal stress", "σ1 (MPa)", &s1, ColourScale::Diverging, None),
-        ("min_principal_stress", "Minimum principal stress", "σ2 (MPa)", &s2, ColourScale::Diverging, None),
+        (
+            "damage",
+            "Damage",
+            "damage D (-)",
+            &damage.damage,
+            ColourScale::Heat,
+            Some((0.0, 1.0)),
+        ),
+        (
+            "max_principal_stress",
+            "Maximum principal stress",
+            "σ1 (MPa)",
+            &s1,
+            ColourScale::Diverging,
+            None,
+        ),
+        (
+            "min_principal_stress",
+            "Minimum principal stress",
+            "σ2 (MPa)",
+            &s2,
+            ColourScale::Diverging,
+            None,
+        ),
     ] {
         let map = FieldMap {
             title: format!("{title} at t = {:.2} s{tag}", sim.time()),
@@ -386,7 +519,9 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
     // near the base, each a crack-band cell of side dx.
     let cracked = |lo: f64, hi: f64| {
         (0..p.len())
-            .filter(|&i| p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi)
+            .filter(|&i| {
+                p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi
+            })
             .count() as f64
             * k.dx
     };
@@ -425,11 +560,19 @@ fn simulate<Fs: FormulationSpec>(cfg: DamConfig, spec: Fs) -> Result<(), Box<dyn
         ),
         None => println!("no damage in {:.2} s", sim.time()),
     }
-    println!("{} steps in {:.1} s; wrote {}{label}", sim.steps(), summary.wall_time_s, out.display());
+    println!(
+        "{} steps in {:.1} s; wrote {}{label}",
+        sim.steps(),
+        summary.wall_time_s,
+        out.display()
+    );
     Ok(())
 }
 
-fn frame<F: Formulation>(series: &mut PvdSeries, s: &Simulation<F, Leapfrog>) -> sph_fracture::Result<()> {
+fn frame<F: Formulation>(
+    series: &mut PvdSeries,
+    s: &Simulation<F, Leapfrog>,
+) -> sph_fracture::Result<()> {
     let p = s.particles();
     let zero = vec![0.0; p.len()];
     let d = s.formulation().damage().map_or(&zero, |d| &d.damage);

@@ -21,7 +21,7 @@ pub enum BondDamageRule {
 /// Pseudo-springs: one bond per initial neighbour pair (within the kernel
 /// support at t = 0), with its reference length, `f_ij = 1 - D_ij`, broken
 /// permanently (`f_ij = 0`) once `D_ij ≥ critical`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PseudoSprings {
     list: NeighbourList,
     length: Vec<f64>,

@@ -10,7 +10,7 @@ use crate::tensor::SymTensor2;
 /// `κ` only grows (no healing); the damage follows from it; the dissipated
 /// energy accumulates `Y ΔD V` with the energy release rate
 /// `Y = ½ ε : C : ε` of the undamaged material.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DamageHistory {
     /// History variable `κ` (largest equivalent strain seen).
     pub kappa: Vec<f64>,

@@ -144,6 +144,14 @@ pub trait Formulation: Send + Sync {
     /// The neighbour lists the formulation currently uses.
     fn neighbours(&self) -> &NeighbourList;
 
+    /// The evolving internal state, for a checkpoint: together with the
+    /// particles and the integrator's state it continues a run bitwise.
+    fn checkpoint(&self) -> serde_json::Value;
+
+    /// Restores a state written by [`Formulation::checkpoint`] into a
+    /// solver built for the same scene.
+    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()>;
+
     /// Damage state, where a damage law is active.
     fn damage(&self) -> Option<&DamageHistory> {
         None
@@ -153,6 +161,21 @@ pub trait Formulation: Send + Sync {
     fn bonds(&self) -> Option<&PseudoSprings> {
         None
     }
+}
+
+/// Deserialises a checkpoint part, with the part named in the error.
+pub(crate) fn from_checkpoint<T: serde::de::DeserializeOwned>(
+    state: &serde_json::Value,
+    key: &str,
+) -> Result<T> {
+    let part = state.get(key).ok_or_else(|| crate::error::Error::Io {
+        path: "checkpoint".into(),
+        message: format!("missing `{key}`"),
+    })?;
+    serde_json::from_value(part.clone()).map_err(|e| crate::error::Error::Io {
+        path: "checkpoint".into(),
+        message: format!("`{key}`: {e}"),
+    })
 }
 
 /// The bond store of a damaging solver: the reference neighbours frozen

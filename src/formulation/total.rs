@@ -341,8 +341,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
         let strain = self.strain(p);
-        self.history
-            .update_all(&self.law, &self.material, &strain, |i| p.volume[i], self.can_damage.as_deref());
+        self.history.update_all(
+            &self.law,
+            &self.material,
+            &strain,
+            |i| p.volume[i],
+            self.can_damage.as_deref(),
+        );
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }
@@ -462,6 +467,31 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn bonds(&self) -> Option<&PseudoSprings> {
         self.springs.as_ref()
+    }
+
+    fn checkpoint(&self) -> serde_json::Value {
+        serde_json::json!({
+            "formulation": "total-lagrangian",
+            "history": self.history,
+            "springs": self.springs,
+        })
+    }
+
+    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
+        let history: DamageHistory = super::from_checkpoint(state, "history")?;
+        let springs: Option<PseudoSprings> = super::from_checkpoint(state, "springs")?;
+        if history.damage.len() != self.history.damage.len()
+            || springs.as_ref().map(|s| s.factors().len())
+                != self.springs.as_ref().map(|s| s.factors().len())
+        {
+            return Err(Error::IncompatibleParts(
+                "the checkpoint was written for another scene (particle or bond counts differ)"
+                    .into(),
+            ));
+        }
+        self.history = history;
+        self.springs = springs;
+        Ok(())
     }
 
     fn save(&self, _p: &Particles) {}

@@ -389,14 +389,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// History, damage and dissipation of every particle from its total
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
-        self.history
-            .update_all(
-                &self.law,
-                &self.material,
-                &self.state,
-                |i| p.mass[i] / p.density[i],
-                self.can_damage.as_deref(),
-            );
+        self.history.update_all(
+            &self.law,
+            &self.material,
+            &self.state,
+            |i| p.mass[i] / p.density[i],
+            self.can_damage.as_deref(),
+        );
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
         }
@@ -623,6 +622,35 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn bonds(&self) -> Option<&PseudoSprings> {
         self.springs.as_ref()
+    }
+
+    fn checkpoint(&self) -> serde_json::Value {
+        serde_json::json!({
+            "formulation": "updated-lagrangian",
+            "state": self.state,
+            "energy": self.energy,
+            "energy_rate": self.energy_rate,
+            "xsph": self.xsph,
+            "history": self.history,
+            "springs": self.springs,
+        })
+    }
+
+    fn restore_checkpoint(&mut self, st: &serde_json::Value) -> Result<()> {
+        use super::from_checkpoint;
+        let state: Vec<SymTensor2> = from_checkpoint(st, "state")?;
+        if state.len() != self.state.len() {
+            return Err(Error::IncompatibleParts(
+                "the checkpoint was written for another scene (particle counts differ)".into(),
+            ));
+        }
+        self.state = state;
+        self.energy = from_checkpoint(st, "energy")?;
+        self.energy_rate = from_checkpoint(st, "energy_rate")?;
+        self.xsph = from_checkpoint(st, "xsph")?;
+        self.history = from_checkpoint(st, "history")?;
+        self.springs = from_checkpoint(st, "springs")?;
+        Ok(())
     }
 
     fn drift_correction(&self) -> Option<&[DVec2]> {

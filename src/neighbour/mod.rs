@@ -20,7 +20,7 @@ pub fn within(a: DVec2, b: DVec2, radius_squared: f64) -> bool {
 }
 
 /// Neighbour lists in compressed sparse row form.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct NeighbourList {
     /// `offsets[i]..offsets[i + 1]` indexes `indices` for particle `i`;
     /// `offsets.len() == n + 1`.
