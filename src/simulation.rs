@@ -562,38 +562,57 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
 
     /// Brings the scene to static equilibrium under its loads by dynamic
     /// relaxation: steps with mass damping `alpha` (1/s; near twice the
-    /// fundamental angular frequency is fastest) until the kinetic energy
-    /// has fallen below `tolerance` times its peak and the free particles'
-    /// largest speed is below `tolerance` times the largest speed seen, or
-    /// `max_steps` pass. Then velocities are zeroed and the clock reset to
-    /// zero, so shaking starts from the static state. Returns the steps
-    /// taken.
+    /// fundamental angular frequency is fastest), without stiffness damping
+    /// and at half the step that then allows, until the kinetic energy has
+    /// fallen below `tolerance` times its peak, or `max_steps` pass. Then velocities are zeroed and the clock reset to
+    /// zero, so shaking starts from the static state. `observe(self, steps,
+    /// kinetic energy / peak)` is called every 500 steps, for progress
+    /// reports. Returns the steps taken.
     ///
     /// Errors: [`Error::Unstable`] as in [`Simulation::step`], or
     /// [`Error::InvalidParameter`] if it did not converge.
-    pub fn relax(&mut self, alpha: f64, tolerance: f64, max_steps: u64) -> Result<u64> {
+    pub fn relax<O>(
+        &mut self,
+        alpha: f64,
+        tolerance: f64,
+        max_steps: u64,
+        mut observe: O,
+    ) -> Result<u64>
+    where
+        O: FnMut(&Self, u64, f64),
+    {
         require_positive("relaxation damping", alpha)?;
         require_positive("relaxation tolerance", tolerance)?;
         let saved_alpha = self.system.loads.mass_damping;
         self.system.loads.mass_damping = alpha;
+        let saved_beta = self.system.formulation.stiffness_damping();
+        let saved_dt = self.dt;
+        let l = &self.limit;
+        if saved_beta > 0.0 && l.omega_max > 0.0 {
+            // ζ without the stiffness part, and the step it allows.
+            let zeta = (l.zeta - saved_beta * l.omega_max / 2.0).max(0.0);
+            let undamped = (2.0 / l.omega_max) * ((1.0 + zeta * zeta).sqrt() - zeta);
+            self.system.formulation.set_stiffness_damping(0.0);
+            self.dt = (0.5 * undamped.min(l.force)).max(saved_dt);
+        }
         let saved_motion = self.system.loads.motion.take();
         let saved_base = self.system.loads.base_acceleration.take();
-        let (mut peak_ke, mut peak_v) = (0.0_f64, 0.0_f64);
+        let mut peak_ke = 0.0_f64;
         let mut steps = 0;
         let mut converged = false;
+        let mut failure = None;
         while steps < max_steps {
-            self.step()?;
+            if let Err(e) = self.step() {
+                failure = Some(e);
+                break;
+            }
             steps += 1;
             let ke = self.kinetic_energy();
-            let vmax = self
-                .system
-                .particles
-                .velocity
-                .iter()
-                .fold(0.0_f64, |m, v| m.max(v.length()));
             peak_ke = peak_ke.max(ke);
-            peak_v = peak_v.max(vmax);
-            if steps > 10 && ke <= tolerance * peak_ke && vmax <= tolerance * peak_v {
+            if steps % 500 == 0 {
+                observe(self, steps, if peak_ke > 0.0 { ke / peak_ke } else { 0.0 });
+            }
+            if steps > 10 && ke <= tolerance * peak_ke {
                 converged = true;
                 break;
             }
@@ -601,6 +620,11 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         self.system.loads.mass_damping = saved_alpha;
         self.system.loads.motion = saved_motion;
         self.system.loads.base_acceleration = saved_base;
+        self.system.formulation.set_stiffness_damping(saved_beta);
+        self.dt = saved_dt;
+        if let Some(e) = failure {
+            return Err(e);
+        }
         if !converged {
             return Err(Error::invalid(
                 "relaxation",

@@ -91,7 +91,7 @@ fn static_gravity_base_reaction_equals_the_weight_and_nothing_cracks() {
         .build()
         .unwrap();
     let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
-    let steps = sim.relax(2.0 * omega1, 1e-6, 50_000).unwrap();
+    let steps = sim.relax(2.0 * omega1, 1e-6, 50_000, |_, _, _| {}).unwrap();
     sim.step().unwrap();
     let r = sim.base_reaction();
     let max_d = sim

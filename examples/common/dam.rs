@@ -330,8 +330,14 @@ fn simulate<Fs: FormulationSpec>(
     } else {
         // Static state under gravity first.
         let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
-        eprintln!("relaxing under gravity...");
-        let relax_steps = sim.relax(2.0 * omega1, 1e-5, 2_000_000)?;
+        let t0 = Instant::now();
+        let relax_steps = sim.relax(2.0 * omega1, 1e-8, 2_000_000, |_, steps, ke| {
+            eprint!(
+                "\rrelaxing under gravity: {steps} steps, kinetic energy {ke:.1e} of its peak (goal 1e-8), {:.0} steps/s   ",
+                steps as f64 / t0.elapsed().as_secs_f64().max(1e-9)
+            );
+        })?;
+        eprintln!();
         sim.step()?;
         let reaction = sim.base_reaction().y / weight;
         println!("static state after {relax_steps} relaxation steps: base reaction / weight = {reaction:.4}");

@@ -141,6 +141,10 @@ pub trait Formulation: Send + Sync {
     /// Stiffness-proportional damping `β` (s).
     fn stiffness_damping(&self) -> f64;
 
+    /// Changes the stiffness-proportional damping `β` (s) (static
+    /// relaxation runs without it, at the larger step it allows).
+    fn set_stiffness_damping(&mut self, beta: f64);
+
     /// The neighbour lists the formulation currently uses.
     fn neighbours(&self) -> &NeighbourList;
 

@@ -735,6 +735,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         self.beta
     }
 
+    fn set_stiffness_damping(&mut self, beta: f64) {
+        self.beta = beta;
+    }
+
     fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
     }
