@@ -8,7 +8,7 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::{Args, Progress};
+use common::{write_fracture_frame, Args, Progress};
 use glam::DVec2;
 use serde::Serialize;
 use sph_fracture::bonds::BondStore;
@@ -20,8 +20,7 @@ use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
-    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField,
-    PvdSeries, Series,
+    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
 use sph_fracture::scenes::NotchedPlate;
 use sph_fracture::{Simulation, SimulationBuilder};
@@ -148,7 +147,7 @@ fn simulate<Fs: FormulationSpec>(
             .map_or(0.0, |d| d.total_dissipated());
         history.push(vec![s.time(), scene.pull_speed * s.time(), stress, dmg]);
         if s.steps() % frame_every < every {
-            if let Err(e) = frame(&mut series, s) {
+            if let Err(e) = write_fracture_frame(&mut series, s) {
                 failure = Some(e);
             }
         }
@@ -247,27 +246,5 @@ fn simulate<Fs: FormulationSpec>(
         expected,
         out.display()
     );
-    Ok(())
-}
-
-fn frame<F: Formulation>(
-    series: &mut PvdSeries,
-    s: &Simulation<F, Leapfrog>,
-) -> sph_fracture::Result<()> {
-    let p = s.particles();
-    let zero = vec![0.0; p.len()];
-    let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
-    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
-    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
-    series.write_frame(
-        s.time(),
-        &p.position,
-        &[
-            PointField::Scalar("damage", d),
-            PointField::Scalar("sigma_1", &s1),
-            PointField::Scalar("sigma_2", &s2),
-            PointField::Vector("velocity", &p.velocity),
-        ],
-    )?;
     Ok(())
 }

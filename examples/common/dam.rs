@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use crate::common::{Args, Progress};
+use crate::common::{write_fracture_frame, Args, Progress};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use sph_fracture::damage::Kurumatani;
@@ -15,8 +15,7 @@ use sph_fracture::loads::PrescribedMotion;
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
-    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PointField,
-    PvdSeries, Series,
+    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
 use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
 use sph_fracture::{Simulation, SimulationBuilder};
@@ -393,7 +392,7 @@ fn simulate<Fs: FormulationSpec>(
             }
         }
         if s.steps() % frame_every < every {
-            if let Err(e) = frame(&mut series, s) {
+            if let Err(e) = write_fracture_frame(&mut series, s) {
                 failure = Some(e.into());
             }
         }
@@ -424,7 +423,7 @@ fn simulate<Fs: FormulationSpec>(
     if let Some(e) = failure {
         return Err(e);
     }
-    frame(&mut series, &sim)?;
+    write_fracture_frame(&mut series, &sim)?;
     // Base acceleration from the recorded base velocity.
     for w in 1..history.len() {
         let dt = history[w][0] - history[w - 1][0];
@@ -572,29 +571,5 @@ fn simulate<Fs: FormulationSpec>(
         summary.wall_time_s,
         out.display()
     );
-    Ok(())
-}
-
-fn frame<F: Formulation>(
-    series: &mut PvdSeries,
-    s: &Simulation<F, Leapfrog>,
-) -> sph_fracture::Result<()> {
-    let p = s.particles();
-    let zero = vec![0.0; p.len()];
-    let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
-    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
-    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
-    let region: Vec<f64> = p.region.iter().map(|r| *r as f64).collect();
-    series.write_frame(
-        s.time(),
-        &p.position,
-        &[
-            PointField::Scalar("damage", d),
-            PointField::Scalar("sigma_1_pa", &s1),
-            PointField::Scalar("sigma_2_pa", &s2),
-            PointField::Scalar("region", &region),
-            PointField::Vector("velocity", &p.velocity),
-        ],
-    )?;
     Ok(())
 }

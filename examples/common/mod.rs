@@ -3,8 +3,38 @@
 
 #![allow(dead_code)]
 
+use sph_fracture::formulation::Formulation;
+use sph_fracture::integrator::TimeIntegrator;
+use sph_fracture::output::{PointField, PvdSeries};
+use sph_fracture::Simulation;
 use std::io::Write;
 use std::time::Instant;
+
+/// Writes one VTK frame of a fracturing scene: damage (zero without a
+/// damage law), principal stresses (Pa), region id and velocity.
+pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
+    series: &mut PvdSeries,
+    s: &Simulation<F, I>,
+) -> sph_fracture::Result<()> {
+    let p = s.particles();
+    let zero = vec![0.0; p.len()];
+    let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
+    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
+    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
+    let region: Vec<f64> = p.region.iter().map(|r| *r as f64).collect();
+    series.write_frame(
+        s.time(),
+        &p.position,
+        &[
+            PointField::Scalar("damage", d),
+            PointField::Scalar("sigma_1_pa", &s1),
+            PointField::Scalar("sigma_2_pa", &s2),
+            PointField::Scalar("region", &region),
+            PointField::Vector("velocity", &p.velocity),
+        ],
+    )?;
+    Ok(())
+}
 
 /// Command-line arguments as `--name value` pairs and `--flag`s.
 pub struct Args {
