@@ -10,7 +10,8 @@ use std::path::Path;
 /// Colour scale of a field map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColourScale {
-    /// White (low) through yellow and red to black (high): damage.
+    /// Light grey (low, so an intact body stays visible) through yellow and
+    /// red to black (high): damage.
     Heat,
     /// Blue (negative) through white (zero) to red (positive), symmetric
     /// about zero: stresses.
@@ -51,7 +52,7 @@ fn colour(scale: ColourScale, t: f64) -> RGBColor {
     match scale {
         ColourScale::Heat => {
             let stops = [
-                (255.0, 255.0, 255.0),
+                (225.0, 225.0, 225.0),
                 (255.0, 220.0, 60.0),
                 (220.0, 40.0, 20.0),
                 (40.0, 0.0, 0.0),
@@ -236,7 +237,7 @@ mod tests {
             ..map.clone()
         };
         assert!(bad.write_png(&dir.join("b.png"), 600).is_err());
-        assert_eq!(colour(ColourScale::Heat, 0.0), RGBColor(255, 255, 255));
+        assert_eq!(colour(ColourScale::Heat, 0.0), RGBColor(225, 225, 225));
         assert_eq!(colour(ColourScale::Diverging, 0.5), RGBColor(255, 255, 255));
         std::fs::remove_dir_all(&dir).ok();
     }
