@@ -43,6 +43,10 @@ pub struct DamConfig {
     pub formulation: String,
     /// `seed` (the seed's fixed 5e-6 s) or `stable` (half the predicted limit).
     pub dt_policy: String,
+    /// Hourglass-control coefficient of the total-Lagrangian formulation
+    /// (0: off).
+    #[serde(default)]
+    pub hourglass: f64,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
     pub record_horizontal: Option<String>,
     /// Vertical record file; Koyna only.
@@ -70,6 +74,7 @@ impl DamConfig {
             scene: KoynaDam::seed_paper(),
             formulation: "total-lagrangian".into(),
             dt_policy: "seed".into(),
+            hourglass: 0.0,
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -96,6 +101,7 @@ pub fn help(study: Study) -> String {
   --dx M                particle spacing in m (default 0.5, the seed's)
   --duration S          simulated time in s (default 10)
   --dt POLICY           seed (the seed's fixed 5e-6 s, default) or stable (half the predicted limit)
+  --hourglass C         total-Lagrangian hourglass control coefficient (default 0: off)
   --record-h FILE       horizontal record (.AT2 or two columns: time s, acceleration g)   [koyna]
   --record-v FILE       vertical record                                                  [koyna]
   --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
@@ -183,6 +189,7 @@ pub fn config(study: Study) -> Result<Option<(DamConfig, bool)>, Box<dyn std::er
     }
     cfg.scene.dx = a.value("dx", cfg.scene.dx)?;
     cfg.scene.duration = a.value("duration", cfg.scene.duration)?;
+    cfg.hourglass = a.value("hourglass", cfg.hourglass)?;
     if let Some(p) = a.text("dt")? {
         cfg.dt_policy = p;
     }
@@ -241,7 +248,7 @@ struct RunState {
 pub fn run((cfg, resume): (DamConfig, bool)) -> Result<(), Box<dyn std::error::Error>> {
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
-            let mut tl = TotalLagrangian::st_venant_kirchhoff();
+            let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);
             tl.viscosity = Some(cfg.scene.viscosity);
             simulate(cfg, tl, resume)
         }
