@@ -17,7 +17,7 @@ use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, U
 use sph_fracture::integrator::Leapfrog;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
-use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
     ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
@@ -53,10 +53,7 @@ struct Summary {
 }
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("error: {e}");
-        std::process::exit(1);
-    }
+    common::exit_on_error(run());
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
@@ -106,11 +103,7 @@ fn simulate<Fs: FormulationSpec>(
         .spacing(scene.dx)
         .kernel(CubicSpline::new(ratio * scene.dx, Dimension::Two)?)
         .neighbour_search(CellGrid::new())
-        .material(LinearElastic::plane_strain(ElasticMaterial {
-            young_modulus: m.young_modulus,
-            poisson_ratio: m.poisson_ratio,
-            density: scene.density,
-        })?)
+        .material(LinearElastic::plane_strain(m.elastic(scene.density))?)
         .formulation(spec)
         .damage(Kurumatani::new(m)?)
         .pre_crack(a, b)

@@ -6,7 +6,7 @@ use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, U
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
-use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::NotchedPlate;
 use sph_fracture::{Error, SimulationBuilder};
@@ -30,14 +30,7 @@ fn builder<Fs: FormulationSpec>(
         .spacing(scene.dx)
         .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
         .neighbour_search(CellGrid::new())
-        .material(
-            LinearElastic::plane_strain(ElasticMaterial {
-                young_modulus: m.young_modulus,
-                poisson_ratio: m.poisson_ratio,
-                density: scene.density,
-            })
-            .unwrap(),
-        )
+        .material(LinearElastic::plane_strain(m.elastic(scene.density)).unwrap())
         .formulation(spec)
         .damage(Kurumatani::new(m).unwrap())
         .pre_crack(a, b)

@@ -10,18 +10,13 @@ use sph_fracture::formulation::{
 };
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
-use sph_fracture::material::{ElasticMaterial, LinearElastic};
+use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::{softening_work, NotchedPlate, StrainPath};
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};
 
 fn elastic(m: &FractureMaterial, density: f64) -> LinearElastic {
-    LinearElastic::plane_strain(ElasticMaterial {
-        young_modulus: m.young_modulus,
-        poisson_ratio: m.poisson_ratio,
-        density,
-    })
-    .unwrap()
+    LinearElastic::plane_strain(m.elastic(density)).unwrap()
 }
 
 /// Pulls the notched plate apart; returns (largest distance of a cracked

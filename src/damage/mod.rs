@@ -100,6 +100,15 @@ impl FractureMaterial {
         Ok(())
     }
 
+    /// The elastic constants of this material at `density` (kg/m³).
+    pub fn elastic(&self, density: f64) -> crate::material::ElasticMaterial {
+        crate::material::ElasticMaterial {
+            young_modulus: self.young_modulus,
+            poisson_ratio: self.poisson_ratio,
+            density,
+        }
+    }
+
     /// Damage threshold `κ0 = f_t / E`.
     pub fn threshold(&self) -> f64 {
         self.tensile_strength / self.young_modulus

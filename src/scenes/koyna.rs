@@ -62,11 +62,7 @@ impl KoynaDam {
             foundation_depth: 30.0,
             concrete,
             density: 2643.0,
-            rock: ElasticMaterial {
-                young_modulus: concrete.young_modulus,
-                poisson_ratio: concrete.poisson_ratio,
-                density: 2643.0,
-            },
+            rock: concrete.elastic(2643.0),
             viscosity: ArtificialViscosity::seed(),
             damping: RayleighDamping::seed(),
             dt: 5e-6,
@@ -81,11 +77,7 @@ impl KoynaDam {
 
     /// Elastic constants of the concrete.
     pub fn concrete_elastic(&self) -> ElasticMaterial {
-        ElasticMaterial {
-            young_modulus: self.concrete.young_modulus,
-            poisson_ratio: self.concrete.poisson_ratio,
-            density: self.density,
-        }
+        self.concrete.elastic(self.density)
     }
 
     /// The dam alone on a rigid base: particles of the section, the base
