@@ -12,11 +12,5 @@ mod common;
 mod dam;
 
 fn main() {
-    match dam::config(dam::Study::Koyna).and_then(|c| c.map_or(Ok(()), dam::run)) {
-        Ok(()) => {}
-        Err(e) => {
-            eprintln!("error: {e}");
-            std::process::exit(1);
-        }
-    }
+    common::exit_on_error(dam::config(dam::Study::Koyna).and_then(|c| c.map_or(Ok(()), dam::run)));
 }

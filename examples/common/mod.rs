@@ -10,6 +10,15 @@ use sph_fracture::Simulation;
 use std::io::Write;
 use std::time::Instant;
 
+/// Ends the process with the error on stderr and exit status 1, or
+/// returns normally.
+pub fn exit_on_error(result: Result<(), Box<dyn std::error::Error>>) {
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
 /// Writes one VTK frame of a fracturing scene: damage (zero without a
 /// damage law), principal stresses (Pa), region id and velocity.
 pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
