@@ -6,15 +6,24 @@
 //! damage law (the elastic path) and with Kurumatani's law on intact
 //! concrete (bonds, history and closure all running).
 //!
+//! The `koyna_seed_step` group is one step of the Koyna earthquake
+//! example's scheme: total-Lagrangian with the seed's artificial
+//! viscosity, Rayleigh damping, Kurumatani damage and gravity, at the
+//! seed's Δt = 5e-6 s; its time per step times 2·10⁶ steps is the
+//! example's wall time at the seed's settings.
+//!
 //! Run: `cargo bench --bench force_loop`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage};
-use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::formulation::{
+    ArtificialViscosity, FormulationSpec, TotalLagrangian, UpdatedLagrangian,
+};
 use sph_fracture::geometry::{GravityDamSection, Lattice, Polygon};
-use sph_fracture::integrator::Leapfrog;
+use sph_fracture::integrator::{Leapfrog, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension};
+use sph_fracture::loads::RayleighDamping;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::{ParticleFlags, Particles, Simulation, SimulationBuilder};
@@ -109,6 +118,21 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function(BenchmarkId::new("kurumatani_intact", n), |b| {
         b.iter(|| damaged.step().unwrap())
+    });
+    group.finish();
+    let mut group = c.benchmark_group("koyna_seed_step");
+    group.sample_size(20);
+    let mut tl = TotalLagrangian::st_venant_kirchhoff();
+    tl.viscosity = Some(ArtificialViscosity::seed());
+    let mut koyna = builder(tl, 0.9)
+        .damage(Kurumatani::new(FractureMaterial::koyna_concrete()).unwrap())
+        .damping(RayleighDamping::seed())
+        .time_step(TimeStep::Fixed(5e-6))
+        .build()
+        .unwrap();
+    group.throughput(Throughput::Elements(n));
+    group.bench_function(BenchmarkId::new("total_lagrangian", n), |b| {
+        b.iter(|| koyna.step().unwrap())
     });
     group.finish();
 }

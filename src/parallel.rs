@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 /// Particles per rayon task: big enough to amortise scheduling, small
 /// enough to balance two to sixteen cores.
-const MIN_LEN: usize = 512;
+pub(crate) const MIN_LEN: usize = 512;
 
 /// Sets `out[i] = f(i)` for every `i`, in parallel.
 #[inline]
@@ -108,5 +108,20 @@ impl<'a, T> SharedSlice<'a, T> {
         // SAFETY: in bounds (checked above); disjointness is the caller's
         // contract.
         unsafe { self.ptr.add(index).write(value) }
+    }
+
+    /// Reads the value at `index`.
+    ///
+    /// # Safety
+    /// No other task may write `index` while the slice is shared.
+    #[inline]
+    pub unsafe fn read(&self, index: usize) -> T
+    where
+        T: Copy,
+    {
+        assert!(index < self.len, "index {index} out of bounds {}", self.len);
+        // SAFETY: in bounds (checked above); no concurrent writer by the
+        // caller's contract.
+        unsafe { self.ptr.add(index).read() }
     }
 }

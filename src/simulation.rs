@@ -762,37 +762,43 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     }
 
     fn check(&self) -> Result<()> {
+        use rayon::prelude::*;
         let p = &self.system.particles;
-        let fail = |i: usize, quantity: &'static str, value: f64| Error::Unstable {
-            step: self.steps,
-            time: self.system.time,
-            particle: i,
-            quantity,
-            value,
-        };
         let stress = self.system.formulation.stress();
-        for i in 0..p.len() {
-            let v = p.velocity[i];
-            if !v.is_finite() {
-                return Err(fail(i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
-            }
-            let x = p.position[i];
-            if !x.is_finite() {
-                return Err(fail(i, "position", if x.x.is_finite() { x.y } else { x.x }));
-            }
-            if !(p.density[i].is_finite() && p.density[i] > 0.0) {
-                return Err(fail(i, "density", p.density[i]));
-            }
-            let speed = v.length();
-            if speed > self.speed_limit {
-                return Err(fail(i, "speed (above the P-wave speed)", speed));
-            }
-            if let Some(s) = stress.get(i) {
-                if !s.is_finite() {
-                    return Err(fail(i, "stress", s.xx + s.yy + s.xy));
+        // The first failing particle in index order, found in parallel.
+        let failure = (0..p.len())
+            .into_par_iter()
+            .with_min_len(crate::parallel::MIN_LEN)
+            .find_map_first(|i| {
+                let v = p.velocity[i];
+                if !v.is_finite() {
+                    return Some((i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
                 }
-            }
+                let x = p.position[i];
+                if !x.is_finite() {
+                    return Some((i, "position", if x.x.is_finite() { x.y } else { x.x }));
+                }
+                if !(p.density[i].is_finite() && p.density[i] > 0.0) {
+                    return Some((i, "density", p.density[i]));
+                }
+                let speed = v.length();
+                if speed > self.speed_limit {
+                    return Some((i, "speed (above the P-wave speed)", speed));
+                }
+                match stress.get(i) {
+                    Some(s) if !s.is_finite() => Some((i, "stress", s.xx + s.yy + s.xy)),
+                    _ => None,
+                }
+            });
+        match failure {
+            None => Ok(()),
+            Some((particle, quantity, value)) => Err(Error::Unstable {
+                step: self.steps,
+                time: self.system.time,
+                particle,
+                quantity,
+                value,
+            }),
         }
-        Ok(())
     }
 }

@@ -94,6 +94,71 @@ impl PseudoSprings {
     }
 }
 
+impl PseudoSprings {
+    /// Updates the factors from the particles' damage, in parallel by
+    /// rows, and sets `touched[i]` to whether any factor of particle `i`'s
+    /// bonds changed. With `changed` (`changed[i]`: particle `i`'s damage
+    /// changed since the last update), rows where neither end changed are
+    /// skipped; their factors cannot have changed. Returns the number of
+    /// bonds (counted from both ends) that broke.
+    pub fn update_rows(
+        &mut self,
+        damage: &[f64],
+        changed: Option<&[bool]>,
+        touched: &mut [bool],
+    ) -> usize {
+        use rayon::prelude::*;
+        let list = &self.list;
+        let (rule, critical) = (self.rule, self.critical);
+        let factor = crate::parallel::SharedSlice::new(&mut self.factor);
+        let broken = crate::parallel::SharedSlice::new(&mut self.broken);
+        let newly: usize = touched
+            .par_iter_mut()
+            .with_min_len(crate::parallel::MIN_LEN)
+            .enumerate()
+            .map(|(i, t)| {
+                let row = list.offsets[i]..list.offsets[i + 1];
+                *t = false;
+                if let Some(ch) = changed {
+                    if !ch[i] && !list.indices[row.clone()].iter().any(|&j| ch[j as usize]) {
+                        return 0;
+                    }
+                }
+                let mut n = 0;
+                for c in row {
+                    // SAFETY: row `i`'s entries are read and written by
+                    // this task only.
+                    unsafe {
+                        if broken.read(c) {
+                            continue;
+                        }
+                        let j = list.indices[c] as usize;
+                        let d = match rule {
+                            BondDamageRule::Max => damage[i].max(damage[j]),
+                            BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
+                        };
+                        let old = factor.read(c);
+                        let new = if d >= critical {
+                            broken.write(c, true);
+                            n += 1;
+                            0.0
+                        } else {
+                            1.0 - d
+                        };
+                        if new != old {
+                            factor.write(c, new);
+                            *t = true;
+                        }
+                    }
+                }
+                n
+            })
+            .sum();
+        self.broken_count += newly;
+        newly
+    }
+}
+
 fn segments_cross(p1: DVec2, p2: DVec2, q1: DVec2, q2: DVec2) -> bool {
     let d1 = (p2 - p1).perp_dot(q1 - p1);
     let d2 = (p2 - p1).perp_dot(q2 - p1);
@@ -121,28 +186,8 @@ impl BondStore for PseudoSprings {
     }
 
     fn update(&mut self, damage: &[f64]) -> usize {
-        let mut newly = 0;
-        for i in 0..self.list.len() {
-            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
-                if self.broken[c] {
-                    continue;
-                }
-                let j = self.list.indices[c] as usize;
-                let d = match self.rule {
-                    BondDamageRule::Max => damage[i].max(damage[j]),
-                    BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
-                };
-                if d >= self.critical {
-                    self.broken[c] = true;
-                    self.factor[c] = 0.0;
-                    newly += 1;
-                } else {
-                    self.factor[c] = 1.0 - d;
-                }
-            }
-        }
-        self.broken_count += newly;
-        newly
+        let mut touched = vec![false; self.list.len()];
+        self.update_rows(damage, None, &mut touched)
     }
 
     fn broken_fraction(&self) -> f64 {

@@ -71,11 +71,7 @@ impl DamageHistory {
             if can_damage.is_some_and(|c| !c[i]) {
                 return;
             }
-            let full = material.full_strain(&strain[i]);
-            let (k1, d1) = step(law, *k, *d, &full);
-            *w += material.energy_density(&strain[i]) * (d1 - *d) * volume(i);
-            *k = k1;
-            *d = d1;
+            advance_particle(law, material, &strain[i], volume(i), k, d, w);
         });
         self.kappa = kappa;
         self.damage = damage;
@@ -86,6 +82,28 @@ impl DamageHistory {
     pub fn total_dissipated(&self) -> f64 {
         self.dissipated.iter().sum()
     }
+}
+
+/// Updates one particle's history `kappa`, damage `damage` and dissipated
+/// energy `dissipated` (J/m) for its in-plane small strain `strain` and
+/// volume `volume` (m²); returns whether the damage changed.
+#[inline]
+pub fn advance_particle<D: DamageLaw, C: Constitutive>(
+    law: &D,
+    material: &C,
+    strain: &SymTensor2,
+    volume: f64,
+    kappa: &mut f64,
+    damage: &mut f64,
+    dissipated: &mut f64,
+) -> bool {
+    let full = material.full_strain(strain);
+    let (k1, d1) = step(law, *kappa, *damage, &full);
+    *dissipated += material.energy_density(strain) * (d1 - *damage) * volume;
+    let changed = d1 != *damage;
+    *kappa = k1;
+    *damage = d1;
+    changed
 }
 
 /// One update of `(κ, D)` for a strain: `κ ← max(κ, ε_eq)`, `D = D(κ)`,

@@ -14,7 +14,7 @@ mod no_damage;
 mod oliver;
 
 pub use equivalent_strain::modified_von_mises;
-pub use history::{step, DamageHistory};
+pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;
 pub use oliver::Oliver;

@@ -223,12 +223,21 @@ pub(crate) fn closure_acceleration(
             continue;
         }
         let j = list.indices[c] as usize;
-        let x_ij = x[i] - x[j];
-        let r = x_ij.length();
-        let r0 = springs.reference_length(c);
-        if r < r0 && r > 0.0 {
-            a += x_ij * ((1.0 - f) * modulus * dx * (r0 - r) / (r0 * r));
-        }
+        a += closure_pair(x[i] - x[j], f, springs.reference_length(c), modulus, dx);
     }
     a * (0.5 / mass_i)
+}
+
+/// The crack-closure force of one bond (N/m, times 2) with separation
+/// `x_ij` (m), factor `f`, reference length `r0` (m), P-wave modulus
+/// `modulus` (Pa) and spacing `dx` (m): zero unless the bond is shorter
+/// than `r0`. [`closure_acceleration`] sums it over a particle's bonds.
+#[inline]
+pub(crate) fn closure_pair(x_ij: DVec2, f: f64, r0: f64, modulus: f64, dx: f64) -> DVec2 {
+    let r = x_ij.length();
+    if r < r0 && r > 0.0 {
+        x_ij * ((1.0 - f) * modulus * dx * (r0 - r) / (r0 * r))
+    } else {
+        DVec2::ZERO
+    }
 }

@@ -4,11 +4,10 @@
 
 use super::updated::{invert_or_identity, outer};
 use super::{
-    build_bonds, closure_acceleration, ArtificialViscosity, Formulation, FormulationSpec,
-    SolverParts,
+    build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
-use crate::damage::{DamageHistory, DamageLaw};
+use crate::damage::{advance_particle, DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
@@ -143,8 +142,20 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     f: Vec<DMat2>,
     f_dot: Vec<DMat2>,
     piola: Vec<DMat2>,
+    /// `P_i B_iᵀ` per particle: the Piola stress as its neighbours' sums
+    /// see it.
+    piola_b: Vec<DMat2>,
+    /// `V0_j f_ij` per reference pair (m²).
+    pair_volume: Vec<f64>,
     stress: Vec<SymTensor2>,
     contacts: NeighbourList,
+    /// Particles whose correction `B` is out of date (a bond factor of
+    /// theirs changed since it was computed).
+    stale: Vec<bool>,
+    /// Whether any entry of `stale` is set.
+    any_stale: bool,
+    /// Whether each particle's damage changed in the last update.
+    damage_changed: Vec<bool>,
 }
 
 impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
@@ -197,14 +208,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             reference: x0,
             neighbours,
             grad_c: vec![DVec2::ZERO; grad0.len()],
+            pair_volume: vec![0.0; grad0.len()],
             grad0,
             w0,
             b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
             f_dot: vec![DMat2::ZERO; n],
             piola: vec![DMat2::ZERO; n],
+            piola_b: vec![DMat2::ZERO; n],
             stress: vec![SymTensor2::ZERO; n],
             contacts: NeighbourList::default(),
+            stale: vec![true; n],
+            any_stale: true,
+            damage_changed: vec![false; n],
         };
         s.update_correction(p);
         Ok(s)
@@ -220,40 +236,60 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the corrected
-    /// gradients `B_iᵀ ∇W_ij`; with bonds, broken pairs drop out, so crack
-    /// faces are corrected as free surfaces.
+    /// gradients `B_iᵀ ∇W_ij` of the particles marked stale; with bonds,
+    /// broken pairs drop out, so crack faces are corrected as free
+    /// surfaces.
     fn update_correction(&mut self, p: &Particles) {
+        use rayon::prelude::*;
+        if !self.any_stale {
+            return;
+        }
         let mut b = std::mem::take(&mut self.b);
+        let mut grad_c = std::mem::take(&mut self.grad_c);
+        let mut pair_volume = std::mem::take(&mut self.pair_volume);
         {
             let this = &*self;
             let nl = &this.neighbours;
-            parallel::fill(&mut b, |i| {
-                let mut m = DMat2::ZERO;
-                for k in nl.offsets[i]..nl.offsets[i + 1] {
-                    let j = nl.indices[k] as usize;
-                    m += outer(this.reference[j] - this.reference[i], this.grad0[k])
-                        * (p.volume[j] * this.weight(k));
-                }
-                invert_or_identity(m)
-            });
+            let gc = parallel::SharedSlice::new(&mut grad_c);
+            let pv = parallel::SharedSlice::new(&mut pair_volume);
+            b.par_iter_mut()
+                .with_min_len(parallel::MIN_LEN)
+                .enumerate()
+                .for_each(|(i, bi)| {
+                    if !this.stale[i] {
+                        return;
+                    }
+                    let mut m = DMat2::ZERO;
+                    for k in nl.offsets[i]..nl.offsets[i + 1] {
+                        let j = nl.indices[k] as usize;
+                        let v = p.volume[j] * this.weight(k);
+                        m += outer(this.reference[j] - this.reference[i], this.grad0[k]) * v;
+                        // SAFETY: row `i` is written by this task only.
+                        unsafe { pv.write(k, v) };
+                    }
+                    *bi = invert_or_identity(m);
+                    let bt = bi.transpose();
+                    for k in nl.offsets[i]..nl.offsets[i + 1] {
+                        // SAFETY: as above.
+                        unsafe { gc.write(k, bt * this.grad0[k]) };
+                    }
+                });
         }
         self.b = b;
-        let nl = &self.neighbours;
-        for i in 0..nl.len() {
-            for k in nl.offsets[i]..nl.offsets[i + 1] {
-                self.grad_c[k] = self.b[i].transpose() * self.grad0[k];
-            }
-        }
+        self.grad_c = grad_c;
+        self.pair_volume = pair_volume;
+        self.stale.fill(false);
+        self.any_stale = false;
     }
 
     /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
     #[inline]
-    fn ref_gradient(&self, p: &Particles, field: &[DVec2], i: usize) -> DMat2 {
+    fn ref_gradient(&self, field: &[DVec2], i: usize) -> DMat2 {
         let mut m = DMat2::ZERO;
         let nl = &self.neighbours;
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            m += outer(field[j] - field[i], self.grad_c[k]) * (p.volume[j] * self.weight(k));
+            m += outer(field[j] - field[i], self.grad_c[k]) * self.pair_volume[k];
         }
         m
     }
@@ -301,26 +337,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// Internal force density of particle `i` (N/m³ per unit thickness)
-    /// from Piola stresses `piola` and deformation gradients `f` at current
-    /// positions `x`, hourglass control included.
+    /// from Piola stresses `piola`, their products `piola_b` with the
+    /// transposed corrections (`P_j B_jᵀ`) and deformation gradients `f` at
+    /// current positions `x`, hourglass control included.
     #[inline]
     fn force_of(
         &self,
-        p: &Particles,
         x: &[DVec2],
         piola: &[DMat2],
+        piola_b: &[DMat2],
         f: &[DMat2],
         i: usize,
     ) -> DVec2 {
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
         let chg = self.opts.hourglass;
+        let pi = piola[i];
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let g = self.grad0[k];
-            let term = piola[i] * self.grad_c[k] + piola[j] * (self.b[j].transpose() * g);
-            let w = self.weight(k);
-            a += term * (p.volume[j] * w);
+            let vw = self.pair_volume[k];
+            a += (pi * self.grad_c[k] + piola_b[j] * g) * vw;
             if chg > 0.0 {
                 let x_ij = x[i] - x[j];
                 let r = x_ij.length();
@@ -328,8 +365,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     let big = self.reference[i] - self.reference[j];
                     let gamma = (f[i] + f[j]) * big * 0.5 - x_ij;
                     let r0sq = big.length_squared();
-                    let c = chg * self.young * p.volume[j] * self.w0[k] * w
-                        / (r0sq + 0.01 * self.h * self.h);
+                    let c = chg * self.young * vw * self.w0[k] / (r0sq + 0.01 * self.h * self.h);
                     a += x_ij * (c * gamma.dot(x_ij) / (r * r));
                 }
             }
@@ -337,19 +373,91 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         a
     }
 
-    /// History, damage and dissipation of every particle from its strain,
-    /// then the bond factors.
-    fn update_damage(&mut self, p: &Particles) {
-        let strain = self.strain(p);
-        self.history.update_all(
-            &self.law,
-            &self.material,
-            &strain,
-            |i| p.volume[i],
-            self.can_damage.as_deref(),
-        );
+    /// Deformation gradient, its rate, damage (when active), Piola and
+    /// Cauchy stress of every particle, in one parallel pass; returns the
+    /// number of particles whose damage changed.
+    fn update_particles(&mut self, p: &Particles) -> usize {
+        use rayon::prelude::*;
+        let mut f = std::mem::take(&mut self.f);
+        let mut fd = std::mem::take(&mut self.f_dot);
+        let mut piola = std::mem::take(&mut self.piola);
+        let mut piola_b = std::mem::take(&mut self.piola_b);
+        let mut stress = std::mem::take(&mut self.stress);
+        let mut kappa = std::mem::take(&mut self.history.kappa);
+        let mut damage = std::mem::take(&mut self.history.damage);
+        let mut dissipated = std::mem::take(&mut self.history.dissipated);
+        let mut changed = std::mem::take(&mut self.damage_changed);
+        let this = &*self;
+        let damp = this.beta > 0.0;
+        let count = (
+            f.par_iter_mut(),
+            fd.par_iter_mut(),
+            piola.par_iter_mut(),
+            piola_b.par_iter_mut(),
+            stress.par_iter_mut(),
+            kappa.par_iter_mut(),
+            damage.par_iter_mut(),
+            dissipated.par_iter_mut(),
+            changed.par_iter_mut(),
+        )
+            .into_par_iter()
+            .with_min_len(parallel::MIN_LEN)
+            .enumerate()
+            .map(|(i, (fi, fdi, pi, pbi, si, k, d, w, ch))| {
+                if damp {
+                    let (g, gv) = this.displacement_and_velocity_gradients(p, i);
+                    *fi = DMat2::IDENTITY + g;
+                    *fdi = gv;
+                } else {
+                    *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
+                }
+                *ch = false;
+                if D::ACTIVE && !this.can_damage.as_ref().is_some_and(|c| !c[i]) {
+                    let strain = this.strain_of(*fi);
+                    *ch =
+                        advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
+                }
+                let (pk, sig) = this.piola_of(*fi, *fdi, if D::ACTIVE { *d } else { 0.0 });
+                *pi = pk;
+                *pbi = pk * this.b[i].transpose();
+                *si = sig;
+                usize::from(*ch)
+            })
+            .sum();
+        self.f = f;
+        self.f_dot = fd;
+        self.piola = piola;
+        self.piola_b = piola_b;
+        self.stress = stress;
+        self.history.kappa = kappa;
+        self.history.damage = damage;
+        self.history.dissipated = dissipated;
+        self.damage_changed = changed;
+        count
+    }
+
+    /// The strain measure of deformation gradient `f`.
+    #[inline]
+    fn strain_of(&self, f: DMat2) -> SymTensor2 {
+        match self.opts.strain {
+            StrainMeasure::Small => SymTensor2::from_mat2_sym(f - DMat2::IDENTITY, 0.0),
+            StrainMeasure::GreenLagrange => {
+                SymTensor2::from_mat2_sym((f.transpose() * f - DMat2::IDENTITY) * 0.5, 0.0)
+            }
+        }
+    }
+
+    /// New bond factors from the damage of the particles that changed; the
+    /// particles whose factors changed get their correction recomputed
+    /// before the next force evaluation.
+    fn update_bonds(&mut self) {
         if let Some(s) = &mut self.springs {
-            s.update(&self.history.damage);
+            s.update_rows(
+                &self.history.damage,
+                Some(&self.damage_changed),
+                &mut self.stale,
+            );
+            self.any_stale = self.stale.iter().any(|&t| t);
         }
     }
 
@@ -381,68 +489,47 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     fn advance(&mut self, _dt: f64, _p: &mut Particles) {}
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
-        if D::ACTIVE {
-            self.update_correction(p);
+        self.update_correction(p);
+        if self.update_particles(p) > 0 {
+            self.update_bonds();
         }
-        let mut f = std::mem::take(&mut self.f);
-        let mut fd = std::mem::take(&mut self.f_dot);
-        {
-            let this = &*self;
-            let damp = this.beta > 0.0;
-            parallel::fill2(&mut f, &mut fd, |i, fi, fdi| {
-                *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
-                if damp {
-                    *fdi = this.ref_gradient(p, &p.velocity, i);
-                }
-            });
-        }
-        self.f = f;
-        self.f_dot = fd;
-        if D::ACTIVE {
-            self.update_damage(p);
-        }
-        let mut piola = std::mem::take(&mut self.piola);
-        let mut stress = std::mem::take(&mut self.stress);
-        {
-            let this = &*self;
-            parallel::fill2(&mut piola, &mut stress, |i, pi, si| {
-                let d = if D::ACTIVE {
-                    this.history.damage[i]
-                } else {
-                    0.0
-                };
-                let (pk, sig) = this.piola_of(this.f[i], this.f_dot[i], d);
-                *pi = pk;
-                *si = sig;
-            });
-        }
-        self.piola = piola;
-        self.stress = stress;
         let this = &*self;
         let contact = this.opts.contact_distance.map(|c| c * this.dx);
+        let viscosity = this.opts.viscosity;
+        let c0 = this.material.bulk_sound_speed();
+        let modulus = this.material.p_wave_modulus();
+        let nl = &this.neighbours;
         parallel::fill(acc, |i| {
-            let mut a = this.force_of(p, &p.position, &this.piola, &this.f, i);
-            if let Some(av) = this.opts.viscosity {
-                let nl = &this.neighbours;
-                let c0 = this.material.bulk_sound_speed();
+            let mut a = this.force_of(&p.position, &this.piola, &this.piola_b, &this.f, i);
+            if let Some(av) = viscosity {
                 for k in nl.offsets[i]..nl.offsets[i + 1] {
                     let j = nl.indices[k] as usize;
                     let x_ij = p.position[i] - p.position[j];
                     let v_ij = p.velocity[i] - p.velocity[j];
                     let rho_bar = 0.5 * (p.density[i] + p.density[j]);
                     let pi = av.pi(v_ij, x_ij, this.h, c0, rho_bar);
-                    a -= this.grad0[k] * (pi * p.mass[j] * p.density[i] * this.weight(k));
+                    if pi != 0.0 {
+                        a -= this.grad0[k] * (pi * p.mass[j] * p.density[i] * this.weight(k));
+                    }
                 }
             }
             if let Some(springs) = &this.springs {
-                a += closure_acceleration(
-                    springs,
-                    i,
-                    &p.position,
-                    p.mass[i],
-                    this.material.p_wave_modulus(),
-                    this.dx,
-                ) * p.density[i];
+                // Bonds are the reference pairs: same CSR positions.
+                let mut close = DVec2::ZERO;
+                for k in nl.offsets[i]..nl.offsets[i + 1] {
+                    let f = springs.factor(k);
+                    if f < 1.0 {
+                        let j = nl.indices[k] as usize;
+                        close += closure_pair(
+                            p.position[i] - p.position[j],
+                            f,
+                            springs.reference_length(k),
+                            modulus,
+                            this.dx,
+                        );
+                    }
+                }
+                a += close * (0.5 / p.mass[i]) * p.density[i];
             }
             if let Some(d) = contact {
                 // Penalty E (d - r) per unit thickness, along the pair.
@@ -491,6 +578,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         }
         self.history = history;
         self.springs = springs;
+        self.stale.fill(true);
+        self.any_stale = true;
         Ok(())
     }
 
@@ -503,15 +592,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 
     fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
-        self.f
-            .iter()
-            .map(|f| match self.opts.strain {
-                StrainMeasure::Small => SymTensor2::from_mat2_sym(*f - DMat2::IDENTITY, 0.0),
-                StrainMeasure::GreenLagrange => {
-                    SymTensor2::from_mat2_sym((f.transpose() * *f - DMat2::IDENTITY) * 0.5, 0.0)
-                }
-            })
-            .collect()
+        self.f.iter().map(|f| self.strain_of(*f)).collect()
     }
 
     fn strain_energy(&self, p: &Particles) -> f64 {
@@ -527,14 +608,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let mut piola = vec![DMat2::ZERO; n];
         let this = &*self;
         parallel::fill2(&mut f, &mut piola, |i, fi, pi| {
-            let grad = this.ref_gradient(p, u, i);
+            let grad = this.ref_gradient(u, i);
             *fi = DMat2::IDENTITY + grad;
             let eps = SymTensor2::from_mat2_sym(grad, 0.0);
             *pi = this.material.stress(&eps).to_mat2();
         });
+        let mut piola_b = vec![DMat2::ZERO; n];
+        parallel::fill(&mut piola_b, |i| piola[i] * this.b[i].transpose());
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
         parallel::fill(acc, |i| {
-            this.force_of(p, &x, &piola, &f, i) * (1.0 / p.density[i])
+            this.force_of(&x, &piola, &piola_b, &f, i) * (1.0 / p.density[i])
         });
     }
 
@@ -576,8 +659,26 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
-            m += outer(uj - ui, self.grad_c[k]) * (p.volume[j] * self.weight(k));
+            m += outer(uj - ui, self.grad_c[k]) * self.pair_volume[k];
         }
         m
+    }
+
+    /// [`Self::ref_gradient_displacement`] and the velocity gradient
+    /// `Σ_j V0_j (v_j - v_i) ⊗ B_iᵀ ∇W_ij` in one pass over the pairs.
+    #[inline]
+    fn displacement_and_velocity_gradients(&self, p: &Particles, i: usize) -> (DMat2, DMat2) {
+        let (mut m, mut mv) = (DMat2::ZERO, DMat2::ZERO);
+        let nl = &self.neighbours;
+        let ui = p.position[i] - self.reference[i];
+        let vi = p.velocity[i];
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let uj = p.position[j] - self.reference[j];
+            let gv = self.grad_c[k] * self.pair_volume[k];
+            m += outer(uj - ui, gv);
+            mv += outer(p.velocity[j] - vi, gv);
+        }
+        (m, mv)
     }
 }

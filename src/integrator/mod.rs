@@ -12,8 +12,10 @@ pub use time_step::{predict_stability_limit, StabilityLimit, TimeStep};
 use crate::error::Result;
 use crate::formulation::Formulation;
 use crate::loads::PrescribedMotion;
+use crate::parallel::MIN_LEN;
 use crate::particles::{ParticleFlags, Particles};
 use glam::DVec2;
+use rayon::prelude::*;
 
 /// Loads applied to every particle on top of the internal forces.
 #[derive(Debug, Default)]
@@ -111,16 +113,25 @@ impl<F: Formulation> System<F> {
                 self.acc[i] += traction * (b.length[k] / p.mass[i]);
             }
         }
+        // The support supplies what keeps a supported particle on its path:
+        // summed in index order, before those accelerations are zeroed.
         let mut reaction = DVec2::ZERO;
-        for (i, a) in self.acc.iter_mut().enumerate() {
-            if p.flags[i].is_free() {
-                *a += g - (p.velocity[i] - vg) * alpha;
-            } else {
-                // The support supplies what keeps the particle on its path.
+        for (i, a) in self.acc.iter().enumerate() {
+            if !p.flags[i].is_free() {
                 reaction -= (*a + g) * p.mass[i];
-                *a = DVec2::ZERO;
             }
         }
+        self.acc
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, a)| {
+                if p.flags[i].is_free() {
+                    *a += g - (p.velocity[i] - vg) * alpha;
+                } else {
+                    *a = DVec2::ZERO;
+                }
+            });
         self.reaction = reaction;
         self.acc_valid = true;
     }
@@ -130,16 +141,21 @@ impl<F: Formulation> System<F> {
     pub(crate) fn kick(&mut self, dt: f64, t: f64) {
         let vg = self.ground_velocity(t);
         let p = &mut self.particles;
-        for i in 0..p.len() {
-            let f = p.flags[i];
-            if f.is_free() {
-                p.velocity[i] += self.acc[i] * dt;
-            } else if f.contains(ParticleFlags::DRIVEN) {
-                p.velocity[i] = vg;
-            } else {
-                p.velocity[i] = DVec2::ZERO;
-            }
-        }
+        let (flags, acc) = (&p.flags, &self.acc);
+        p.velocity
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, v)| {
+                let f = flags[i];
+                if f.is_free() {
+                    *v += acc[i] * dt;
+                } else if f.contains(ParticleFlags::DRIVEN) {
+                    *v = vg;
+                } else {
+                    *v = DVec2::ZERO;
+                }
+            });
     }
 
     /// Positions from `base` moved by `dt` times the velocities `vel` (plus
@@ -160,17 +176,22 @@ impl<F: Formulation> System<F> {
             .map_or(DVec2::ZERO, |m| m.displacement(t_new));
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
-        for i in 0..p.len() {
-            let f = p.flags[i];
-            if f.is_free() {
-                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-                let x = base.map_or(p.position[i], |b| b[i]);
-                let v = vel.map_or(p.velocity[i], |v| v[i]);
-                p.position[i] = x + (v + c) * dt;
-            } else if f.contains(ParticleFlags::DRIVEN) {
-                p.position[i] = self.reference[i] + ug;
-            }
-        }
+        let (flags, velocity, reference) = (&p.flags, &p.velocity, &self.reference);
+        p.position
+            .par_iter_mut()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, x)| {
+                let f = flags[i];
+                if f.is_free() {
+                    let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+                    let x0 = base.map_or(*x, |b| b[i]);
+                    let v = vel.map_or(velocity[i], |v| v[i]);
+                    *x = x0 + (v + c) * dt;
+                } else if f.contains(ParticleFlags::DRIVEN) {
+                    *x = reference[i] + ug;
+                }
+            });
     }
 }
 
