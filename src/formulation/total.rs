@@ -339,15 +339,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// Internal force density of particle `i` (N/m³ per unit thickness)
     /// from Piola stresses `piola`, their products `piola_b` with the
     /// transposed corrections (`P_j B_jᵀ`) and deformation gradients `f` at
-    /// current positions `x`, hourglass control included.
+    /// current positions `x`, hourglass control included; `per_pair(k, j)`
+    /// is called for every reference pair `k = (i, j)` in the same pass,
+    /// for the terms the caller adds.
     #[inline]
-    fn force_of(
+    fn force_of<P: FnMut(usize, usize)>(
         &self,
         x: &[DVec2],
         piola: &[DMat2],
         piola_b: &[DMat2],
         f: &[DMat2],
         i: usize,
+        mut per_pair: P,
     ) -> DVec2 {
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
@@ -358,6 +361,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let g = self.grad0[k];
             let vw = self.pair_volume[k];
             a += (pi * self.grad_c[k] + piola_b[j] * g) * vw;
+            per_pair(k, j);
             if chg > 0.0 {
                 let x_ij = x[i] - x[j];
                 let r = x_ij.length();
@@ -412,7 +416,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
                 }
                 *ch = false;
-                if D::ACTIVE && !this.can_damage.as_ref().is_some_and(|c| !c[i]) {
+                if D::ACTIVE && this.can_damage.as_ref().is_none_or(|c| c[i]) {
                     let strain = this.strain_of(*fi);
                     *ch =
                         advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
@@ -498,39 +502,43 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let viscosity = this.opts.viscosity;
         let c0 = this.material.bulk_sound_speed();
         let modulus = this.material.p_wave_modulus();
-        let nl = &this.neighbours;
         parallel::fill(acc, |i| {
-            let mut a = this.force_of(&p.position, &this.piola, &this.piola_b, &this.f, i);
-            if let Some(av) = viscosity {
-                for k in nl.offsets[i]..nl.offsets[i + 1] {
-                    let j = nl.indices[k] as usize;
-                    let x_ij = p.position[i] - p.position[j];
-                    let v_ij = p.velocity[i] - p.velocity[j];
-                    let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-                    let pi = av.pi(v_ij, x_ij, this.h, c0, rho_bar);
-                    if pi != 0.0 {
-                        a -= this.grad0[k] * (pi * p.mass[j] * p.density[i] * this.weight(k));
+            // Viscosity and crack closure gathered in the force's pass.
+            let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+            let mut visc = DVec2::ZERO;
+            let mut close = DVec2::ZERO;
+            let mut a = this.force_of(
+                &p.position,
+                &this.piola,
+                &this.piola_b,
+                &this.f,
+                i,
+                |k, j| {
+                    let x_ij = xi - p.position[j];
+                    let w = this.weight(k);
+                    if let Some(av) = viscosity {
+                        let rho_bar = 0.5 * (rho_i + p.density[j]);
+                        let pi = av.pi(vi - p.velocity[j], x_ij, this.h, c0, rho_bar);
+                        if pi != 0.0 {
+                            visc += this.grad0[k] * (pi * p.mass[j] * w);
+                        }
                     }
-                }
-            }
-            if let Some(springs) = &this.springs {
-                // Bonds are the reference pairs: same CSR positions.
-                let mut close = DVec2::ZERO;
-                for k in nl.offsets[i]..nl.offsets[i + 1] {
-                    let f = springs.factor(k);
-                    if f < 1.0 {
-                        let j = nl.indices[k] as usize;
-                        close += closure_pair(
-                            p.position[i] - p.position[j],
-                            f,
-                            springs.reference_length(k),
-                            modulus,
-                            this.dx,
-                        );
+                    if let Some(springs) = &this.springs {
+                        // Bonds are the reference pairs: same CSR positions.
+                        if w < 1.0 {
+                            close += closure_pair(
+                                x_ij,
+                                w,
+                                springs.reference_length(k),
+                                modulus,
+                                this.dx,
+                            );
+                        }
                     }
-                }
-                a += close * (0.5 / p.mass[i]) * p.density[i];
-            }
+                },
+            );
+            a -= visc * rho_i;
+            a += close * (0.5 / p.mass[i]) * rho_i;
             if let Some(d) = contact {
                 // Penalty E (d - r) per unit thickness, along the pair.
                 for &j in this.contacts.neighbours(i) {
@@ -617,7 +625,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         parallel::fill(&mut piola_b, |i| piola[i] * this.b[i].transpose());
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
         parallel::fill(acc, |i| {
-            this.force_of(&x, &piola, &piola_b, &f, i) * (1.0 / p.density[i])
+            this.force_of(&x, &piola, &piola_b, &f, i, |_, _| ()) * (1.0 / p.density[i])
         });
     }
 
