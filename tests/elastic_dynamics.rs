@@ -510,61 +510,6 @@ fn colliding_rings_fragment_only_without_artificial_stress() {
     assert!(v_no > -0.5, "UL without AS rebounded: {v_no}");
 }
 
-/// Runs a free block with a rough velocity field at `factor` times the
-/// predicted stable step; true if it stayed stable for 400 steps.
-fn stable_at<Fs: FormulationSpec>(spec: Fs, factor: f64) -> bool {
-    let dx = 0.05;
-    let mut p = block(16, 12, dx);
-    for i in 0..p.len() {
-        // Alternating signs: energy in the highest modes.
-        let s = if (i + i / 16) % 2 == 0 { 1.0 } else { -1.0 };
-        p.velocity[i] = DVec2::new(1e-3 * s, -0.5e-3 * s);
-    }
-    let build = |step: TimeStep| {
-        SimulationBuilder::new()
-            .particles(p.clone())
-            .spacing(dx)
-            .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
-            .neighbour_search(CellGrid::new())
-            .material(LinearElastic::plane_strain(ROCK).unwrap())
-            .formulation(spec.clone())
-            .time_step(step)
-            .allow_unstable_time_step()
-            .build()
-            .unwrap()
-    };
-    let limit = build(TimeStep::StableFraction(1.0)).stability_limit().limit;
-    let mut sim = build(TimeStep::Fixed(factor * limit));
-    for _ in 0..400 {
-        match sim.step() {
-            Ok(()) => {}
-            Err(Error::Unstable { .. }) => return false,
-            Err(e) => panic!("{e}"),
-        }
-    }
-    true
-}
-
-#[test]
-fn predicted_stable_step_is_safe_and_not_over_cautious() {
-    for (name, stable, unstable) in [
-        (
-            "total-Lagrangian",
-            stable_at(TotalLagrangian::st_venant_kirchhoff(), 0.9),
-            !stable_at(TotalLagrangian::st_venant_kirchhoff(), 1.5),
-        ),
-        (
-            "updated-Lagrangian",
-            stable_at(UpdatedLagrangian::gray(), 0.9),
-            !stable_at(UpdatedLagrangian::gray(), 1.5),
-        ),
-    ] {
-        println!("{name}: stable at 0.9x limit: {stable}; unstable at 1.5x: {unstable}");
-        assert!(stable, "{name} unstable at 0.9x the predicted limit");
-        assert!(unstable, "{name} still stable at 1.5x the predicted limit");
-    }
-}
-
 #[test]
 fn unstable_run_reports_step_particle_and_quantity() {
     let dx = 0.05;

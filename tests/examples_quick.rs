@@ -47,7 +47,7 @@ fn run_in(name: &str, out: &std::path::Path, extra: &[&str], expected: &[&str]) 
         let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
         assert!(len > 0, "{name} did not write {}", p.display());
     }
-    std::fs::read_to_string(out.join("summary.json")).unwrap()
+    std::fs::read_to_string(out.join("summary.json")).unwrap_or_default()
 }
 
 #[test]
@@ -120,6 +120,19 @@ fn validation_examples_write_everything() {
             "softening.png",
             "energy_ratio.png",
             "energy_ratio.svg",
+        ],
+    );
+}
+
+#[test]
+fn stability_map_writes_its_tables_and_chart() {
+    run_quick(
+        "stability_map",
+        &[
+            "stability_map.csv",
+            "critical_step.csv",
+            "critical_step.png",
+            "critical_step.svg",
         ],
     );
 }

@@ -177,3 +177,39 @@ pub fn format_duration(s: f64) -> String {
         format!("{s}s")
     }
 }
+
+/// Calls `$run(key, label, spec, h_ratio, args...)?` for each formulation
+/// the comparisons chart: the seed's updated-Lagrangian scheme (h = 0.9 dx),
+/// updated-Lagrangian with artificial stress (Gray et al.), the same with
+/// kernel correction, and total-Lagrangian (h = 1.3 dx).
+#[allow(unused_macros)]
+macro_rules! for_each_formulation {
+    ($run:ident $(, $arg:expr)*) => {{
+        use sph_fracture::formulation::{TotalLagrangian, UpdatedLagrangian};
+        $run("ul-seed", "UL, seed", UpdatedLagrangian::seed(), 0.9 $(, $arg)*)?;
+        $run("ul-stress", "UL + artificial stress", UpdatedLagrangian::gray(), 1.3 $(, $arg)*)?;
+        $run(
+            "ul-corrected",
+            "UL + AS + kernel correction",
+            UpdatedLagrangian::gray().with_kernel_correction(),
+            1.3
+            $(, $arg)*
+        )?;
+        $run("tl", "TL (St Venant-Kirchhoff)", TotalLagrangian::st_venant_kirchhoff(), 1.3 $(, $arg)*)?;
+    }};
+}
+
+/// Writes a CSV file of text cells (numbers already formatted).
+pub fn write_text_csv(
+    path: &std::path::Path,
+    header: &[&str],
+    rows: &[Vec<String>],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut text = header.join(",");
+    text.push('\n');
+    for r in rows {
+        text.push_str(&r.join(","));
+        text.push('\n');
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()).into())
+}

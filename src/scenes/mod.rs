@@ -7,6 +7,7 @@ mod notched;
 mod plate;
 mod probes;
 mod rings;
+mod stability;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
 pub use koyna::{KoynaDam, DAM, FOUNDATION};
@@ -14,3 +15,4 @@ pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
 pub use rings::{count_clusters, CollidingRings};
+pub use stability::{StabilityProbe, StabilityTrial};
