@@ -16,9 +16,7 @@ use sph_fracture::kernel::{CubicSpline, Dimension, Kernel};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{Constitutive, ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::scenes::{
-    count_clusters, period_from_crossings, CollidingRings, OscillatingPlate, PlateLattice,
-};
+use sph_fracture::scenes::{count_clusters, CollidingRings, OscillatingPlate, PlateLattice};
 use sph_fracture::tensor::SymTensor2;
 use sph_fracture::{Error, ParticleFlags, Particles, Simulation, SimulationBuilder};
 
@@ -294,32 +292,10 @@ fn plate<Fs: FormulationSpec>(
     lattice: PlateLattice,
     periods: f64,
 ) -> (f64, f64) {
-    let plate = OscillatingPlate::gray(rows, lattice);
-    let (particles, tip) = plate.particles().unwrap();
-    let dx = plate.dx();
-    let mut sim = SimulationBuilder::new()
-        .particles(particles)
-        .spacing(dx)
-        .kernel(CubicSpline::new(ratio * dx, Dimension::Two).unwrap())
-        .neighbour_search(CellGrid::new())
-        .material(LinearElastic::plane_strain(plate.material).unwrap())
-        .formulation(spec)
-        .build()
+    let run = OscillatingPlate::gray(rows, lattice)
+        .measure_period(spec, ratio, periods)
         .unwrap();
-    let y0 = sim.particles().position[tip].y;
-    let (mut t, mut y) = (vec![0.0], vec![0.0]);
-    let e0 = sim.kinetic_energy() + sim.strain_energy();
-    sim.run_until(periods * OscillatingPlate::CONTINUUM_PERIOD, 5, |s| {
-        t.push(s.time());
-        y.push(s.particles().position[tip].y - y0);
-        Ok(())
-    })
-    .unwrap();
-    let e1 = sim.kinetic_energy() + sim.strain_energy();
-    (
-        period_from_crossings(&t, &y, true).expect("a full swing"),
-        (e1 - e0) / e0,
-    )
+    (run.period_s.expect("a full swing"), run.energy_drift)
 }
 
 #[test]

@@ -138,6 +138,20 @@ fn stability_map_writes_its_tables_and_chart() {
 }
 
 #[test]
+fn accuracy_vs_speed_writes_its_table_and_charts() {
+    run_quick(
+        "accuracy_vs_speed",
+        &[
+            "accuracy_vs_speed.csv",
+            "plate_error_vs_time.png",
+            "plate_error_vs_time.svg",
+            "dam_error_vs_time.png",
+            "dam_error_vs_time.svg",
+        ],
+    );
+}
+
+#[test]
 fn dam_example_resumes_from_its_checkpoint_and_reads_its_config() {
     let out = std::env::temp_dir().join(format!("sph_quick_resume_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);

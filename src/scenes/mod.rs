@@ -3,6 +3,7 @@
 
 mod bar;
 mod koyna;
+mod measure;
 mod notched;
 mod plate;
 mod probes;
@@ -11,6 +12,7 @@ mod stability;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
 pub use koyna::{KoynaDam, DAM, FOUNDATION};
+pub use measure::FreeVibration;
 pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
