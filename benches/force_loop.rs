@@ -12,6 +12,11 @@
 //! seed's Δt = 5e-6 s; its time per step times 2·10⁶ steps is the
 //! example's wall time at the seed's settings.
 //!
+//! The `plate_step` group is one step of the oscillating plate at
+//! dx = 0.5 mm (PySPH's `solid_mech/oscillating_plate` resolution: 20 541
+//! particles on the node lattice, h = 1.3 dx) with the updated-Lagrangian
+//! scheme with artificial stress (Gray et al.) and with total-Lagrangian.
+//!
 //! Run: `cargo bench --bench force_loop`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -26,6 +31,7 @@ use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::RayleighDamping;
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
+use sph_fracture::scenes::{OscillatingPlate, PlateLattice};
 use sph_fracture::{ParticleFlags, Particles, Simulation, SimulationBuilder};
 
 const DX: f64 = 0.5;
@@ -134,6 +140,30 @@ fn bench(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("total_lagrangian", n), |b| {
         b.iter(|| koyna.step().unwrap())
     });
+    group.finish();
+    let mut group = c.benchmark_group("plate_step");
+    group.sample_size(20);
+    let plate = OscillatingPlate::gray(40, PlateLattice::Nodes);
+    macro_rules! plate_one {
+        ($name:expr, $spec:expr) => {{
+            let (particles, _) = plate.particles().unwrap();
+            let mut s: Simulation<_, Leapfrog> = SimulationBuilder::new()
+                .particles(particles)
+                .spacing(plate.dx())
+                .kernel(CubicSpline::new(1.3 * plate.dx(), Dimension::Two).unwrap())
+                .neighbour_search(CellGrid::new())
+                .material(LinearElastic::plane_strain(plate.material).unwrap())
+                .formulation($spec)
+                .build()
+                .unwrap();
+            s.step().unwrap();
+            let n = s.particles().len() as u64;
+            group.throughput(Throughput::Elements(n));
+            group.bench_function(BenchmarkId::new($name, n), |b| b.iter(|| s.step().unwrap()));
+        }};
+    }
+    plate_one!("updated_lagrangian_gray", UpdatedLagrangian::gray());
+    plate_one!("total_lagrangian", TotalLagrangian::st_venant_kirchhoff());
     group.finish();
 }
 

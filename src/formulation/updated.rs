@@ -171,6 +171,9 @@ pub struct UpdatedLagrangianSolver<K, C, S, D> {
     rho0: f64,
     c0: f64,
     neighbours: NeighbourList,
+    /// Without bonds: the list searched with the Verlet skin, from which
+    /// `neighbours` (the pairs inside the kernel support) is taken each step.
+    verlet: NeighbourList,
     /// Positions at the last neighbour search.
     searched_at: Vec<DVec2>,
     /// `∇_i W_ij` per neighbour pair (CSR order), at the positions of the
@@ -241,6 +244,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             beta: parts.stiffness_damping,
             opts,
             neighbours: NeighbourList::default(),
+            verlet: NeighbourList::default(),
             searched_at: p.position.clone(),
             pair_grad: Vec::new(),
             pair_w: Vec::new(),
@@ -260,7 +264,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             Some(springs) => s.neighbours = springs.bonds().clone(),
             None => s
                 .search
-                .search(&p.position, s.search_radius(), &mut s.neighbours)?,
+                .search(&p.position, s.search_radius(), &mut s.verlet)?,
         }
         s.update_pairs(p);
         s.update_correction(p);
@@ -283,6 +287,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// Kernel values and gradients of every neighbour pair at the current
     /// positions, computed once and read by every pair loop of the step.
     fn update_pairs(&mut self, p: &Particles) {
+        if self.springs.is_none() {
+            self.take_inside_support(p);
+        }
         let nl = &self.neighbours;
         let k = self.kernel;
         let n = nl.len();
@@ -304,6 +311,50 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 unsafe {
                     grad.write(c, g);
                     w.write(c, k.value(r));
+                }
+            }
+        });
+    }
+
+    /// `neighbours` = the pairs of the Verlet list closer than the kernel
+    /// support at the current positions. The pairs left out contribute
+    /// exact zeros to every sum, so results are those of the whole list,
+    /// at the cost of the pairs that count.
+    fn take_inside_support(&mut self, p: &Particles) {
+        use rayon::prelude::*;
+        let support = self.kernel.support_radius();
+        let r2 = support * support;
+        let verlet = &self.verlet;
+        let n = verlet.len();
+        let inside =
+            |i: usize, j: u32| (p.position[i] - p.position[j as usize]).length_squared() < r2;
+        let out = &mut self.neighbours;
+        out.offsets.resize(n + 1, 0);
+        out.offsets[0] = 0;
+        out.offsets[1..]
+            .par_iter_mut()
+            .with_min_len(parallel::MIN_LEN)
+            .enumerate()
+            .for_each(|(i, o)| {
+                *o = verlet
+                    .neighbours(i)
+                    .iter()
+                    .filter(|&&j| inside(i, j))
+                    .count()
+            });
+        for i in 0..n {
+            out.offsets[i + 1] += out.offsets[i];
+        }
+        out.indices.resize(out.offsets[n], 0);
+        let offsets = &out.offsets;
+        let indices = parallel::SharedSlice::new(&mut out.indices);
+        parallel::for_each_index(n, |i| {
+            let mut c = offsets[i];
+            for &j in verlet.neighbours(i) {
+                if inside(i, j) {
+                    // SAFETY: row i's range is written by this task only.
+                    unsafe { indices.write(c, j) };
+                    c += 1;
                 }
             }
         });
@@ -440,7 +491,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             .fold(0.0_f64, |m, (a, b)| m.max((*a - *b).length_squared()));
         if !bonded && (moved.is_nan() || 4.0 * moved >= skin * skin) {
             self.search
-                .search(&p.position, self.search_radius(), &mut self.neighbours)?;
+                .search(&p.position, self.search_radius(), &mut self.verlet)?;
             self.searched_at.clone_from(&p.position);
         }
         self.update_pairs(p);
