@@ -17,7 +17,7 @@ use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
     ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
-use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
+use sph_fracture::scenes::{cluster_labels, KoynaDam, DAM, FOUNDATION};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -228,9 +228,54 @@ struct Summary {
     first_damage_xy_m: Option<[f64; 2]>,
     neck_crack_length_m: f64,
     base_crack_length_m: f64,
+    /// `[x_min, x_max, y_min, y_max]` of the largest connected neck crack.
+    neck_crack_extent_m: Option<[f64; 4]>,
+    /// The same for the base crack.
+    base_crack_extent_m: Option<[f64; 4]>,
     max_damage: f64,
     peak_crest_displacement_m: f64,
     config: DamConfig,
+}
+
+/// A crack measured from its cracked particles.
+struct Crack {
+    length_m: f64,
+    extent_m: Option<[f64; 4]>,
+}
+
+impl Crack {
+    /// From the reference positions `x` of the cracked particles at
+    /// spacing `dx`; particles closer than 1.5 dx are one crack.
+    fn of(x: &[DVec2], dx: f64) -> Result<Self, Box<dyn std::error::Error>> {
+        let labels = cluster_labels(x, 1.5 * dx)?;
+        let mut size = std::collections::BTreeMap::new();
+        for &l in &labels {
+            *size.entry(l).or_insert(0usize) += 1;
+        }
+        let largest = size
+            .iter()
+            .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)));
+        let extent_m = largest.map(|(&root, _)| {
+            let pts = x
+                .iter()
+                .zip(&labels)
+                .filter(|(_, &l)| l == root)
+                .map(|(p, _)| *p);
+            pts.fold(
+                [
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ],
+                |e, p| [e[0].min(p.x), e[1].max(p.x), e[2].min(p.y), e[3].max(p.y)],
+            )
+        });
+        Ok(Self {
+            length_m: x.len() as f64 * dx,
+            extent_m,
+        })
+    }
 }
 
 /// What a resumed run needs besides the simulation's own checkpoint.
@@ -527,17 +572,22 @@ fn simulate<Fs: FormulationSpec>(
         };
         map.write_png(&out.join(format!("{file}.png")), 900)?;
     }
-    // Crack lengths: cracked (D ≥ 0.9) dam particles in the neck band and
-    // near the base, each a crack-band cell of side dx.
-    let cracked = |lo: f64, hi: f64| {
-        (0..p.len())
+    // Cracks: cracked (D ≥ 0.9) dam particles in the neck band and near the
+    // base. Length = the band's cracked area over its width dx (each cracked
+    // particle a crack-band cell of side dx); extent = the bounding box, in
+    // the reference configuration, of the largest connected crack.
+    let crack = |lo: f64, hi: f64| -> Result<Crack, Box<dyn std::error::Error>> {
+        let x: Vec<DVec2> = (0..p.len())
             .filter(|&i| {
                 p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi
             })
-            .count() as f64
-            * k.dx
+            .map(|i| p0[i])
+            .collect();
+        Crack::of(&x, k.dx)
     };
     let neck = k.section.neck_height;
+    let neck_crack = crack(neck - 12.0, neck + 12.0)?;
+    let base_crack = crack(0.0, 15.0)?;
     let summary = Summary {
         study: cfg.study,
         ground_motion: description,
@@ -554,8 +604,10 @@ fn simulate<Fs: FormulationSpec>(
         base_reaction_over_weight: reaction,
         first_damage_time_s: first_damage.map(|f| f.0),
         first_damage_xy_m: first_damage.map(|f| [f.1.x, f.1.y]),
-        neck_crack_length_m: cracked(neck - 12.0, neck + 12.0),
-        base_crack_length_m: cracked(0.0, 15.0),
+        neck_crack_length_m: neck_crack.length_m,
+        base_crack_length_m: base_crack.length_m,
+        neck_crack_extent_m: neck_crack.extent_m,
+        base_crack_extent_m: base_crack.extent_m,
         max_damage: damage.damage.iter().cloned().fold(0.0, f64::max),
         peak_crest_displacement_m: history.iter().fold(0.0_f64, |m, r| m.max(r[1].abs())),
         config: cfg.clone(),
@@ -571,6 +623,17 @@ fn simulate<Fs: FormulationSpec>(
             summary.max_damage
         ),
         None => println!("no damage in {:.2} s", sim.time()),
+    }
+    for (name, c) in [
+        ("neck", &summary.neck_crack_extent_m),
+        ("base", &summary.base_crack_extent_m),
+    ] {
+        if let Some(e) = c {
+            println!(
+                "largest {name} crack spans x {:.1} to {:.1} m, y {:.1} to {:.1} m",
+                e[0], e[1], e[2], e[3]
+            );
+        }
     }
     println!(
         "{} steps in {:.1} s; wrote {}{label}",

@@ -16,5 +16,5 @@ pub use measure::FreeVibration;
 pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
-pub use rings::{count_clusters, CollidingRings};
+pub use rings::{cluster_labels, count_clusters, CollidingRings};
 pub use stability::{StabilityProbe, StabilityTrial};

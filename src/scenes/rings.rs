@@ -88,6 +88,14 @@ impl CollidingRings {
 /// Number of clusters of particles linked by distances below `link` (m):
 /// one per intact body; more when a body has torn or fragmented.
 pub fn count_clusters(positions: &[DVec2], link: f64) -> Result<usize> {
+    let labels = cluster_labels(positions, link)?;
+    Ok(labels.iter().enumerate().filter(|(i, &l)| *i == l).count())
+}
+
+/// The cluster of each particle, for clusters of particles linked by
+/// distances below `link` (m): `labels[i]` is the lowest index in `i`'s
+/// cluster.
+pub fn cluster_labels(positions: &[DVec2], link: f64) -> Result<Vec<usize>> {
     use crate::neighbour::{CellGrid, NeighbourList, NeighbourSearch};
     let mut list = NeighbourList::default();
     CellGrid::new().search(positions, link, &mut list)?;
@@ -108,5 +116,5 @@ pub fn count_clusters(positions: &[DVec2], link: f64) -> Result<usize> {
             }
         }
     }
-    Ok((0..n).filter(|&i| find(&mut parent, i) == i).count())
+    Ok((0..n).map(|i| find(&mut parent, i)).collect())
 }
