@@ -141,6 +141,27 @@ impl SymTensor2 {
         DVec2::new(self.xx * v.x + self.xy * v.y, self.xy * v.x + self.yy * v.y)
     }
 
+    /// Maps the in-plane principal values through `f`, keeping the
+    /// principal directions: `f(σ1) P1 + f(σ2) P2` with the spectral
+    /// projections `P1 = (σ - σ2 I)/(σ1 - σ2)`, `P2 = I - P1`, found without
+    /// angles; `zz` becomes `zz`. Equal principal values give `f(σ1) I`.
+    pub fn map_principal(&self, f: impl Fn(f64) -> f64, zz: f64) -> Self {
+        let centre = 0.5 * (self.xx + self.yy);
+        let radius = (0.5 * (self.xx - self.yy)).hypot(self.xy);
+        let (s1, s2) = (centre + radius, centre - radius);
+        let (f1, f2) = (f(s1), f(s2));
+        if radius <= 1e-14 * centre.abs() || radius.is_nan() || f1 == f2 {
+            return Self::new(f1, f1, 0.0, zz);
+        }
+        let k = (f1 - f2) / (2.0 * radius);
+        Self::new(
+            f2 + k * (self.xx - s2),
+            f2 + k * (self.yy - s2),
+            k * self.xy,
+            zz,
+        )
+    }
+
     /// In-plane principal values and the direction of the larger one.
     pub fn principal(&self) -> Principal2 {
         let centre = 0.5 * (self.xx + self.yy);
@@ -231,6 +252,33 @@ impl SubAssign for SymTensor2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn map_principal_equals_the_rotation_through_principal_axes() {
+        let f = |v: f64| if v > 0.0 { -0.3 * v } else { 0.0 };
+        for (k, t) in [
+            SymTensor2::new(2.0, -1.0, 0.7, 0.3),
+            SymTensor2::new(-1.0, -2.0, 0.3, 0.0),
+            SymTensor2::new(1.0, 3.0, -2.0, 0.0),
+            SymTensor2::new(1.5, 1.5, 0.0, 0.0),
+            SymTensor2::new(0.0, 0.0, 1e-9, 0.0),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let p = t.principal();
+            let expected = SymTensor2::from_principal(f(p.max), f(p.min), p.angle, 0.0);
+            let got = t.map_principal(f, 0.0);
+            let scale = 1e-12 * (1.0 + t.xx.abs() + t.yy.abs() + t.xy.abs());
+            for (a, b) in [
+                (got.xx, expected.xx),
+                (got.yy, expected.yy),
+                (got.xy, expected.xy),
+            ] {
+                assert!((a - b).abs() < scale, "case {k}: {got:?} vs {expected:?}");
+            }
+        }
+    }
     use approx::assert_relative_eq;
 
     #[test]

@@ -98,11 +98,8 @@ impl ArtificialStress {
     /// `-ε σ_aa / ρ²` for the tensile principal values, rotate back.
     #[inline]
     pub fn particle_term(&self, sigma: &SymTensor2, rho: f64) -> SymTensor2 {
-        let p = sigma.principal();
         let k = -self.epsilon / (rho * rho);
-        let r1 = if p.max > 0.0 { k * p.max } else { 0.0 };
-        let r2 = if p.min > 0.0 { k * p.min } else { 0.0 };
-        SymTensor2::from_principal(r1, r2, p.angle, 0.0)
+        sigma.map_principal(|s| if s > 0.0 { k * s } else { 0.0 }, 0.0)
     }
 
     /// The pair factor `f^n = (W(r) / W(dx))^n`, given `W(r)` and

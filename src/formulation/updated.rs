@@ -289,6 +289,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn update_pairs(&mut self, p: &Particles) {
         if self.springs.is_none() {
             self.take_inside_support(p);
+            return;
         }
         let nl = &self.neighbours;
         let k = self.kernel;
@@ -300,29 +301,25 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         crate::parallel::for_each_index(n, |i| {
             let xi = p.position[i];
             for c in nl.offsets[i]..nl.offsets[i + 1] {
-                let x_ij = xi - p.position[nl.indices[c] as usize];
-                let r = x_ij.length();
-                let g = if r > 0.0 {
-                    x_ij * (k.derivative(r) / r)
-                } else {
-                    DVec2::ZERO
-                };
+                let (g, wc) = pair_geometry(&k, xi - p.position[nl.indices[c] as usize]);
                 // SAFETY: each pair index c belongs to exactly one particle i.
                 unsafe {
                     grad.write(c, g);
-                    w.write(c, k.value(r));
+                    w.write(c, wc);
                 }
             }
         });
     }
 
     /// `neighbours` = the pairs of the Verlet list closer than the kernel
-    /// support at the current positions. The pairs left out contribute
-    /// exact zeros to every sum, so results are those of the whole list,
-    /// at the cost of the pairs that count.
+    /// support at the current positions, with their kernel values and
+    /// gradients. The pairs left out contribute exact zeros to every sum,
+    /// so results are those of the whole list, at the cost of the pairs
+    /// that count.
     fn take_inside_support(&mut self, p: &Particles) {
         use rayon::prelude::*;
-        let support = self.kernel.support_radius();
+        let k = self.kernel;
+        let support = k.support_radius();
         let r2 = support * support;
         let verlet = &self.verlet;
         let n = verlet.len();
@@ -345,15 +342,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         for i in 0..n {
             out.offsets[i + 1] += out.offsets[i];
         }
-        out.indices.resize(out.offsets[n], 0);
+        let pairs = out.offsets[n];
+        out.indices.resize(pairs, 0);
+        self.pair_grad.resize(pairs, DVec2::ZERO);
+        self.pair_w.resize(pairs, 0.0);
         let offsets = &out.offsets;
         let indices = parallel::SharedSlice::new(&mut out.indices);
+        let grad = parallel::SharedSlice::new(&mut self.pair_grad);
+        let w = parallel::SharedSlice::new(&mut self.pair_w);
         parallel::for_each_index(n, |i| {
+            let xi = p.position[i];
             let mut c = offsets[i];
             for &j in verlet.neighbours(i) {
-                if inside(i, j) {
+                let x_ij = xi - p.position[j as usize];
+                if x_ij.length_squared() < r2 {
+                    let (g, wc) = pair_geometry(&k, x_ij);
                     // SAFETY: row i's range is written by this task only.
-                    unsafe { indices.write(c, j) };
+                    unsafe {
+                        indices.write(c, j);
+                        grad.write(c, g);
+                        w.write(c, wc);
+                    }
                     c += 1;
                 }
             }
@@ -453,6 +462,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 }
 
+/// `∇_i W(x_ij)` and `W(|x_ij|)` of one pair.
+#[inline]
+fn pair_geometry<K: Kernel>(k: &K, x_ij: DVec2) -> (DVec2, f64) {
+    let r = x_ij.length();
+    let g = if r > 0.0 {
+        x_ij * (k.derivative(r) / r)
+    } else {
+        DVec2::ZERO
+    };
+    (g, k.value(r))
+}
+
 /// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).
 #[inline]
 pub(crate) fn outer(a: DVec2, b: DVec2) -> DMat2 {
@@ -482,13 +503,17 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 
     fn compute_rates(&mut self, p: &Particles) -> Result<()> {
+        use rayon::prelude::*;
         let skin = self.opts.neighbour_skin * self.kernel.support_radius();
         let bonded = self.springs.is_some();
-        let moved = self
-            .searched_at
-            .iter()
-            .zip(&p.position)
-            .fold(0.0_f64, |m, (a, b)| m.max((*a - *b).length_squared()));
+        let moved = {
+            self.searched_at
+                .par_iter()
+                .zip(&p.position)
+                .with_min_len(parallel::MIN_LEN)
+                .map(|(a, b)| (*a - *b).length_squared())
+                .reduce(|| 0.0_f64, f64::max)
+        };
         if !bonded && (moved.is_nan() || 4.0 * moved >= skin * skin) {
             self.search
                 .search(&p.position, self.search_radius(), &mut self.verlet)?;
@@ -505,47 +530,49 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             let this = &*self;
             let eps = this.opts.xsph;
             let g2 = 2.0 * this.material.shear_modulus();
-            parallel::fill2(&mut grad, &mut drho, |i, gi, di| {
-                // One pass over the pairs: velocity gradient, continuity.
-                let nl = &this.neighbours;
-                let li = this.correction[i];
-                let vi = p.velocity[i];
-                let mut g = DMat2::ZERO;
-                let mut d = 0.0;
-                for c in nl.offsets[i]..nl.offsets[i + 1] {
-                    let j = nl.indices[c] as usize;
-                    let gw = this.pair_grad[c];
-                    let v_ji = p.velocity[j] - vi;
-                    let w = this.weight(c);
-                    g += outer(v_ji, this.corrected(li, gw)) * (this.volume[j] * w);
-                    d -= p.mass[j] * w * v_ji.dot(gw);
-                }
-                *gi = g;
-                *di = d;
-            });
-            if let Some(eps) = eps {
-                parallel::fill(&mut xsph, |i| {
-                    let nl = &this.neighbours;
-                    let mut c = DVec2::ZERO;
-                    for k in nl.offsets[i]..nl.offsets[i + 1] {
-                        let j = nl.indices[k] as usize;
-                        let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-                        c += (p.velocity[j] - p.velocity[i])
-                            * (p.mass[j] / rho_bar * this.pair_w[k]);
-                    }
-                    c * eps
-                });
-            }
             let (mode, state) = (this.opts.stress, &this.state);
-            parallel::fill(&mut rate, |i| {
-                let l = grad[i];
-                let r = SymTensor2::from_mat2_sym(l, 0.0);
-                let spin = jaumann_rate(&state[i], spin_rate(&l));
-                match mode {
-                    UlStress::TotalStrain => r + spin,
-                    UlStress::EosDeviator => (r.deviatoric() * g2) + spin,
-                }
-            });
+            (
+                grad.par_iter_mut(),
+                drho.par_iter_mut(),
+                xsph.par_iter_mut(),
+                rate.par_iter_mut(),
+            )
+                .into_par_iter()
+                .with_min_len(parallel::MIN_LEN)
+                .enumerate()
+                .for_each(|(i, (gi, di, xi_out, ri))| {
+                    // One pass over the pairs: velocity gradient,
+                    // continuity and XSPH; then the stress rate.
+                    let nl = &this.neighbours;
+                    let li = this.correction[i];
+                    let (vi, rho_i) = (p.velocity[i], p.density[i]);
+                    let mut g = DMat2::ZERO;
+                    let mut d = 0.0;
+                    let mut x = DVec2::ZERO;
+                    for c in nl.offsets[i]..nl.offsets[i + 1] {
+                        let j = nl.indices[c] as usize;
+                        let gw = this.pair_grad[c];
+                        let v_ji = p.velocity[j] - vi;
+                        let w = this.weight(c);
+                        g += outer(v_ji, this.corrected(li, gw)) * (this.volume[j] * w);
+                        d -= p.mass[j] * w * v_ji.dot(gw);
+                        if eps.is_some() {
+                            let rho_bar = 0.5 * (rho_i + p.density[j]);
+                            x += v_ji * (p.mass[j] / rho_bar * this.pair_w[c]);
+                        }
+                    }
+                    *gi = g;
+                    *di = d;
+                    if let Some(eps) = eps {
+                        *xi_out = x * eps;
+                    }
+                    let r = SymTensor2::from_mat2_sym(g, 0.0);
+                    let spin = jaumann_rate(&state[i], spin_rate(&g));
+                    *ri = match mode {
+                        UlStress::TotalStrain => r + spin,
+                        UlStress::EosDeviator => (r.deviatoric() * g2) + spin,
+                    };
+                });
         }
         self.grad_v = grad;
         self.density_rate = drho;
@@ -555,15 +582,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 
     fn advance(&mut self, dt: f64, p: &mut Particles) {
-        let rate = &self.state_rate;
-        self.state
-            .iter_mut()
-            .zip(rate)
-            .for_each(|(s, r)| *s += *r * dt);
-        p.density
-            .iter_mut()
-            .zip(&self.density_rate)
-            .for_each(|(rho, d)| *rho += d * dt);
+        use rayon::prelude::*;
+        (
+            self.state.par_iter_mut(),
+            self.state_rate.par_iter(),
+            p.density.par_iter_mut(),
+            self.density_rate.par_iter(),
+        )
+            .into_par_iter()
+            .with_min_len(parallel::MIN_LEN)
+            .for_each(|(s, r, rho, d)| {
+                *s += *r * dt;
+                *rho += d * dt;
+            });
         if self.opts.energy_equation {
             self.energy
                 .iter_mut()
