@@ -82,7 +82,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Sweep {
             plate_rows: vec![6, 10, 14, 20],
             plate_periods: 1.25,
-            dam_dx: vec![4.0, 2.0, 1.0],
+            dam_dx: vec![4.0, 2.0, 1.0, 0.5],
             dam_duration: 4.0 * 0.326,
             cases,
         }
