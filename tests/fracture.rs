@@ -284,3 +284,66 @@ fn notched_plate_dissipates_what_its_crack_band_absorbs_at_every_spacing() {
         "dissipation depends on the spacing: {ratios:?}"
     );
 }
+
+/// The notched plate pulled until it cracks, in a pool of `threads`
+/// threads; returns positions, damage and the broken-bond fraction.
+fn cracked_state<Fs: FormulationSpec + Send>(
+    spec: Fs,
+    threads: usize,
+) -> (Vec<DVec2>, Vec<f64>, f64) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| {
+            let scene = NotchedPlate::concrete(21);
+            let m = scene.material;
+            let (a, b) = scene.notch();
+            let mut sim = SimulationBuilder::new()
+                .particles(scene.particles().unwrap())
+                .spacing(scene.dx)
+                .kernel(CubicSpline::new(1.3 * scene.dx, Dimension::Two).unwrap())
+                .neighbour_search(CellGrid::new())
+                .material(elastic(&m, scene.density))
+                .formulation(spec)
+                .damage(Kurumatani::new(m).unwrap())
+                .pre_crack(a, b)
+                .prescribed_motion(ConstantVelocity {
+                    velocity: DVec2::new(0.0, scene.pull_speed),
+                })
+                .build()
+                .unwrap();
+            sim.run_until(0.012, 1000, |_| Ok(())).unwrap();
+            let f = sim.formulation();
+            (
+                sim.particles().position.clone(),
+                f.damage().unwrap().damage.clone(),
+                f.bonds().unwrap().broken_fraction(),
+            )
+        })
+}
+
+#[test]
+fn cracking_is_identical_for_any_thread_count() {
+    for (name, one, two, three) in [
+        (
+            "total-Lagrangian",
+            cracked_state(TotalLagrangian::st_venant_kirchhoff(), 1),
+            cracked_state(TotalLagrangian::st_venant_kirchhoff(), 2),
+            cracked_state(TotalLagrangian::st_venant_kirchhoff(), 3),
+        ),
+        (
+            "updated-Lagrangian",
+            cracked_state(UpdatedLagrangian::seed(), 1),
+            cracked_state(UpdatedLagrangian::seed(), 2),
+            cracked_state(UpdatedLagrangian::seed(), 3),
+        ),
+    ] {
+        assert!(
+            one.2 > 0.0,
+            "{name}: nothing broke, the test proves nothing"
+        );
+        assert_eq!(one, two, "{name}: 1 and 2 threads differ");
+        assert_eq!(one, three, "{name}: 1 and 3 threads differ");
+    }
+}
