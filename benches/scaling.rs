@@ -12,7 +12,6 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
-use sph_fracture::bonds::BondDamageRule;
 use sph_fracture::damage::NoDamage;
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian,
@@ -56,18 +55,12 @@ fn kernel() -> CubicSpline {
 }
 
 fn parts() -> SolverParts<CubicSpline, LinearElastic, CellGrid, NoDamage> {
-    SolverParts {
-        kernel: kernel(),
-        material: LinearElastic::plane_strain(ROCK).unwrap(),
-        search: CellGrid::new(),
-        dx: DX,
-        stiffness_damping: 0.0,
-        damage: NoDamage,
-        bond_rule: BondDamageRule::Max,
-        critical_damage: 0.99,
-        pre_cracks: Vec::new(),
-        can_damage: None,
-    }
+    SolverParts::elastic(
+        kernel(),
+        LinearElastic::plane_strain(ROCK).unwrap(),
+        CellGrid::new(),
+        DX,
+    )
 }
 
 fn simulation<Fs: FormulationSpec>(

@@ -51,15 +51,10 @@ impl Point {
 }
 
 fn main() {
-    common::exit_on_error(run());
+    common::main_with(HELP, run);
 }
 
-fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let mut a = Args::from_env();
-    if a.flag("help") {
-        println!("{HELP}");
-        return Ok(());
-    }
+fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
     let quick = a.flag("quick");
     let case = a.value("case", "both".to_string())?;
     let out = PathBuf::from(a.value("out", "out/accuracy_vs_speed".to_string())?);

@@ -36,15 +36,13 @@ struct Summary {
 }
 
 fn main() {
-    common::exit_on_error(run());
+    common::main_with(
+        "fracture_energy [--out DIR] [--quick]   (default out/fracture_energy)",
+        run,
+    );
 }
 
-fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let mut a = Args::from_env();
-    if a.flag("help") {
-        println!("fracture_energy [--out DIR] [--quick]   (default out/fracture_energy)");
-        return Ok(());
-    }
+fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
     let quick = a.flag("quick");
     let out = PathBuf::from(a.value("out", "out/fracture_energy".to_string())?);
     a.finish()?;

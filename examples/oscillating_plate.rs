@@ -73,15 +73,10 @@ struct Config {
 }
 
 fn main() {
-    common::exit_on_error(run());
+    common::main_with(HELP, run);
 }
 
-fn run() -> Result<(), Box<dyn std::error::Error>> {
-    let mut a = Args::from_env();
-    if a.flag("help") {
-        println!("{HELP}");
-        return Ok(());
-    }
+fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
     let quick = a.flag("quick");
     let cfg = Config {
         formulation: a.value("formulation", "total-lagrangian".to_string())?,

@@ -5,7 +5,6 @@
 //! Run with `--nocapture` to see the measured values.
 
 use glam::{DMat2, DVec2};
-use sph_fracture::bonds::BondDamageRule;
 use sph_fracture::damage::NoDamage;
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian,
@@ -46,18 +45,12 @@ fn block(nx: usize, ny: usize, dx: f64) -> Particles {
 }
 
 fn parts(dx: f64, ratio: f64) -> SolverParts<CubicSpline, LinearElastic, CellGrid, NoDamage> {
-    SolverParts {
-        kernel: CubicSpline::new(ratio * dx, Dimension::Two).unwrap(),
-        material: LinearElastic::plane_strain(ROCK).unwrap(),
-        search: CellGrid::new(),
+    SolverParts::elastic(
+        CubicSpline::new(ratio * dx, Dimension::Two).unwrap(),
+        LinearElastic::plane_strain(ROCK).unwrap(),
+        CellGrid::new(),
         dx,
-        stiffness_damping: 0.0,
-        damage: NoDamage,
-        bond_rule: BondDamageRule::Max,
-        critical_damage: 0.99,
-        pre_cracks: Vec::new(),
-        can_damage: None,
-    }
+    )
 }
 
 fn grad_of_field() -> DMat2 {

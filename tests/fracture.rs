@@ -8,22 +8,25 @@ use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
 };
+use sph_fracture::integrator::Leapfrog;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::{softening_work, NotchedPlate, StrainPath};
+use sph_fracture::simulation::Built;
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};
 
 fn elastic(m: &FractureMaterial, density: f64) -> LinearElastic {
     LinearElastic::plane_strain(m.elastic(density)).unwrap()
 }
 
-/// Pulls the notched plate apart; returns (largest distance of a cracked
-/// particle beyond the tip from the notch line, in dx; furthest x reached
-/// by the crack / plate size; dissipated energy J/m).
-fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f64) {
-    let scene = NotchedPlate::concrete(n);
+/// The notched plate with Kurumatani damage, pulled apart until 0.012 s.
+fn pulled_notched_plate<Fs: FormulationSpec>(
+    scene: &NotchedPlate,
+    spec: Fs,
+    ratio: f64,
+) -> Built<Fs, CubicSpline, LinearElastic, CellGrid, Kurumatani, Leapfrog> {
     let m = scene.material;
     let (a, b) = scene.notch();
     let mut sim = SimulationBuilder::new()
@@ -41,6 +44,15 @@ fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f6
         .build()
         .unwrap();
     sim.run_until(0.012, 1000, |_| Ok(())).unwrap();
+    sim
+}
+
+/// Pulls the notched plate apart; returns (largest distance of a cracked
+/// particle beyond the tip from the notch line, in dx; furthest x reached
+/// by the crack / plate size; dissipated energy J/m).
+fn notched<Fs: FormulationSpec>(spec: Fs, ratio: f64, n: usize) -> (f64, f64, f64) {
+    let scene = NotchedPlate::concrete(n);
+    let sim = pulled_notched_plate(&scene, spec, ratio);
     let d = &sim.formulation().damage().unwrap().damage;
     let x0 = &sim.formulation().bonds().unwrap().bonds().clone();
     let _ = x0;
@@ -296,24 +308,7 @@ fn cracked_state<Fs: FormulationSpec + Send>(
         .build()
         .unwrap()
         .install(|| {
-            let scene = NotchedPlate::concrete(21);
-            let m = scene.material;
-            let (a, b) = scene.notch();
-            let mut sim = SimulationBuilder::new()
-                .particles(scene.particles().unwrap())
-                .spacing(scene.dx)
-                .kernel(CubicSpline::new(1.3 * scene.dx, Dimension::Two).unwrap())
-                .neighbour_search(CellGrid::new())
-                .material(elastic(&m, scene.density))
-                .formulation(spec)
-                .damage(Kurumatani::new(m).unwrap())
-                .pre_crack(a, b)
-                .prescribed_motion(ConstantVelocity {
-                    velocity: DVec2::new(0.0, scene.pull_speed),
-                })
-                .build()
-                .unwrap();
-            sim.run_until(0.012, 1000, |_| Ok(())).unwrap();
+            let sim = pulled_notched_plate(&NotchedPlate::concrete(21), spec, 1.3);
             let f = sim.formulation();
             (
                 sim.particles().position.clone(),

@@ -10,6 +10,17 @@ use sph_fracture::Simulation;
 use std::io::Write;
 use std::time::Instant;
 
+/// Runs `body` with the command line, or prints `help` for `--help`; an
+/// error ends the process as in [`exit_on_error`].
+pub fn main_with(help: &str, body: impl FnOnce(Args) -> Result<(), Box<dyn std::error::Error>>) {
+    let mut args = Args::from_env();
+    if args.flag("help") {
+        println!("{help}");
+        return;
+    }
+    exit_on_error(body(args));
+}
+
 /// Ends the process with the error on stderr and exit status 1, or
 /// returns normally.
 pub fn exit_on_error(result: Result<(), Box<dyn std::error::Error>>) {

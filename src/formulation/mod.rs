@@ -59,6 +59,27 @@ pub struct SolverParts<K, C, S, D> {
     pub can_damage: Option<Vec<bool>>,
 }
 
+impl<K, C, S> SolverParts<K, C, S, crate::damage::NoDamage> {
+    /// Parts for an elastic solid without damping, damage or bonds:
+    /// `kernel`, `material`, `search` and spacing `dx` (m). For building a
+    /// solver directly with [`FormulationSpec::into_solver`], as the
+    /// builder does.
+    pub fn elastic(kernel: K, material: C, search: S, dx: f64) -> Self {
+        Self {
+            kernel,
+            material,
+            search,
+            dx,
+            stiffness_damping: 0.0,
+            damage: crate::damage::NoDamage,
+            bond_rule: BondDamageRule::Max,
+            critical_damage: crate::simulation::DEFAULT_CRITICAL_DAMAGE,
+            pre_cracks: Vec::new(),
+            can_damage: None,
+        }
+    }
+}
+
 /// What a user chooses: a formulation and its options. The builder calls
 /// [`FormulationSpec::into_solver`] with the other parts.
 pub trait FormulationSpec: Clone + std::fmt::Debug {
