@@ -736,9 +736,14 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// particle faster than the P-wave speed, ends the run with
     /// [`Error::Unstable`].
     pub fn step(&mut self) -> Result<()> {
-        self.integrator.step(&mut self.system, self.dt)?;
-        self.steps += 1;
-        self.check()
+        // The whole step runs on one of rayon's worker threads: its
+        // parallel passes then start without handing work over from a
+        // thread outside the pool and waiting to be woken, once per pass.
+        rayon::scope(|_| {
+            self.integrator.step(&mut self.system, self.dt)?;
+            self.steps += 1;
+            self.check()
+        })
     }
 
     /// Steps until the time reaches `t_end` (s), calling `observe` after
@@ -765,31 +770,46 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         use rayon::prelude::*;
         let p = &self.system.particles;
         let stress = self.system.formulation.stress();
-        // The first failing particle in index order, found in parallel.
-        let failure = (0..p.len())
+        // A branch-free screen in parallel; only when it fires is the first
+        // failing particle (in index order) looked for, serially. The
+        // screen's speed test is a little stricter than the exact one, so
+        // it never passes a particle that the exact test would stop.
+        let limit2 = self.speed_limit * self.speed_limit * (1.0 - 1e-9);
+        let suspect = |i: usize| {
+            let (v, x, rho) = (p.velocity[i], p.position[i], p.density[i]);
+            let stress_ok = stress.get(i).is_none_or(|s| s.is_finite());
+            !(v.length_squared() <= limit2 && x.is_finite() && rho > 0.0 && rho.is_finite())
+                | !stress_ok
+        };
+        let any_suspect = (0..p.len())
             .into_par_iter()
             .with_min_len(crate::parallel::MIN_LEN)
-            .find_map_first(|i| {
-                let v = p.velocity[i];
-                if !v.is_finite() {
-                    return Some((i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
-                }
-                let x = p.position[i];
-                if !x.is_finite() {
-                    return Some((i, "position", if x.x.is_finite() { x.y } else { x.x }));
-                }
-                if !(p.density[i].is_finite() && p.density[i] > 0.0) {
-                    return Some((i, "density", p.density[i]));
-                }
-                let speed = v.length();
-                if speed > self.speed_limit {
-                    return Some((i, "speed (above the P-wave speed)", speed));
-                }
-                match stress.get(i) {
-                    Some(s) if !s.is_finite() => Some((i, "stress", s.xx + s.yy + s.xy)),
-                    _ => None,
-                }
-            });
+            .fold(|| false, |acc, i| acc | suspect(i))
+            .reduce(|| false, |a, b| a | b);
+        if !any_suspect {
+            return Ok(());
+        }
+        let failure = (0..p.len()).find_map(|i| {
+            let v = p.velocity[i];
+            if !v.is_finite() {
+                return Some((i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
+            }
+            let x = p.position[i];
+            if !x.is_finite() {
+                return Some((i, "position", if x.x.is_finite() { x.y } else { x.x }));
+            }
+            if !(p.density[i].is_finite() && p.density[i] > 0.0) {
+                return Some((i, "density", p.density[i]));
+            }
+            let speed = v.length();
+            if speed > self.speed_limit {
+                return Some((i, "speed (above the P-wave speed)", speed));
+            }
+            match stress.get(i) {
+                Some(s) if !s.is_finite() => Some((i, "stress", s.xx + s.yy + s.xy)),
+                _ => None,
+            }
+        });
         match failure {
             None => Ok(()),
             Some((particle, quantity, value)) => Err(Error::Unstable {

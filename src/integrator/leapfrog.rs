@@ -30,12 +30,10 @@ impl TimeIntegrator for Leapfrog {
             sys.formulation.compute_rates(&sys.particles)?;
             sys.forces(t0);
         }
-        sys.kick(0.5 * dt, t0 + 0.5 * dt);
-        sys.drift(None, None, dt, t0 + dt);
+        sys.kick_drift(0.5 * dt, t0 + 0.5 * dt, dt, t0 + dt);
         sys.formulation.compute_rates(&sys.particles)?;
         sys.formulation.advance(dt, &mut sys.particles);
-        sys.forces(t0 + dt);
-        sys.kick(0.5 * dt, t0 + dt);
+        sys.forces_and_kick(t0 + dt, 0.5 * dt);
         sys.time = t0 + dt;
         Ok(())
     }

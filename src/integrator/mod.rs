@@ -66,13 +66,17 @@ pub struct System<F> {
     pub(crate) acc_valid: bool,
     /// Force the supports apply to the fixed and driven particles (N/m).
     pub(crate) reaction: DVec2,
+    /// The fixed and driven particles, in index order.
+    supported: Vec<usize>,
 }
 
 impl<F: Formulation> System<F> {
     pub(crate) fn new(particles: Particles, formulation: F, loads: Loads) -> Self {
         let n = particles.len();
         let reference = particles.position.clone();
+        let supported = (0..n).filter(|&i| !particles.flags[i].is_free()).collect();
         Self {
+            supported,
             particles,
             formulation,
             acc: vec![DVec2::ZERO; n],
@@ -91,8 +95,11 @@ impl<F: Formulation> System<F> {
             .map_or(DVec2::ZERO, |m| m.velocity(t))
     }
 
-    /// Pass B plus loads: accelerations at the current state and time `t`.
-    pub(crate) fn forces(&mut self, t: f64) {
+    /// The formulation's accelerations at time `t` plus the absorbing
+    /// boundary's tractions, and the support reaction; returns the body
+    /// acceleration, the mass-damping coefficient and the ground velocity
+    /// that the per-particle loads still need.
+    fn internal_forces(&mut self, t: f64) -> (DVec2, f64, DVec2) {
         self.formulation
             .accelerations(&self.particles, &mut self.acc);
         let inertial = self
@@ -116,11 +123,18 @@ impl<F: Formulation> System<F> {
         // The support supplies what keeps a supported particle on its path:
         // summed in index order, before those accelerations are zeroed.
         let mut reaction = DVec2::ZERO;
-        for (i, a) in self.acc.iter().enumerate() {
-            if !p.flags[i].is_free() {
-                reaction -= (*a + g) * p.mass[i];
-            }
+        for &i in &self.supported {
+            reaction -= (self.acc[i] + g) * p.mass[i];
         }
+        self.reaction = reaction;
+        self.acc_valid = true;
+        (g, alpha, vg)
+    }
+
+    /// Pass B plus loads: accelerations at the current state and time `t`.
+    pub(crate) fn forces(&mut self, t: f64) {
+        let (g, alpha, vg) = self.internal_forces(t);
+        let p = &self.particles;
         self.acc
             .par_iter_mut()
             .with_min_len(MIN_LEN)
@@ -132,8 +146,64 @@ impl<F: Formulation> System<F> {
                     *a = DVec2::ZERO;
                 }
             });
-        self.reaction = reaction;
-        self.acc_valid = true;
+    }
+
+    /// [`Self::forces`] at `t` followed by [`Self::kick`] by `dt` to the
+    /// same time, in one pass over the particles.
+    pub(crate) fn forces_and_kick(&mut self, t: f64, dt: f64) {
+        let (g, alpha, vg) = self.internal_forces(t);
+        let p = &mut self.particles;
+        let flags = &p.flags;
+        (self.acc.par_iter_mut(), p.velocity.par_iter_mut())
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, (a, v))| {
+                let f = flags[i];
+                if f.is_free() {
+                    *a += g - (*v - vg) * alpha;
+                    *v += *a * dt;
+                } else {
+                    *a = DVec2::ZERO;
+                    *v = if f.contains(ParticleFlags::DRIVEN) {
+                        vg
+                    } else {
+                        DVec2::ZERO
+                    };
+                }
+            });
+    }
+
+    /// [`Self::kick`] by `kick_dt` to `t_kick`, then [`Self::drift`] of the
+    /// current positions with the new velocities by `drift_dt` to
+    /// `t_drift`, in one pass over the particles.
+    pub(crate) fn kick_drift(&mut self, kick_dt: f64, t_kick: f64, drift_dt: f64, t_drift: f64) {
+        let vg = self.ground_velocity(t_kick);
+        let ug = self
+            .loads
+            .motion
+            .as_ref()
+            .map_or(DVec2::ZERO, |m| m.displacement(t_drift));
+        let corr = self.formulation.drift_correction();
+        let p = &mut self.particles;
+        let (flags, acc, reference) = (&p.flags, &self.acc, &self.reference);
+        (p.velocity.par_iter_mut(), p.position.par_iter_mut())
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .enumerate()
+            .for_each(|(i, (v, x))| {
+                let f = flags[i];
+                if f.is_free() {
+                    *v += acc[i] * kick_dt;
+                    let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+                    *x += (*v + c) * drift_dt;
+                } else if f.contains(ParticleFlags::DRIVEN) {
+                    *v = vg;
+                    *x = reference[i] + ug;
+                } else {
+                    *v = DVec2::ZERO;
+                }
+            });
     }
 
     /// `v += dt a` for free particles; driven ones take the prescribed
