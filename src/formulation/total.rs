@@ -134,17 +134,19 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     neighbours: NeighbourList,
     /// `∇_i W(X_i - X_j)` per reference pair.
     grad0: Vec<DVec2>,
-    /// `B_iᵀ ∇_i W` per reference pair (corrected gradient).
-    grad_c: Vec<DVec2>,
+    /// `V0_j f_ij B_iᵀ ∇_i W` per reference pair (corrected gradient times
+    /// the neighbour's volume and the bond factor; m).
+    grad_cv: Vec<DVec2>,
+    /// `V0_j f_ij ∇_i W` per reference pair (m).
+    grad_v: Vec<DVec2>,
     /// `W(|X_ij|)` per reference pair.
     w0: Vec<f64>,
     b: Vec<DMat2>,
     f: Vec<DMat2>,
-    f_dot: Vec<DMat2>,
-    piola: Vec<DMat2>,
-    /// `P_i B_iᵀ` per particle: the Piola stress as its neighbours' sums
-    /// see it.
+    /// `P_i B_iᵀ` per particle: the Piola stress as the pair sums see it.
     piola_b: Vec<DMat2>,
+    /// Whether a bond of the particle is damaged (factor below 1).
+    damaged_row: Vec<bool>,
     /// `V0_j f_ij` per reference pair (m²).
     pair_volume: Vec<f64>,
     stress: Vec<SymTensor2>,
@@ -207,14 +209,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             young: 9.0 * kb * g / (3.0 * kb + g),
             reference: x0,
             neighbours,
-            grad_c: vec![DVec2::ZERO; grad0.len()],
+            grad_cv: vec![DVec2::ZERO; grad0.len()],
+            grad_v: vec![DVec2::ZERO; grad0.len()],
             pair_volume: vec![0.0; grad0.len()],
             grad0,
             w0,
             b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
-            f_dot: vec![DMat2::ZERO; n],
-            piola: vec![DMat2::ZERO; n],
+            damaged_row: vec![false; n],
             piola_b: vec![DMat2::ZERO; n],
             stress: vec![SymTensor2::ZERO; n],
             contacts: NeighbourList::default(),
@@ -235,48 +237,61 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
     }
 
-    /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the corrected
-    /// gradients `B_iᵀ ∇W_ij` of the particles marked stale; with bonds,
-    /// broken pairs drop out, so crack faces are corrected as free
-    /// surfaces.
+    /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the pair weights
+    /// `V0_j f_ij B_iᵀ ∇W_ij`, `V0_j f_ij ∇W_ij` of the particles marked
+    /// stale; with bonds, broken pairs drop out, so crack faces are
+    /// corrected as free surfaces.
     fn update_correction(&mut self, p: &Particles) {
         use rayon::prelude::*;
         if !self.any_stale {
             return;
         }
         let mut b = std::mem::take(&mut self.b);
-        let mut grad_c = std::mem::take(&mut self.grad_c);
+        let mut damaged_row = std::mem::take(&mut self.damaged_row);
+        let mut grad_cv = std::mem::take(&mut self.grad_cv);
+        let mut grad_v = std::mem::take(&mut self.grad_v);
         let mut pair_volume = std::mem::take(&mut self.pair_volume);
         {
             let this = &*self;
             let nl = &this.neighbours;
-            let gc = parallel::SharedSlice::new(&mut grad_c);
+            let gc = parallel::SharedSlice::new(&mut grad_cv);
+            let gv = parallel::SharedSlice::new(&mut grad_v);
             let pv = parallel::SharedSlice::new(&mut pair_volume);
-            b.par_iter_mut()
+            (b.par_iter_mut(), damaged_row.par_iter_mut())
+                .into_par_iter()
                 .with_min_len(parallel::MIN_LEN)
                 .enumerate()
-                .for_each(|(i, bi)| {
+                .for_each(|(i, (bi, di))| {
                     if !this.stale[i] {
                         return;
                     }
                     let mut m = DMat2::ZERO;
+                    let mut damaged = false;
                     for k in nl.offsets[i]..nl.offsets[i + 1] {
                         let j = nl.indices[k] as usize;
-                        let v = p.volume[j] * this.weight(k);
+                        let w = this.weight(k);
+                        damaged |= w < 1.0;
+                        let v = p.volume[j] * w;
                         m += outer(this.reference[j] - this.reference[i], this.grad0[k]) * v;
                         // SAFETY: row `i` is written by this task only.
-                        unsafe { pv.write(k, v) };
+                        unsafe {
+                            pv.write(k, v);
+                            gv.write(k, this.grad0[k] * v);
+                        }
                     }
+                    *di = damaged;
                     *bi = invert_or_identity(m);
                     let bt = bi.transpose();
                     for k in nl.offsets[i]..nl.offsets[i + 1] {
                         // SAFETY: as above.
-                        unsafe { gc.write(k, bt * this.grad0[k]) };
+                        unsafe { gc.write(k, (bt * this.grad0[k]) * pv.read(k)) };
                     }
                 });
         }
         self.b = b;
-        self.grad_c = grad_c;
+        self.damaged_row = damaged_row;
+        self.grad_cv = grad_cv;
+        self.grad_v = grad_v;
         self.pair_volume = pair_volume;
         self.stale.fill(false);
         self.any_stale = false;
@@ -289,7 +304,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let nl = &self.neighbours;
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            m += outer(field[j] - field[i], self.grad_c[k]) * self.pair_volume[k];
+            m += outer(field[j] - field[i], self.grad_cv[k]);
         }
         m
     }
@@ -337,16 +352,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// Internal force density of particle `i` (N/m³ per unit thickness)
-    /// from Piola stresses `piola`, their products `piola_b` with the
+    /// from the products `piola_b` of the Piola stresses with the
     /// transposed corrections (`P_j B_jᵀ`) and deformation gradients `f` at
-    /// current positions `x`, hourglass control included; `per_pair(k, j)`
-    /// is called for every reference pair `k = (i, j)` in the same pass,
-    /// for the terms the caller adds.
+    /// current positions `x`, hourglass control included: `Σ_j V0_j f_ij
+    /// (P_i B_iᵀ + P_j B_jᵀ) ∇W_ij`. `per_pair(k, j)` is called for every
+    /// reference pair `k = (i, j)` in the same pass, for the terms the
+    /// caller adds.
     #[inline]
     fn force_of<P: FnMut(usize, usize)>(
         &self,
         x: &[DVec2],
-        piola: &[DMat2],
         piola_b: &[DMat2],
         f: &[DMat2],
         i: usize,
@@ -355,14 +370,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
         let chg = self.opts.hourglass;
-        let pi = piola[i];
+        let pbi = piola_b[i];
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            let g = self.grad0[k];
-            let vw = self.pair_volume[k];
-            a += (pi * self.grad_c[k] + piola_b[j] * g) * vw;
+            a += (pbi + piola_b[j]) * self.grad_v[k];
             per_pair(k, j);
             if chg > 0.0 {
+                let vw = self.pair_volume[k];
                 let x_ij = x[i] - x[j];
                 let r = x_ij.length();
                 if r > 0.0 {
@@ -383,8 +397,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn update_particles(&mut self, p: &Particles) -> usize {
         use rayon::prelude::*;
         let mut f = std::mem::take(&mut self.f);
-        let mut fd = std::mem::take(&mut self.f_dot);
-        let mut piola = std::mem::take(&mut self.piola);
         let mut piola_b = std::mem::take(&mut self.piola_b);
         let mut stress = std::mem::take(&mut self.stress);
         let mut kappa = std::mem::take(&mut self.history.kappa);
@@ -395,8 +407,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let damp = this.beta > 0.0;
         let count = (
             f.par_iter_mut(),
-            fd.par_iter_mut(),
-            piola.par_iter_mut(),
             piola_b.par_iter_mut(),
             stress.par_iter_mut(),
             kappa.par_iter_mut(),
@@ -407,30 +417,28 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             .into_par_iter()
             .with_min_len(parallel::MIN_LEN)
             .enumerate()
-            .map(|(i, (fi, fdi, pi, pbi, si, k, d, w, ch))| {
-                if damp {
+            .map(|(i, (fi, pbi, si, k, d, w, ch))| {
+                let fdi = if damp {
                     let (g, gv) = this.displacement_and_velocity_gradients(p, i);
                     *fi = DMat2::IDENTITY + g;
-                    *fdi = gv;
+                    gv
                 } else {
                     *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
-                }
+                    DMat2::ZERO
+                };
                 *ch = false;
                 if D::ACTIVE && this.can_damage.as_ref().is_none_or(|c| c[i]) {
                     let strain = this.strain_of(*fi);
                     *ch =
                         advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
                 }
-                let (pk, sig) = this.piola_of(*fi, *fdi, if D::ACTIVE { *d } else { 0.0 });
-                *pi = pk;
+                let (pk, sig) = this.piola_of(*fi, fdi, if D::ACTIVE { *d } else { 0.0 });
                 *pbi = pk * this.b[i].transpose();
                 *si = sig;
                 usize::from(*ch)
             })
             .sum();
         self.f = f;
-        self.f_dot = fd;
-        self.piola = piola;
         self.piola_b = piola_b;
         self.stress = stress;
         self.history.kappa = kappa;
@@ -507,24 +515,22 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
             let mut visc = DVec2::ZERO;
             let mut close = DVec2::ZERO;
-            let mut a = this.force_of(
-                &p.position,
-                &this.piola,
-                &this.piola_b,
-                &this.f,
-                i,
-                |k, j| {
-                    let x_ij = xi - p.position[j];
-                    let w = this.weight(k);
-                    if let Some(av) = viscosity {
-                        let rho_bar = 0.5 * (rho_i + p.density[j]);
-                        let pi = av.pi(vi - p.velocity[j], x_ij, this.h, c0, rho_bar);
-                        if pi != 0.0 {
-                            visc += this.grad0[k] * (pi * p.mass[j] * w);
-                        }
+            let damaged_row = this.damaged_row[i];
+            let mut a = this.force_of(&p.position, &this.piola_b, &this.f, i, |k, j| {
+                let x_ij = xi - p.position[j];
+                if let Some(av) = viscosity {
+                    let rho_j = p.density[j];
+                    let rho_bar = 0.5 * (rho_i + rho_j);
+                    let pi = av.pi(vi - p.velocity[j], x_ij, this.h, c0, rho_bar);
+                    if pi != 0.0 {
+                        // m_j f_ij ∇W = ρ0_j (V0_j f_ij ∇W).
+                        visc += this.grad_v[k] * (pi * rho_j);
                     }
+                }
+                if damaged_row {
                     if let Some(springs) = &this.springs {
                         // Bonds are the reference pairs: same CSR positions.
+                        let w = this.weight(k);
                         if w < 1.0 {
                             close += closure_pair(
                                 x_ij,
@@ -535,8 +541,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                             );
                         }
                     }
-                },
-            );
+                }
+            });
             a -= visc * rho_i;
             a += close * (0.5 / p.mass[i]) * rho_i;
             if let Some(d) = contact {
@@ -613,19 +619,17 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
         let n = p.len();
         let mut f = vec![DMat2::IDENTITY; n];
-        let mut piola = vec![DMat2::ZERO; n];
+        let mut piola_b = vec![DMat2::ZERO; n];
         let this = &*self;
-        parallel::fill2(&mut f, &mut piola, |i, fi, pi| {
+        parallel::fill2(&mut f, &mut piola_b, |i, fi, pbi| {
             let grad = this.ref_gradient(u, i);
             *fi = DMat2::IDENTITY + grad;
             let eps = SymTensor2::from_mat2_sym(grad, 0.0);
-            *pi = this.material.stress(&eps).to_mat2();
+            *pbi = this.material.stress(&eps).to_mat2() * this.b[i].transpose();
         });
-        let mut piola_b = vec![DMat2::ZERO; n];
-        parallel::fill(&mut piola_b, |i| piola[i] * this.b[i].transpose());
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
         parallel::fill(acc, |i| {
-            this.force_of(&x, &piola, &piola_b, &f, i, |_, _| ()) * (1.0 / p.density[i])
+            this.force_of(&x, &piola_b, &f, i, |_, _| ()) * (1.0 / p.density[i])
         });
     }
 
@@ -667,7 +671,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
-            m += outer(uj - ui, self.grad_c[k]) * self.pair_volume[k];
+            m += outer(uj - ui, self.grad_cv[k]);
         }
         m
     }
@@ -683,7 +687,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
-            let gv = self.grad_c[k] * self.pair_volume[k];
+            let gv = self.grad_cv[k];
             m += outer(uj - ui, gv);
             mv += outer(p.velocity[j] - vi, gv);
         }
