@@ -6,6 +6,7 @@
 use crate::common::{write_fracture_frame, Args, Progress};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
+use sph_fracture::bonds::BondDamageRule;
 use sph_fracture::damage::Kurumatani;
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent, G};
 use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
@@ -18,6 +19,7 @@ use sph_fracture::output::{
     ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
 use sph_fracture::scenes::{cluster_labels, KoynaDam, DAM, FOUNDATION};
+use sph_fracture::simulation::DEFAULT_CRITICAL_DAMAGE;
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -47,6 +49,14 @@ pub struct DamConfig {
     /// (0: off).
     #[serde(default)]
     pub hourglass: f64,
+    /// How a bond's damage follows its two particles: `mean` (the default
+    /// here: a bond breaks when both ends are damaged) or `max` (the
+    /// library's default: one damaged end breaks every bond of a particle;
+    /// in the dam it turns the neck crack into a vertical splitting crack,
+    /// see the README).
+    /// A configuration written before this field existed ran with `max`.
+    #[serde(default = "max_bond_rule")]
+    pub bond_rule: String,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
     pub record_horizontal: Option<String>,
     /// Vertical record file; Koyna only.
@@ -75,6 +85,7 @@ impl DamConfig {
             formulation: "total-lagrangian".into(),
             dt_policy: "seed".into(),
             hourglass: 0.0,
+            bond_rule: "mean".into(),
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -90,6 +101,10 @@ impl DamConfig {
     }
 }
 
+fn max_bond_rule() -> String {
+    "max".into()
+}
+
 pub fn help(study: Study) -> String {
     let name = match study {
         Study::Niwa => "niwa_sinusoidal",
@@ -102,6 +117,8 @@ pub fn help(study: Study) -> String {
   --duration S          simulated time in s (default 10)
   --dt POLICY           seed (the seed's fixed 5e-6 s, default) or stable (half the predicted limit)
   --hourglass C         total-Lagrangian hourglass control coefficient (default 0: off)
+  --h-ratio R           smoothing length over spacing (default 0.9, the seed's h = 0.45 m at 0.5 m)
+  --bond-rule RULE      bond damage from its two particles: mean (default) or max
   --record-h FILE       horizontal record (.AT2 or two columns: time s, acceleration g)   [koyna]
   --record-v FILE       vertical record                                                  [koyna]
   --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
@@ -190,6 +207,10 @@ pub fn config(study: Study) -> Result<Option<(DamConfig, bool)>, Box<dyn std::er
     cfg.scene.dx = a.value("dx", cfg.scene.dx)?;
     cfg.scene.duration = a.value("duration", cfg.scene.duration)?;
     cfg.hourglass = a.value("hourglass", cfg.hourglass)?;
+    cfg.scene.h_ratio = a.value("h-ratio", cfg.scene.h_ratio)?;
+    if let Some(r) = a.text("bond-rule")? {
+        cfg.bond_rule = r;
+    }
     if let Some(p) = a.text("dt")? {
         cfg.dt_policy = p;
     }
@@ -332,6 +353,11 @@ fn simulate<Fs: FormulationSpec>(
         "stable" => TimeStep::StableFraction(0.5),
         other => return Err(format!("--dt {other}: use seed or stable").into()),
     };
+    let bond_rule = match cfg.bond_rule.as_str() {
+        "max" => BondDamageRule::Max,
+        "mean" => BondDamageRule::Mean,
+        other => return Err(format!("--bond-rule {other}: use max or mean").into()),
+    };
     let mut sim: Sim<Fs> = SimulationBuilder::new()
         .particles(particles)
         .spacing(k.dx)
@@ -341,6 +367,7 @@ fn simulate<Fs: FormulationSpec>(
         .formulation(spec)
         .damage(Kurumatani::new(k.concrete)?)
         .undamaged_region(FOUNDATION)
+        .bonds(bond_rule, DEFAULT_CRITICAL_DAMAGE)
         .damping(k.damping)
         .gravity(DVec2::new(0.0, -9.81))
         .time_step(time_step)
