@@ -18,9 +18,62 @@ pub fn modified_von_mises(strain: &SymTensor2, k: f64, nu: f64) -> f64 {
     (a * i1 + (a * a * i1 * i1 + 12.0 * k / ((1.0 + nu) * (1.0 + nu)) * j2).sqrt()) / (2.0 * k)
 }
 
+/// Whether the modified von Mises equivalent strain of `strain` exceeds
+/// `kappa`, for compressive and tensile strengths `f_c`, `f_t` (Pa, so that
+/// `k = f_c / f_t`) and Poisson's ratio `nu`: the same inequality as
+/// `modified_von_mises(strain, f_c / f_t, nu) > kappa`, multiplied through by
+/// positive constants and squared, so that it takes neither a division nor
+/// a square root. It can differ from that comparison only where the two
+/// sides agree to rounding.
+#[inline]
+pub fn modified_von_mises_exceeds(
+    strain: &SymTensor2,
+    f_c: f64,
+    f_t: f64,
+    nu: f64,
+    kappa: f64,
+) -> bool {
+    // ε_eq > κ  ⇔  A + sqrt(A² + 2 f_c f_t (1-2ν)² · 6 J2) > 2 f_c κ (1-2ν)(1+ν)
+    // with A = (1+ν)(f_c - f_t) I1 (multiplying by f_t (1-2ν)(1+ν) > 0).
+    let (e, one_m2nu, one_pnu) = (strain, 1.0 - 2.0 * nu, 1.0 + nu);
+    let a = one_pnu * (f_c - f_t) * e.trace();
+    let six_j2 = (e.xx - e.yy) * (e.xx - e.yy)
+        + (e.yy - e.zz) * (e.yy - e.zz)
+        + (e.zz - e.xx) * (e.zz - e.xx)
+        + 6.0 * e.xy * e.xy;
+    let r = 2.0 * f_c * kappa * one_m2nu * one_pnu - a;
+    r < 0.0 || a * a + 2.0 * f_c * f_t * one_m2nu * one_m2nu * six_j2 > r * r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exceeds_agrees_with_the_equivalent_strain() {
+        let (fc, ft, nu) = (31.9e6, 3.19e6, 0.2);
+        let k = fc / ft;
+        // Strains of every kind: tension, compression, shear, mixed, with
+        // the out-of-plane component of plane strain.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..20_000 {
+            let s = SymTensor2::new(3e-4 * next(), 3e-4 * next(), 2e-4 * next(), 1e-4 * next());
+            let eq = modified_von_mises(&s, k, nu);
+            for kappa in [1e-4, 0.5 * eq.abs(), 0.999 * eq, 1.001 * eq, 2.0 * eq.abs()] {
+                assert_eq!(
+                    modified_von_mises_exceeds(&s, fc, ft, nu, kappa),
+                    eq > kappa,
+                    "{s:?} eq {eq} kappa {kappa}"
+                );
+            }
+        }
+    }
 
     fn uniaxial_stress_strain(sigma: f64, e: f64, nu: f64) -> SymTensor2 {
         SymTensor2::new(sigma / e, -nu * sigma / e, 0.0, -nu * sigma / e)

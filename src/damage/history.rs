@@ -98,13 +98,12 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     dissipated: &mut f64,
 ) -> bool {
     let full = material.full_strain(strain);
-    let eq = law.equivalent_strain(&full);
-    if !(eq > *kappa) {
+    if !law.exceeds(&full, *kappa) {
         // No growth of the history variable: `D(κ)` is unchanged, and the
-        // damage with it (what `step` would return).
+        // damage with it.
         return false;
     }
-    let (k1, d1) = (eq, law.damage(eq).max(*damage));
+    let (k1, d1) = step(law, *kappa, *damage, &full);
     *dissipated += material.energy_density(strain) * (d1 - *damage) * volume;
     let changed = d1 != *damage;
     *kappa = k1;

@@ -13,7 +13,7 @@ mod kurumatani;
 mod no_damage;
 mod oliver;
 
-pub use equivalent_strain::modified_von_mises;
+pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds};
 pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;
@@ -43,6 +43,14 @@ pub trait DamageLaw: Clone + Send + Sync + std::fmt::Debug {
     /// Equivalent strain (dimensionless) of a full strain tensor (with its
     /// out-of-plane component).
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64;
+
+    /// Whether the equivalent strain of `strain` exceeds `kappa`, the test
+    /// that decides whether the history grows; a law may answer it more
+    /// cheaply than by computing the equivalent strain.
+    #[inline]
+    fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
+        self.equivalent_strain(strain) > kappa
+    }
 
     /// Damage for history variable `kappa` (dimensionless), in `[0, D_MAX]`.
     fn damage(&self, kappa: f64) -> f64;

@@ -1,6 +1,6 @@
 //! Oliver's (1996) energy-exact exponential softening.
 
-use super::{modified_von_mises, DamageLaw, FractureMaterial, D_MAX};
+use super::{modified_von_mises, modified_von_mises_exceeds, DamageLaw, FractureMaterial, D_MAX};
 use crate::error::{require_positive, Error, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
@@ -65,6 +65,18 @@ impl DamageLaw for Oliver {
             strain,
             self.material.strength_ratio(),
             self.material.poisson_ratio,
+        )
+    }
+
+    #[inline]
+    fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
+        let m = &self.material;
+        modified_von_mises_exceeds(
+            strain,
+            m.compressive_strength,
+            m.tensile_strength,
+            m.poisson_ratio,
+            kappa,
         )
     }
 
