@@ -3,6 +3,7 @@
 
 #![allow(dead_code)]
 
+use glam::DVec2;
 use sph_fracture::formulation::Formulation;
 use sph_fracture::integrator::TimeIntegrator;
 use sph_fracture::output::{PointField, PvdSeries};
@@ -31,7 +32,8 @@ pub fn exit_on_error(result: Result<(), Box<dyn std::error::Error>>) {
 }
 
 /// Writes one VTK frame of a fracturing scene: damage (zero without a
-/// damage law), principal stresses (Pa), region id and velocity.
+/// damage law), principal stresses (Pa), the unit direction of the larger
+/// one, region id and velocity (m/s).
 pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
     series: &mut PvdSeries,
     s: &Simulation<F, I>,
@@ -39,8 +41,10 @@ pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
     let p = s.particles();
     let zero = vec![0.0; p.len()];
     let d = s.formulation().damage().map_or(&zero, |d| &d.damage);
-    let s1: Vec<f64> = s.stress().iter().map(|t| t.principal().max).collect();
-    let s2: Vec<f64> = s.stress().iter().map(|t| t.principal().min).collect();
+    let principal: Vec<_> = s.stress().iter().map(|t| t.principal()).collect();
+    let s1: Vec<f64> = principal.iter().map(|q| q.max).collect();
+    let s2: Vec<f64> = principal.iter().map(|q| q.min).collect();
+    let dir1: Vec<DVec2> = principal.iter().map(|q| q.max_direction()).collect();
     let region: Vec<f64> = p.region.iter().map(|r| *r as f64).collect();
     series.write_frame(
         s.time(),
@@ -49,6 +53,7 @@ pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
             PointField::Scalar("damage", d),
             PointField::Scalar("sigma_1_pa", &s1),
             PointField::Scalar("sigma_2_pa", &s2),
+            PointField::Vector("sigma_1_direction", &dir1),
             PointField::Scalar("region", &region),
             PointField::Vector("velocity", &p.velocity),
         ],
