@@ -49,12 +49,8 @@ pub struct DamConfig {
     /// (0: off).
     #[serde(default)]
     pub hourglass: f64,
-    /// How a bond's damage follows its two particles: `mean` (the default
-    /// here: a bond breaks when both ends are damaged) or `max` (the
-    /// library's default: one damaged end breaks every bond of a particle;
-    /// in the dam it turns the neck crack into a vertical splitting crack,
-    /// see the README).
-    /// A configuration written before this field existed ran with `max`.
+    /// How a bond's damage follows its two particles: `max` (the library's
+    /// default) or `mean`.
     #[serde(default = "max_bond_rule")]
     pub bond_rule: String,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
@@ -85,7 +81,7 @@ impl DamConfig {
             formulation: "total-lagrangian".into(),
             dt_policy: "seed".into(),
             hourglass: 0.0,
-            bond_rule: "mean".into(),
+            bond_rule: max_bond_rule(),
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -118,7 +114,7 @@ pub fn help(study: Study) -> String {
   --dt POLICY           seed (the seed's fixed 5e-6 s, default) or stable (half the predicted limit)
   --hourglass C         total-Lagrangian hourglass control coefficient (default 0: off)
   --h-ratio R           smoothing length over spacing (default 0.9, the seed's h = 0.45 m at 0.5 m)
-  --bond-rule RULE      bond damage from its two particles: mean (default) or max
+  --bond-rule RULE      bond damage from its two particles: max (default) or mean
   --record-h FILE       horizontal record (.AT2 or two columns: time s, acceleration g)   [koyna]
   --record-v FILE       vertical record                                                  [koyna]
   --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
