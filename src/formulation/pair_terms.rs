@@ -47,8 +47,11 @@ impl ArtificialViscosity {
         if vx >= 0.0 {
             return 0.0;
         }
-        let mu = h * vx / (x_ij.length_squared() + 0.01 * h * h);
-        (-self.alpha * c_mean * mu + self.beta * mu * mu) / rho_mean
+        // μ = h v·x / q with q = r² + 0.01 h²; Π = (-α c μ + β μ²) / ρ̄,
+        // written over one common denominator (one division, not two).
+        let q = x_ij.length_squared() + 0.01 * h * h;
+        let hv = h * vx;
+        hv * (self.beta * hv - self.alpha * c_mean * q) / (q * q * rho_mean)
     }
 }
 

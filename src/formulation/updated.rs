@@ -637,6 +637,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         self.art = art;
         let mut de = std::mem::take(&mut self.energy_rate);
         let this = &*self;
+        let kc = this.opts.kernel_correction;
         let (visc, asr, energy) = (
             this.opts.viscosity,
             this.opts.artificial_stress,
@@ -658,8 +659,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                 let mj = p.mass[j];
                 let sj = this.stress_total[j];
                 let w = this.weight(c);
-                let force = si.dot_vec(this.corrected(li, g))
-                    + sj.dot_vec(this.corrected(this.correction[j], g));
+                let gj = if kc {
+                    this.correction[j].transpose() * g
+                } else {
+                    g
+                };
+                let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(gj);
                 let mut pi = 0.0;
                 if let Some(av) = visc {
                     let rho_bar = 0.5 * (rho_i + p.density[j]);

@@ -104,7 +104,8 @@ impl Constitutive for LinearElastic {
         let l = self.lambda_plane * tr;
         let g2 = 2.0 * self.shear;
         let zz = match self.plane {
-            PlaneCondition::Strain => self.material.lame_lambda() * tr,
+            // In plane strain the in-plane λ is the 3D one.
+            PlaneCondition::Strain => self.lambda_plane * tr,
             PlaneCondition::Stress => 0.0,
         };
         SymTensor2::new(l + g2 * e.xx, l + g2 * e.yy, g2 * e.xy, zz)
