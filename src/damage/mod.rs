@@ -127,6 +127,26 @@ impl FractureMaterial {
         self.compressive_strength / self.tensile_strength
     }
 
+    /// The modified von Mises equivalent strain (dimensionless) of a full
+    /// strain tensor with this material's `k = f_c / f_t` and `ν`.
+    #[inline]
+    pub fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
+        modified_von_mises(strain, self.strength_ratio(), self.poisson_ratio)
+    }
+
+    /// Whether [`Self::equivalent_strain`] of `strain` exceeds `kappa`,
+    /// without a division or a square root.
+    #[inline]
+    pub fn equivalent_strain_exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
+        modified_von_mises_exceeds(
+            strain,
+            self.compressive_strength,
+            self.tensile_strength,
+            self.poisson_ratio,
+            kappa,
+        )
+    }
+
     /// Characteristic length `ℓ_ch = E G_f / f_t²` (m).
     pub fn characteristic_length(&self) -> f64 {
         self.young_modulus * self.fracture_energy / (self.tensile_strength * self.tensile_strength)

@@ -1,6 +1,6 @@
 //! Oliver's (1996) energy-exact exponential softening.
 
-use super::{modified_von_mises, modified_von_mises_exceeds, DamageLaw, FractureMaterial, D_MAX};
+use super::{DamageLaw, FractureMaterial, D_MAX};
 use crate::error::{require_positive, Error, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
@@ -61,23 +61,12 @@ impl DamageLaw for Oliver {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        modified_von_mises(
-            strain,
-            self.material.strength_ratio(),
-            self.material.poisson_ratio,
-        )
+        self.material.equivalent_strain(strain)
     }
 
     #[inline]
     fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
-        let m = &self.material;
-        modified_von_mises_exceeds(
-            strain,
-            m.compressive_strength,
-            m.tensile_strength,
-            m.poisson_ratio,
-            kappa,
-        )
+        self.material.equivalent_strain_exceeds(strain, kappa)
     }
 
     #[inline]
