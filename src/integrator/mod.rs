@@ -160,17 +160,12 @@ impl<F: Formulation> System<F> {
             .enumerate()
             .for_each(|(i, (a, v))| {
                 let f = flags[i];
-                if f.is_free() {
-                    *a += g - (*v - vg) * alpha;
-                    *v += *a * dt;
+                *a = if f.is_free() {
+                    *a + (g - (*v - vg) * alpha)
                 } else {
-                    *a = DVec2::ZERO;
-                    *v = if f.contains(ParticleFlags::DRIVEN) {
-                        vg
-                    } else {
-                        DVec2::ZERO
-                    };
-                }
+                    DVec2::ZERO
+                };
+                *v = kicked(f, *v, *a, dt, vg);
             });
     }
 
@@ -193,16 +188,9 @@ impl<F: Formulation> System<F> {
             .enumerate()
             .for_each(|(i, (v, x))| {
                 let f = flags[i];
-                if f.is_free() {
-                    *v += acc[i] * kick_dt;
-                    let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-                    *x += (*v + c) * drift_dt;
-                } else if f.contains(ParticleFlags::DRIVEN) {
-                    *v = vg;
-                    *x = reference[i] + ug;
-                } else {
-                    *v = DVec2::ZERO;
-                }
+                *v = kicked(f, *v, acc[i], kick_dt, vg);
+                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+                *x = drifted(f, *x, *x, *v + c, drift_dt, reference[i] + ug);
             });
     }
 
@@ -216,16 +204,7 @@ impl<F: Formulation> System<F> {
             .par_iter_mut()
             .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(i, v)| {
-                let f = flags[i];
-                if f.is_free() {
-                    *v += acc[i] * dt;
-                } else if f.contains(ParticleFlags::DRIVEN) {
-                    *v = vg;
-                } else {
-                    *v = DVec2::ZERO;
-                }
-            });
+            .for_each(|(i, v)| *v = kicked(flags[i], *v, acc[i], dt, vg));
     }
 
     /// Positions from `base` moved by `dt` times the velocities `vel` (plus
@@ -252,16 +231,38 @@ impl<F: Formulation> System<F> {
             .with_min_len(MIN_LEN)
             .enumerate()
             .for_each(|(i, x)| {
-                let f = flags[i];
-                if f.is_free() {
-                    let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-                    let x0 = base.map_or(*x, |b| b[i]);
-                    let v = vel.map_or(velocity[i], |v| v[i]);
-                    *x = x0 + (v + c) * dt;
-                } else if f.contains(ParticleFlags::DRIVEN) {
-                    *x = reference[i] + ug;
-                }
+                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+                let x0 = base.map_or(*x, |b| b[i]);
+                let v = vel.map_or(velocity[i], |v| v[i]);
+                *x = drifted(flags[i], *x, x0, v + c, dt, reference[i] + ug);
             });
+    }
+}
+
+/// One particle's velocity after a kick by `dt` with acceleration `a`:
+/// `v + a dt` if free, the ground velocity `vg` if driven, zero if fixed.
+#[inline]
+fn kicked(f: ParticleFlags, v: DVec2, a: DVec2, dt: f64, vg: DVec2) -> DVec2 {
+    if f.is_free() {
+        v + a * dt
+    } else if f.contains(ParticleFlags::DRIVEN) {
+        vg
+    } else {
+        DVec2::ZERO
+    }
+}
+
+/// One particle's position after a drift by `dt`: `x0 + v dt` if free (`v`
+/// with any drift correction), the prescribed place `driven_at` if driven,
+/// its current place `x` if fixed.
+#[inline]
+fn drifted(f: ParticleFlags, x: DVec2, x0: DVec2, v: DVec2, dt: f64, driven_at: DVec2) -> DVec2 {
+    if f.is_free() {
+        x0 + v * dt
+    } else if f.contains(ParticleFlags::DRIVEN) {
+        driven_at
+    } else {
+        x
     }
 }
 
