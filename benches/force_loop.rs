@@ -112,8 +112,15 @@ fn bench(c: &mut Criterion) {
     group.finish();
     let mut group = c.benchmark_group("damage_cost");
     group.sample_size(20);
-    let mut elastic = sim(TotalLagrangian::st_venant_kirchhoff(), 0.9);
+    // Without gravity: suddenly loaded by its weight without relaxation,
+    // the dam cracks at its base within a few thousand steps, and the bench
+    // would time a fracturing step instead of an intact one.
+    let mut elastic = builder(TotalLagrangian::st_venant_kirchhoff(), 0.9)
+        .gravity(DVec2::ZERO)
+        .build()
+        .unwrap();
     let mut damaged = builder(TotalLagrangian::st_venant_kirchhoff(), 0.9)
+        .gravity(DVec2::ZERO)
         .damage(Kurumatani::new(FractureMaterial::koyna_concrete()).unwrap())
         .build()
         .unwrap();
