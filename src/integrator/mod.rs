@@ -95,6 +95,15 @@ impl<F: Formulation> System<F> {
             .map_or(DVec2::ZERO, |m| m.velocity(t))
     }
 
+    /// Displacement (m) of the prescribed ground motion at time `t` (s);
+    /// zero without one.
+    fn ground_displacement(&self, t: f64) -> DVec2 {
+        self.loads
+            .motion
+            .as_ref()
+            .map_or(DVec2::ZERO, |m| m.displacement(t))
+    }
+
     /// The formulation's accelerations at time `t` plus the absorbing
     /// boundary's tractions, and the support reaction; returns the body
     /// acceleration, the mass-damping coefficient and the ground velocity
@@ -174,11 +183,7 @@ impl<F: Formulation> System<F> {
     /// `t_drift`, in one pass over the particles.
     pub(crate) fn kick_drift(&mut self, kick_dt: f64, t_kick: f64, drift_dt: f64, t_drift: f64) {
         let vg = self.ground_velocity(t_kick);
-        let ug = self
-            .loads
-            .motion
-            .as_ref()
-            .map_or(DVec2::ZERO, |m| m.displacement(t_drift));
+        let ug = self.ground_displacement(t_drift);
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, acc, reference) = (&p.flags, &self.acc, &self.reference);
@@ -218,11 +223,7 @@ impl<F: Formulation> System<F> {
         dt: f64,
         t_new: f64,
     ) {
-        let ug = self
-            .loads
-            .motion
-            .as_ref()
-            .map_or(DVec2::ZERO, |m| m.displacement(t_new));
+        let ug = self.ground_displacement(t_new);
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, velocity, reference) = (&p.flags, &p.velocity, &self.reference);
