@@ -15,7 +15,10 @@
 //! chooses) plus the kernel, constitutive model and neighbour search into a
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
+mod lanes;
 mod pair_terms;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 mod total;
 mod updated;
 

@@ -2,6 +2,7 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
+use super::lanes::{self, LaneTable};
 use super::updated::{invert_or_identity, outer};
 use super::{
     build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
@@ -141,6 +142,9 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     grad_v: Vec<DVec2>,
     /// `W(|X_ij|)` per reference pair.
     w0: Vec<f64>,
+    /// The reference pairs laid out for four-lane sums; its padding pair is
+    /// the last entry of `grad_cv`, `grad_v` and `pair_volume`, kept zero.
+    lanes: LaneTable,
     b: Vec<DMat2>,
     f: Vec<DMat2>,
     /// `P_i B_iᵀ` per particle: the Piola stress as the pair sums see it.
@@ -194,6 +198,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             parts.material.bulk_modulus(),
             parts.material.shear_modulus(),
         );
+        let lanes = LaneTable::new(&neighbours);
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
             can_damage: parts.can_damage.clone(),
@@ -209,9 +214,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             young: 9.0 * kb * g / (3.0 * kb + g),
             reference: x0,
             neighbours,
-            grad_cv: vec![DVec2::ZERO; grad0.len()],
-            grad_v: vec![DVec2::ZERO; grad0.len()],
-            pair_volume: vec![0.0; grad0.len()],
+            lanes,
+            grad_cv: vec![DVec2::ZERO; grad0.len() + 1],
+            grad_v: vec![DVec2::ZERO; grad0.len() + 1],
+            pair_volume: vec![0.0; grad0.len() + 1],
             grad0,
             w0,
             b: vec![DMat2::IDENTITY; n],
@@ -311,7 +317,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     /// First Piola–Kirchhoff stress (in-plane) and the Cauchy stress for a
     /// deformation gradient `f` and its rate `f_dot`.
-    #[inline]
+    #[inline(always)]
     fn piola_of(&self, f: DMat2, f_dot: DMat2, damage: f64) -> (DMat2, SymTensor2) {
         // Secant damage: σ = (1 - D) C : ε, and the stiffness damping uses
         // the damaged stiffness.
@@ -418,21 +424,24 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             .with_min_len(parallel::MIN_LEN)
             .enumerate()
             .map(|(i, (fi, pbi, si, k, d, w, ch))| {
-                let fdi = if damp {
+                // F is kept in a local and stored once: reading it back
+                // through `fi` made the compiler reload it with loads that
+                // straddle its two stores, which stalls store forwarding.
+                let (f_new, fdi) = if damp {
                     let (g, gv) = this.displacement_and_velocity_gradients(p, i);
-                    *fi = DMat2::IDENTITY + g;
-                    gv
+                    (DMat2::IDENTITY + g, gv)
                 } else {
-                    *fi = DMat2::IDENTITY + this.ref_gradient_displacement(p, i);
-                    DMat2::ZERO
+                    let g = this.ref_gradient_displacement(p, i);
+                    (DMat2::IDENTITY + g, DMat2::ZERO)
                 };
+                *fi = f_new;
                 *ch = false;
                 if D::ACTIVE && this.can_damage.as_ref().is_none_or(|c| c[i]) {
-                    let strain = this.strain_of(*fi);
+                    let strain = this.strain_of(f_new);
                     *ch =
                         advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
                 }
-                let (pk, sig) = this.piola_of(*fi, fdi, if D::ACTIVE { *d } else { 0.0 });
+                let (pk, sig) = this.piola_of(f_new, fdi, if D::ACTIVE { *d } else { 0.0 });
                 *pbi = pk * this.b[i].transpose();
                 *si = sig;
                 usize::from(*ch)
@@ -449,7 +458,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// The strain measure of deformation gradient `f`.
-    #[inline]
+    #[inline(always)]
     fn strain_of(&self, f: DMat2) -> SymTensor2 {
         match self.opts.strain {
             StrainMeasure::Small => SymTensor2::from_mat2_sym(f - DMat2::IDENTITY, 0.0),
@@ -475,6 +484,185 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     fn is_reference_pair(&self, i: usize, j: u32) -> bool {
         self.neighbours.neighbours(i).binary_search(&j).is_ok()
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    TotalLagrangianSolver<K, C, S, D>
+{
+    /// Acceleration (m/s²) of particle `i` from the internal force, the
+    /// viscosity, crack closure and contact, row by row.
+    fn force_row(&self, p: &Particles, i: usize) -> DVec2 {
+        let contact = self.opts.contact_distance.map(|c| c * self.dx);
+        let viscosity = self.opts.viscosity;
+        let c0 = self.material.bulk_sound_speed();
+        let modulus = self.material.p_wave_modulus();
+        // Viscosity and crack closure gathered in the force's pass.
+        let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+        let mut visc = DVec2::ZERO;
+        let mut close = DVec2::ZERO;
+        let damaged_row = self.damaged_row[i];
+        let mut a = self.force_of(&p.position, &self.piola_b, &self.f, i, |k, j| {
+            let x_ij = xi - p.position[j];
+            if let Some(av) = viscosity {
+                let rho_j = p.density[j];
+                let rho_bar = 0.5 * (rho_i + rho_j);
+                let pi = av.pi(vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
+                if pi != 0.0 {
+                    // m_j f_ij ∇W = ρ0_j (V0_j f_ij ∇W).
+                    visc += self.grad_v[k] * (pi * rho_j);
+                }
+            }
+            if damaged_row {
+                if let Some(springs) = &self.springs {
+                    // Bonds are the reference pairs: same CSR positions.
+                    let w = self.weight(k);
+                    if w < 1.0 {
+                        close +=
+                            closure_pair(x_ij, w, springs.reference_length(k), modulus, self.dx);
+                    }
+                }
+            }
+        });
+        a -= visc * rho_i;
+        a += close * (0.5 / p.mass[i]) * rho_i;
+        if let Some(d) = contact {
+            // Penalty E (d - r) per unit thickness, along the pair.
+            for &j in self.contacts.neighbours(i) {
+                if self.is_reference_pair(i, j) {
+                    continue;
+                }
+                let x_ij = p.position[i] - p.position[j as usize];
+                let r = x_ij.length();
+                if r > 0.0 && r < d {
+                    a += x_ij * (self.young * (d - r) / (r * p.volume[i]));
+                }
+            }
+        }
+        a * (1.0 / p.density[i])
+    }
+
+    /// Accelerations of rows `first..first + out.len()` (`first` a multiple
+    /// of [`lanes::LANES`]): with `wide` (AVX2), blocks without damaged rows
+    /// four lanes at a time; the others, and the tail, row by row. Without
+    /// hourglass control and contact only.
+    #[inline(always)]
+    fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], wide: bool) {
+        let mut r = 0;
+        while r < out.len() {
+            let i0 = first + r;
+            let b = i0 / lanes::LANES;
+            let end = (r + lanes::LANES).min(out.len());
+            #[cfg(target_arch = "x86_64")]
+            if wide
+                && b < self.lanes.blocks()
+                && !self.damaged_row[i0..i0 + lanes::LANES].contains(&true)
+            {
+                let a = match self.opts.viscosity {
+                    Some(av) => self.force_block::<true>(p, b, av),
+                    None => self.force_block::<false>(p, b, ArtificialViscosity::seed()),
+                };
+                out[r..end].copy_from_slice(&a);
+                r = end;
+                continue;
+            }
+            let _ = wide;
+            for (o, i) in out[r..end].iter_mut().zip(i0..) {
+                *o = self.force_row(p, i);
+            }
+            r = end;
+        }
+    }
+
+    /// [`Self::force_row`] for the rows of block `b`, none damaged, without
+    /// hourglass control and contact, with viscosity `av` if `VISC`: the
+    /// same operations in the same order, one lane per row. AVX2 only.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn force_block<const VISC: bool>(
+        &self,
+        p: &Particles,
+        b: usize,
+        av: ArtificialViscosity,
+    ) -> [DVec2; lanes::LANES] {
+        use super::simd::{F64x4, Mat2x4, Vec2x4};
+        let i0 = b * lanes::LANES;
+        let h = self.h;
+        let hh = F64x4::splat(0.01 * h * h);
+        let c0 = self.material.bulk_sound_speed();
+        let (alpha_c, beta) = (F64x4::splat(av.alpha * c0), F64x4::splat(av.beta));
+        let (h, half) = (F64x4::splat(h), F64x4::splat(0.5));
+        let pb = &self.piola_b;
+        let xi = Vec2x4::load(&p.position[i0..]);
+        let vi = Vec2x4::load(&p.velocity[i0..]);
+        let rho_i = F64x4::load(&p.density[i0..]);
+        let pbi = Mat2x4::load(&pb[i0..]);
+        let (mut a, mut c) = (Vec2x4::zero(), Vec2x4::zero());
+        let slots = self.lanes.slots(b);
+        for s in 0..slots.j.len() {
+            let (j, g) = (slots.j(s), Vec2x4::gather(&self.grad_v, slots.k(s)));
+            let consecutive = slots.consecutive[s];
+            let pbj = if consecutive {
+                Mat2x4::load(&pb[j[0]..])
+            } else {
+                Mat2x4::gather(pb, j)
+            };
+            let f = pbi.sum_times(&pbj, g);
+            a.x += f.x;
+            a.y += f.y;
+            if VISC {
+                let (xj, vj, rho_j) = if consecutive {
+                    (
+                        Vec2x4::load(&p.position[j[0]..]),
+                        Vec2x4::load(&p.velocity[j[0]..]),
+                        F64x4::load(&p.density[j[0]..]),
+                    )
+                } else {
+                    (
+                        Vec2x4::gather(&p.position, j),
+                        Vec2x4::gather(&p.velocity, j),
+                        F64x4::from_fn(|l| p.density[j[l]]),
+                    )
+                };
+                let (x, y) = (xi.x - xj.x, xi.y - xj.y);
+                let (u, v) = (vi.x - vj.x, vi.y - vj.y);
+                let rho_bar = half * (rho_i + rho_j);
+                // ArtificialViscosity::pi, term for term.
+                let vx = u * x + v * y;
+                let q = (x * x + y * y) + hh;
+                let hv = h * vx;
+                let pi = hv * (beta * hv - alpha_c * q) / (q * q * rho_bar);
+                let s = vx.zero_where_non_negative(pi) * rho_j;
+                c.x += g.x * s;
+                c.y += g.y * s;
+            }
+        }
+        if VISC {
+            a.x = a.x - c.x * rho_i;
+            a.y = a.y - c.y * rho_i;
+        }
+        let inv = F64x4::splat(1.0) / rho_i;
+        a.x = a.x * inv;
+        a.y = a.y * inv;
+        a.to_array()
+    }
+}
+
+/// The force pass as a [`lanes::Rows`] kernel.
+struct ForceRows<'a, K, C, S, D> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for ForceRows<'_, K, C, S, D>
+{
+    type Out<'a> = &'a mut [DVec2];
+    type Ret = ();
+
+    #[inline(always)]
+    fn rows(&self, first: usize, out: &mut [DVec2], wide: bool) {
+        self.solver.force_rows(self.p, first, out, wide);
     }
 }
 
@@ -506,60 +694,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             self.update_bonds();
         }
         let this = &*self;
-        let contact = this.opts.contact_distance.map(|c| c * this.dx);
-        let viscosity = this.opts.viscosity;
-        let c0 = this.material.bulk_sound_speed();
-        let modulus = this.material.p_wave_modulus();
-        parallel::fill(acc, |i| {
-            // Viscosity and crack closure gathered in the force's pass.
-            let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
-            let mut visc = DVec2::ZERO;
-            let mut close = DVec2::ZERO;
-            let damaged_row = this.damaged_row[i];
-            let mut a = this.force_of(&p.position, &this.piola_b, &this.f, i, |k, j| {
-                let x_ij = xi - p.position[j];
-                if let Some(av) = viscosity {
-                    let rho_j = p.density[j];
-                    let rho_bar = 0.5 * (rho_i + rho_j);
-                    let pi = av.pi(vi - p.velocity[j], x_ij, this.h, c0, rho_bar);
-                    if pi != 0.0 {
-                        // m_j f_ij ∇W = ρ0_j (V0_j f_ij ∇W).
-                        visc += this.grad_v[k] * (pi * rho_j);
-                    }
-                }
-                if damaged_row {
-                    if let Some(springs) = &this.springs {
-                        // Bonds are the reference pairs: same CSR positions.
-                        let w = this.weight(k);
-                        if w < 1.0 {
-                            close += closure_pair(
-                                x_ij,
-                                w,
-                                springs.reference_length(k),
-                                modulus,
-                                this.dx,
-                            );
-                        }
-                    }
-                }
-            });
-            a -= visc * rho_i;
-            a += close * (0.5 / p.mass[i]) * rho_i;
-            if let Some(d) = contact {
-                // Penalty E (d - r) per unit thickness, along the pair.
-                for &j in this.contacts.neighbours(i) {
-                    if this.is_reference_pair(i, j) {
-                        continue;
-                    }
-                    let x_ij = p.position[i] - p.position[j as usize];
-                    let r = x_ij.length();
-                    if r > 0.0 && r < d {
-                        a += x_ij * (this.young * (d - r) / (r * p.volume[i]));
-                    }
-                }
-            }
-            a * (1.0 / p.density[i])
-        });
+        if this.opts.hourglass == 0.0 && this.opts.contact_distance.is_none() {
+            lanes::for_each_chunk(acc, &ForceRows { solver: this, p });
+        } else {
+            parallel::fill(acc, |i| this.force_row(p, i));
+        }
     }
 
     fn damage(&self) -> Option<&DamageHistory> {
@@ -692,5 +831,76 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             mv += outer(p.velocity[j] - vi, gv);
         }
         (m, mv)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bonds::BondDamageRule;
+    use crate::damage::{FractureMaterial, Kurumatani};
+    use crate::geometry::{Lattice, Rectangle};
+    use crate::kernel::{CubicSpline, Dimension};
+    use crate::material::LinearElastic;
+    use crate::neighbour::CellGrid;
+    use crate::particles::ParticleFlags;
+
+    /// A 41 × 23 block, moved and shaken smoothly, with a pre-crack so that
+    /// some rows are damaged and take the row-by-row path.
+    fn solver(
+        ratio: f64,
+    ) -> (
+        TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+        Particles,
+    ) {
+        let dx = 0.5;
+        let block = Rectangle::new(DVec2::ZERO, DVec2::new(20.5, 11.5)).unwrap();
+        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
+        let mut p = Particles::new();
+        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
+        let concrete = FractureMaterial::koyna_concrete();
+        let parts = SolverParts {
+            kernel: CubicSpline::new(ratio * dx, Dimension::Two).unwrap(),
+            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
+            search: CellGrid::new(),
+            dx,
+            stiffness_damping: 3e-4,
+            damage: Kurumatani::new(concrete)
+                .unwrap()
+                .with_band_width(dx)
+                .unwrap(),
+            bond_rule: BondDamageRule::Max,
+            critical_damage: 0.9,
+            pre_cracks: vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))],
+            can_damage: None,
+        };
+        let mut spec = TotalLagrangian::st_venant_kirchhoff();
+        spec.viscosity = Some(ArtificialViscosity::seed());
+        let s = spec.into_solver(parts, &p).unwrap();
+        for i in 0..p.len() {
+            let x = p.position[i];
+            p.position[i] += DVec2::new(2e-4 * (x.y * 0.7).sin(), 1e-4 * (x.x * 0.3).cos());
+            p.velocity[i] = DVec2::new(1e-2 * (x.x * 1.3 + x.y).sin(), 1e-2 * (x.y * 2.1).cos());
+        }
+        (s, p)
+    }
+
+    #[test]
+    fn lane_force_pass_is_bitwise_the_row_by_row_one() {
+        for ratio in [0.9, 1.3] {
+            let (mut s, p) = solver(ratio);
+            assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
+            let mut acc = vec![DVec2::ZERO; p.len()];
+            s.accelerations(&p, &mut acc);
+            let rows: Vec<DVec2> = (0..p.len()).map(|i| s.force_row(&p, i)).collect();
+            assert!(rows.iter().any(|a| a.length() > 0.0));
+            for (i, (a, b)) in acc.iter().zip(&rows).enumerate() {
+                assert_eq!(
+                    a.to_array().map(f64::to_bits),
+                    b.to_array().map(f64::to_bits),
+                    "particle {i}"
+                );
+            }
+        }
     }
 }

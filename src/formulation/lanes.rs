@@ -1,0 +1,213 @@
+//! Neighbour sums over fixed reference pairs, four rows at a time.
+//!
+//! A total-Lagrangian neighbour list never changes, so it can be laid out
+//! once for lane-parallel sums: rows are taken in blocks of [`LANES`]
+//! consecutive particles, and slot `s` of a block holds the `s`-th pair of
+//! each of its rows. A row shorter than its block's longest points its
+//! missing slots at itself and at a padding pair whose weights are zero, so
+//! every lane adds exactly what the row-by-row sum adds, in the same order,
+//! plus zeros: the results are bitwise those of the row-by-row loops.
+//!
+//! A kernel implements [`Rows`]; [`run`] and [`for_each_chunk`] call it
+//! from a function compiled for AVX2 where the processor has it (checked at
+//! run time), where it may use the four-lane types of the `simd` module;
+//! elsewhere it runs row by row.
+
+use crate::neighbour::NeighbourList;
+
+/// Rows per block: four `f64` lanes, one AVX2 register.
+pub(crate) const LANES: usize = 4;
+
+/// Rows per parallel task: a multiple of [`LANES`].
+pub(crate) const CHUNK: usize = 512;
+
+/// The reference pairs of a neighbour list, laid out slot by slot for
+/// blocks of [`LANES`] rows.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LaneTable {
+    /// `offsets[b]..offsets[b + 1]` are block `b`'s slots.
+    offsets: Vec<usize>,
+    /// Neighbour of each lane in each slot (the lane's own row where its
+    /// row has no such slot).
+    j: Vec<[u32; LANES]>,
+    /// Pair index of each lane in each slot (`pad` where its row has no such
+    /// slot).
+    k: Vec<[u32; LANES]>,
+    /// Whether each slot's neighbours are consecutive particles
+    /// (`j[l] = j[0] + l`), so that their data loads as one block.
+    consecutive: Vec<bool>,
+    /// Number of full blocks; rows from `blocks · LANES` on are summed row
+    /// by row.
+    blocks: usize,
+}
+
+impl LaneTable {
+    /// Lays out `list`; missing slots point at pair index `pad`, which the
+    /// caller keeps at zero weight in every pair array.
+    pub(crate) fn new(list: &NeighbourList) -> Self {
+        let n = list.len();
+        let blocks = n / LANES;
+        let pad = list.indices.len() as u32;
+        let mut offsets = Vec::with_capacity(blocks + 1);
+        let (mut j, mut k, mut consecutive) = (Vec::new(), Vec::new(), Vec::new());
+        offsets.push(0);
+        for b in 0..blocks {
+            let rows = b * LANES..(b + 1) * LANES;
+            let len = rows
+                .clone()
+                .map(|i| list.offsets[i + 1] - list.offsets[i])
+                .max()
+                .unwrap_or(0);
+            for s in 0..len {
+                let mut js = [0u32; LANES];
+                let mut ks = [pad; LANES];
+                for (l, i) in rows.clone().enumerate() {
+                    let at = list.offsets[i] + s;
+                    if at < list.offsets[i + 1] {
+                        js[l] = list.indices[at];
+                        ks[l] = at as u32;
+                    } else {
+                        js[l] = i as u32;
+                    }
+                }
+                consecutive.push((0..LANES).all(|l| js[l] == js[0] + l as u32));
+                j.push(js);
+                k.push(ks);
+            }
+            offsets.push(j.len());
+        }
+        Self {
+            offsets,
+            j,
+            k,
+            consecutive,
+            blocks,
+        }
+    }
+
+    /// Number of full blocks.
+    #[inline]
+    pub(crate) fn blocks(&self) -> usize {
+        self.blocks
+    }
+
+    /// Block `b`'s slots: the neighbours and pair indices of its lanes,
+    /// and whether the neighbours are consecutive particles.
+    #[inline]
+    pub(crate) fn slots(&self, b: usize) -> Slots<'_> {
+        let r = self.offsets[b]..self.offsets[b + 1];
+        Slots {
+            j: &self.j[r.clone()],
+            k: &self.k[r.clone()],
+            consecutive: &self.consecutive[r],
+        }
+    }
+}
+
+/// One block's slots (see [`LaneTable::slots`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Slots<'a> {
+    /// Neighbour of each lane, per slot.
+    pub j: &'a [[u32; LANES]],
+    /// Pair index of each lane, per slot.
+    pub k: &'a [[u32; LANES]],
+    /// Whether the slot's neighbours are consecutive particles.
+    pub consecutive: &'a [bool],
+}
+
+impl Slots<'_> {
+    /// Neighbours of slot `s` as indices.
+    #[inline(always)]
+    pub(crate) fn j(&self, s: usize) -> [usize; LANES] {
+        self.j[s].map(|x| x as usize)
+    }
+
+    /// Pair indices of slot `s`.
+    #[inline(always)]
+    pub(crate) fn k(&self, s: usize) -> [usize; LANES] {
+        self.k[s].map(|x| x as usize)
+    }
+}
+
+/// A computation of consecutive rows, run by [`run`] and
+/// [`for_each_chunk`].
+pub(crate) trait Rows: Sync {
+    /// Where the rows' results go: slices of the output arrays, one entry
+    /// per row.
+    type Out<'a>;
+    /// What a call returns besides its rows.
+    type Ret;
+    /// Computes rows `first..`, as many as `out` holds; `first` is a
+    /// multiple of [`LANES`]. `wide`: the call runs inside a function
+    /// compiled for AVX2, so AVX2 code may be used. Implementations mark
+    /// this `#[inline(always)]` so that it is compiled into each build.
+    fn rows(&self, first: usize, out: Self::Out<'_>, wide: bool) -> Self::Ret;
+}
+
+/// Runs `kernel` on rows `first..` (`out`'s rows). Where the processor has
+/// AVX2, the kernel runs inlined into a function compiled for it; it must
+/// give the same results either way (no fused multiply–add is enabled, so
+/// plain arithmetic does).
+#[inline]
+pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { rows_avx2(kernel, first, out) };
+    }
+    kernel.rows(first, out, false)
+}
+
+/// Runs `kernel` over consecutive chunks of [`CHUNK`] rows of `out`, in
+/// parallel, through [`run`].
+pub(crate) fn for_each_chunk<T, R>(out: &mut [T], kernel: &R)
+where
+    T: Send,
+    R: for<'a> Rows<Out<'a> = &'a mut [T], Ret = ()>,
+{
+    use rayon::prelude::*;
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, rows)| run(kernel, c * CHUNK, rows));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
+    kernel.rows(first, out, true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_lists_every_pair_once_and_pads_with_self() {
+        // Rows of lengths 2, 0, 3, 1, 2 (the last row is a tail row).
+        let list = NeighbourList {
+            offsets: vec![0, 2, 2, 5, 6, 8],
+            indices: vec![1, 2, 0, 1, 3, 2, 0, 1],
+        };
+        let t = LaneTable::new(&list);
+        assert_eq!(t.blocks(), 1);
+        let sl = t.slots(0);
+        let (j, k) = (sl.j, sl.k);
+        assert_eq!(j.len(), 3);
+        assert_eq!(sl.consecutive, &[false, false, false]);
+        let pad = list.indices.len() as u32;
+        let mut seen = vec![0; list.indices.len()];
+        for s in 0..3 {
+            for l in 0..LANES {
+                if k[s][l] == pad {
+                    assert_eq!(j[s][l], l as u32);
+                } else {
+                    let at = k[s][l] as usize;
+                    assert_eq!(at - list.offsets[l], s);
+                    assert_eq!(j[s][l], list.indices[at]);
+                    seen[at] += 1;
+                }
+            }
+        }
+        assert_eq!(&seen[..6], &[1; 6]);
+    }
+}
