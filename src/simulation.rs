@@ -769,7 +769,14 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     fn check(&self) -> Result<()> {
         use rayon::prelude::*;
         let p = &self.system.particles;
-        let stress = self.system.formulation.stress();
+        let formulation = &self.system.formulation;
+        // Where the formulation screened its stresses itself, they are
+        // not read here (it may compute them only on request).
+        let screened = formulation.stress_is_finite();
+        let stress: &[SymTensor2] = match screened {
+            Some(_) => &[],
+            None => formulation.stress(),
+        };
         // A branch-free screen in parallel; only when it fires is the first
         // failing particle (in index order) looked for, serially. The
         // screen's speed test is a little stricter than the exact one, so
@@ -781,14 +788,16 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             !(v.length_squared() <= limit2 && x.is_finite() && rho > 0.0 && rho.is_finite())
                 | !stress_ok
         };
-        let any_suspect = (0..p.len())
-            .into_par_iter()
-            .with_min_len(crate::parallel::MIN_LEN)
-            .fold(|| false, |acc, i| acc | suspect(i))
-            .reduce(|| false, |a, b| a | b);
+        let any_suspect = screened == Some(false)
+            || (0..p.len())
+                .into_par_iter()
+                .with_min_len(crate::parallel::MIN_LEN)
+                .fold(|| false, |acc, i| acc | suspect(i))
+                .reduce(|| false, |a, b| a | b);
         if !any_suspect {
             return Ok(());
         }
+        let stress = formulation.stress();
         let failure = (0..p.len()).find_map(|i| {
             let v = p.velocity[i];
             if !v.is_finite() {

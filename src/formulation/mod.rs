@@ -141,6 +141,15 @@ pub trait Formulation: Send + Sync {
     /// [`Formulation::accelerations`], damping stress excluded.
     fn stress(&self) -> &[SymTensor2];
 
+    /// Whether every stress of the last [`Formulation::accelerations`] is
+    /// finite, where the formulation tracks that in its own passes
+    /// (`None`: the caller reads [`Formulation::stress`]). Lets the
+    /// per-step stability check skip the stresses of a formulation that
+    /// computes them only on request.
+    fn stress_is_finite(&self) -> Option<bool> {
+        None
+    }
+
     /// Small strain of each particle (dimensionless).
     fn strain(&self, particles: &Particles) -> Vec<SymTensor2>;
 

@@ -18,6 +18,7 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 
 /// Strain measure of the total-Lagrangian formulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -153,7 +154,12 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     damaged_row: Vec<bool>,
     /// `V0_j f_ij` per reference pair (m²).
     pair_volume: Vec<f64>,
-    stress: Vec<SymTensor2>,
+    /// Cauchy stress of each particle, computed from `f` and the damage
+    /// when first asked for after a force evaluation (the step itself
+    /// needs only `P`).
+    stress: OnceLock<Vec<SymTensor2>>,
+    /// Whether the last force evaluation's stresses were all finite.
+    stress_finite: bool,
     contacts: NeighbourList,
     /// Particles whose correction `B` is out of date (a bond factor of
     /// theirs changed since it was computed).
@@ -224,7 +230,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             f: vec![DMat2::IDENTITY; n],
             damaged_row: vec![false; n],
             piola_b: vec![DMat2::ZERO; n],
-            stress: vec![SymTensor2::ZERO; n],
+            stress: OnceLock::new(),
+            stress_finite: true,
             contacts: NeighbourList::default(),
             stale: vec![true; n],
             any_stale: true,
@@ -315,44 +322,55 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         m
     }
 
-    /// First Piola–Kirchhoff stress (in-plane) and the Cauchy stress for a
-    /// deformation gradient `f` and its rate `f_dot`.
+    /// Elastic stress for deformation gradient `f` and damage `damage`,
+    /// damping excluded: the Cauchy stress `σ = (1 - D) C : ε` for small
+    /// strain, the second Piola–Kirchhoff stress `S = (1 - D) C : E` for
+    /// Green–Lagrange (Pa).
+    #[inline]
+    fn elastic_stress(&self, strain: &SymTensor2, damage: f64) -> SymTensor2 {
+        // Secant damage: σ = (1 - D) C : ε.
+        let s = self.material.stress(strain);
+        if D::ACTIVE {
+            s * (1.0 - damage)
+        } else {
+            s
+        }
+    }
+
+    /// First Piola–Kirchhoff stress (in-plane, Pa) for a deformation
+    /// gradient `f` with strain `strain` (its [`Self::strain_of`]), its rate
+    /// `f_dot` and damage `damage`; the stiffness damping uses the damaged
+    /// stiffness.
     #[inline(always)]
-    fn piola_of(&self, f: DMat2, f_dot: DMat2, damage: f64) -> (DMat2, SymTensor2) {
-        // Secant damage: σ = (1 - D) C : ε, and the stiffness damping uses
-        // the damaged stiffness.
+    fn piola_of(&self, f: DMat2, strain: &SymTensor2, f_dot: DMat2, damage: f64) -> DMat2 {
         let keep = 1.0 - damage;
+        let mut s = self.elastic_stress(strain, damage).to_mat2();
+        if self.beta > 0.0 {
+            let rate = match self.opts.strain {
+                StrainMeasure::Small => SymTensor2::from_mat2_sym(f_dot, 0.0),
+                StrainMeasure::GreenLagrange => {
+                    SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
+                }
+            };
+            s += self.material.stress(&rate).to_mat2() * (self.beta * keep);
+        }
         match self.opts.strain {
-            StrainMeasure::Small => {
-                let eps = SymTensor2::from_mat2_sym(f - DMat2::IDENTITY, 0.0);
-                let mut sigma = self.material.stress(&eps);
-                if D::ACTIVE {
-                    sigma = sigma * keep;
-                }
-                let mut p = sigma.to_mat2();
-                if self.beta > 0.0 {
-                    let rate = SymTensor2::from_mat2_sym(f_dot, 0.0);
-                    p += self.material.stress(&rate).to_mat2() * (self.beta * keep);
-                }
-                (p, sigma)
-            }
+            StrainMeasure::Small => s,
+            StrainMeasure::GreenLagrange => f * s,
+        }
+    }
+
+    /// Cauchy stress (Pa) for deformation gradient `f` and damage
+    /// `damage`, damping excluded: `σ = F S Fᵀ / J` for Green–Lagrange.
+    #[inline]
+    fn cauchy_of(&self, f: DMat2, damage: f64) -> SymTensor2 {
+        let s = self.elastic_stress(&self.strain_of(f), damage);
+        match self.opts.strain {
+            StrainMeasure::Small => s,
             StrainMeasure::GreenLagrange => {
-                let e = SymTensor2::from_mat2_sym((f.transpose() * f - DMat2::IDENTITY) * 0.5, 0.0);
-                let mut s2 = self.material.stress(&e);
-                if D::ACTIVE {
-                    s2 = s2 * keep;
-                }
-                let mut s_total = s2.to_mat2();
-                if self.beta > 0.0 {
-                    let e_dot = SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0);
-                    s_total += self.material.stress(&e_dot).to_mat2() * (self.beta * keep);
-                }
-                let p = f * s_total;
-                // Cauchy σ = F S Fᵀ / J.
                 let j = f.determinant();
-                let sig = f * s2.to_mat2() * f.transpose() * (1.0 / j);
-                let zz = s2.zz / j;
-                (p, SymTensor2::from_mat2_sym(sig, zz))
+                let sig = f * s.to_mat2() * f.transpose() * (1.0 / j);
+                SymTensor2::from_mat2_sym(sig, s.zz / j)
             }
         }
     }
@@ -398,23 +416,23 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// Deformation gradient, its rate, damage (when active), Piola and
-    /// Cauchy stress of every particle, in one parallel pass; returns the
-    /// number of particles whose damage changed.
+    /// stress of every particle, in one parallel pass; returns the number
+    /// of particles whose damage changed. Records whether every stress is
+    /// finite (the Cauchy stress is then finite too, unless `det F = 0`,
+    /// which is tested as well).
     fn update_particles(&mut self, p: &Particles) -> usize {
         use rayon::prelude::*;
         let mut f = std::mem::take(&mut self.f);
         let mut piola_b = std::mem::take(&mut self.piola_b);
-        let mut stress = std::mem::take(&mut self.stress);
         let mut kappa = std::mem::take(&mut self.history.kappa);
         let mut damage = std::mem::take(&mut self.history.damage);
         let mut dissipated = std::mem::take(&mut self.history.dissipated);
         let mut changed = std::mem::take(&mut self.damage_changed);
         let this = &*self;
         let damp = this.beta > 0.0;
-        let count = (
+        let (count, finite) = (
             f.par_iter_mut(),
             piola_b.par_iter_mut(),
-            stress.par_iter_mut(),
             kappa.par_iter_mut(),
             damage.par_iter_mut(),
             dissipated.par_iter_mut(),
@@ -423,7 +441,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             .into_par_iter()
             .with_min_len(parallel::MIN_LEN)
             .enumerate()
-            .map(|(i, (fi, pbi, si, k, d, w, ch))| {
+            .map(|(i, (fi, pbi, k, d, w, ch))| {
                 // F is kept in a local and stored once: reading it back
                 // through `fi` made the compiler reload it with loads that
                 // straddle its two stores, which stalls store forwarding.
@@ -436,20 +454,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 };
                 *fi = f_new;
                 *ch = false;
+                let strain = this.strain_of(f_new);
                 if D::ACTIVE && this.can_damage.as_ref().is_none_or(|c| c[i]) {
-                    let strain = this.strain_of(f_new);
                     *ch =
                         advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
                 }
-                let (pk, sig) = this.piola_of(f_new, fdi, if D::ACTIVE { *d } else { 0.0 });
+                let pk = this.piola_of(f_new, &strain, fdi, if D::ACTIVE { *d } else { 0.0 });
                 *pbi = pk * this.b[i].transpose();
-                *si = sig;
-                usize::from(*ch)
+                let finite = pk.is_finite() && f_new.is_finite() && f_new.determinant() != 0.0;
+                (usize::from(*ch), finite)
             })
-            .sum();
+            .reduce(|| (0, true), |a, b| (a.0 + b.0, a.1 & b.1));
         self.f = f;
         self.piola_b = piola_b;
-        self.stress = stress;
+        self.stress = OnceLock::new();
+        self.stress_finite = finite;
         self.history.kappa = kappa;
         self.history.damage = damage;
         self.history.dissipated = dissipated;
@@ -731,6 +750,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         }
         self.history = history;
         self.springs = springs;
+        self.stress = OnceLock::new();
         self.stale.fill(true);
         self.any_stale = true;
         Ok(())
@@ -741,7 +761,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     fn restore(&mut self, _s: &(), _p: &mut Particles) {}
 
     fn stress(&self) -> &[SymTensor2] {
-        &self.stress
+        self.stress.get_or_init(|| {
+            let mut s = vec![SymTensor2::ZERO; self.f.len()];
+            let damage = &self.history.damage;
+            parallel::fill(&mut s, |i| {
+                self.cauchy_of(self.f[i], if D::ACTIVE { damage[i] } else { 0.0 })
+            });
+            s
+        })
+    }
+
+    fn stress_is_finite(&self) -> Option<bool> {
+        Some(self.stress_finite)
     }
 
     fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
@@ -902,5 +933,46 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn cauchy_stress_on_request_follows_the_last_evaluation() {
+        let (mut s, p0) = solver(0.9);
+        let e = 5e-5; // below the damage threshold f_t / E = 1.03e-4
+        let mut p = p0.clone();
+        p.velocity.fill(DVec2::ZERO);
+        for (x, x0) in p.position.iter_mut().zip(&s.reference) {
+            *x = DVec2::new((1.0 + e) * x0.x, x0.y);
+        }
+        let mut acc = vec![DVec2::ZERO; p.len()];
+        s.accelerations(&p, &mut acc);
+        assert_eq!(s.stress_is_finite(), Some(true));
+        // Uniform stretch of St Venant–Kirchhoff: S = C : E, σ = F S Fᵀ / J.
+        let c = FractureMaterial::koyna_concrete();
+        let (ym, nu) = (c.young_modulus, c.poisson_ratio);
+        let (lambda, g) = (
+            ym * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+            ym / (2.0 * (1.0 + nu)),
+        );
+        let exx = 0.5 * ((1.0 + e) * (1.0 + e) - 1.0);
+        let (sxx, syy) = ((lambda + 2.0 * g) * exx, lambda * exx);
+        let i = (0..p.len())
+            .min_by(|&a, &b| {
+                let d = |k: usize| s.reference[k].distance(DVec2::new(16.0, 3.0));
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        let sigma = s.stress()[i];
+        assert!((sigma.xx - (1.0 + e) * sxx).abs() < 1e-9 * sxx, "{sigma:?}");
+        assert!((sigma.yy - syy / (1.0 + e)).abs() < 1e-9 * sxx, "{sigma:?}");
+        assert!(sigma.xy.abs() < 1e-9 * sxx, "{sigma:?}");
+        // A second evaluation replaces the stress asked for after the first.
+        let first = s.stress().to_vec();
+        s.accelerations(&p0, &mut acc);
+        let second = s.stress().to_vec();
+        let (mut fresh, _) = solver(0.9);
+        fresh.accelerations(&p0, &mut acc);
+        assert_ne!(first, second);
+        assert_eq!(second, fresh.stress());
     }
 }
