@@ -91,16 +91,56 @@ impl LaneTable {
         self.blocks
     }
 
-    /// Block `b`'s slots: the neighbours and pair indices of its lanes,
-    /// and whether the neighbours are consecutive particles.
+    /// Block `b`'s slots: the neighbours of its lanes, and whether they
+    /// are consecutive particles.
     #[inline]
     pub(crate) fn slots(&self, b: usize) -> Slots<'_> {
         let r = self.offsets[b]..self.offsets[b + 1];
         Slots {
             j: &self.j[r.clone()],
-            k: &self.k[r.clone()],
             consecutive: &self.consecutive[r],
         }
+    }
+}
+
+/// A per-pair vector field copied into a [`LaneTable`]'s layout: for each
+/// slot, the x and y components of its four lanes, so that a slot's values
+/// load as two vectors.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LaneVectors {
+    x: Vec<[f64; LANES]>,
+    y: Vec<[f64; LANES]>,
+}
+
+impl LaneVectors {
+    /// Copies `field` (indexed by pair, its padding entry included) into
+    /// the slots of every block that holds a row marked in `rows`; the
+    /// first call fills every block.
+    pub(crate) fn refresh(&mut self, table: &LaneTable, field: &[glam::DVec2], rows: &[bool]) {
+        let all = self.x.len() != table.j.len();
+        if all {
+            self.x = vec![[0.0; LANES]; table.j.len()];
+            self.y = vec![[0.0; LANES]; table.j.len()];
+        }
+        for b in 0..table.blocks {
+            if !all && !rows[b * LANES..(b + 1) * LANES].contains(&true) {
+                continue;
+            }
+            for s in table.offsets[b]..table.offsets[b + 1] {
+                for (l, &k) in table.k[s].iter().enumerate() {
+                    let v = field[k as usize];
+                    self.x[s][l] = v.x;
+                    self.y[s][l] = v.y;
+                }
+            }
+        }
+    }
+
+    /// Block `b`'s x and y lanes, slot by slot.
+    #[inline(always)]
+    pub(crate) fn block(&self, table: &LaneTable, b: usize) -> (&[[f64; LANES]], &[[f64; LANES]]) {
+        let r = table.offsets[b]..table.offsets[b + 1];
+        (&self.x[r.clone()], &self.y[r])
     }
 }
 
@@ -109,8 +149,6 @@ impl LaneTable {
 pub(crate) struct Slots<'a> {
     /// Neighbour of each lane, per slot.
     pub j: &'a [[u32; LANES]],
-    /// Pair index of each lane, per slot.
-    pub k: &'a [[u32; LANES]],
     /// Whether the slot's neighbours are consecutive particles.
     pub consecutive: &'a [bool],
 }
@@ -120,12 +158,6 @@ impl Slots<'_> {
     #[inline(always)]
     pub(crate) fn j(&self, s: usize) -> [usize; LANES] {
         self.j[s].map(|x| x as usize)
-    }
-
-    /// Pair indices of slot `s`.
-    #[inline(always)]
-    pub(crate) fn k(&self, s: usize) -> [usize; LANES] {
-        self.k[s].map(|x| x as usize)
     }
 }
 
@@ -191,7 +223,7 @@ mod tests {
         let t = LaneTable::new(&list);
         assert_eq!(t.blocks(), 1);
         let sl = t.slots(0);
-        let (j, k) = (sl.j, sl.k);
+        let (j, k) = (sl.j, &t.k[..]);
         assert_eq!(j.len(), 3);
         assert_eq!(sl.consecutive, &[false, false, false]);
         let pad = list.indices.len() as u32;
@@ -209,5 +241,42 @@ mod tests {
             }
         }
         assert_eq!(&seen[..6], &[1; 6]);
+    }
+
+    #[test]
+    fn lane_vectors_follow_the_rows_marked() {
+        // Two blocks of rows with two pairs each, plus the padding pair.
+        let list = NeighbourList {
+            offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
+            indices: vec![1, 2, 0, 2, 0, 1, 2, 4, 5, 6, 4, 6, 4, 5, 6, 4],
+        };
+        let t = LaneTable::new(&list);
+        let mut field: Vec<glam::DVec2> = (0..=16)
+            .map(|k| glam::DVec2::new(k as f64, -(k as f64)))
+            .collect();
+        field[16] = glam::DVec2::ZERO;
+        let mut lanes = LaneVectors::default();
+        lanes.refresh(&t, &field, &[false; 8]);
+        let expect = |lanes: &LaneVectors, field: &[glam::DVec2], b: usize| {
+            let (x, y) = lanes.block(&t, b);
+            for s in 0..x.len() {
+                for l in 0..LANES {
+                    let v = field[t.k[t.offsets[b] + s][l] as usize];
+                    assert_eq!((x[s][l], y[s][l]), (v.x, v.y));
+                }
+            }
+        };
+        expect(&lanes, &field, 0);
+        expect(&lanes, &field, 1);
+        // Row 5's pairs change: only block 1 is copied again.
+        let old = field.clone();
+        field[10] *= 3.0;
+        field[11] *= 3.0;
+        field[0] *= 3.0;
+        let mut rows = [false; 8];
+        rows[5] = true;
+        lanes.refresh(&t, &field, &rows);
+        expect(&lanes, &field, 1);
+        expect(&lanes, &old, 0);
     }
 }

@@ -2,7 +2,7 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
-use super::lanes::{self, LaneTable};
+use super::lanes::{self, LaneTable, LaneVectors};
 use super::updated::{invert_or_identity, outer};
 use super::{
     build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
@@ -146,6 +146,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     /// The reference pairs laid out for four-lane sums; its padding pair is
     /// the last entry of `grad_cv`, `grad_v` and `pair_volume`, kept zero.
     lanes: LaneTable,
+    /// `grad_v` in the layout of `lanes`.
+    grad_v_lanes: LaneVectors,
     b: Vec<DMat2>,
     f: Vec<DMat2>,
     /// `P_i B_iᵀ` per particle: the Piola stress as the pair sums see it.
@@ -221,6 +223,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             reference: x0,
             neighbours,
             lanes,
+            grad_v_lanes: LaneVectors::default(),
             grad_cv: vec![DVec2::ZERO; grad0.len() + 1],
             grad_v: vec![DVec2::ZERO; grad0.len() + 1],
             pair_volume: vec![0.0; grad0.len() + 1],
@@ -306,6 +309,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         self.grad_cv = grad_cv;
         self.grad_v = grad_v;
         self.pair_volume = pair_volume;
+        self.grad_v_lanes
+            .refresh(&self.lanes, &self.grad_v, &self.stale);
         self.stale.fill(false);
         self.any_stale = false;
     }
@@ -618,8 +623,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let pbi = Mat2x4::load(&pb[i0..]);
         let (mut a, mut c) = (Vec2x4::zero(), Vec2x4::zero());
         let slots = self.lanes.slots(b);
+        let (gx, gy) = self.grad_v_lanes.block(&self.lanes, b);
         for s in 0..slots.j.len() {
-            let (j, g) = (slots.j(s), Vec2x4::gather(&self.grad_v, slots.k(s)));
+            let j = slots.j(s);
+            let g = Vec2x4 {
+                x: F64x4::load(&gx[s]),
+                y: F64x4::load(&gy[s]),
+            };
             let consecutive = slots.consecutive[s];
             let pbj = if consecutive {
                 Mat2x4::load(&pb[j[0]..])
