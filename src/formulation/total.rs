@@ -148,6 +148,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     lanes: LaneTable,
     /// `grad_v` in the layout of `lanes`.
     grad_v_lanes: LaneVectors,
+    /// `grad_cv` in the layout of `lanes`.
+    grad_cv_lanes: LaneVectors,
     b: Vec<DMat2>,
     f: Vec<DMat2>,
     /// `P_i B_iᵀ` per particle: the Piola stress as the pair sums see it.
@@ -224,6 +226,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             neighbours,
             lanes,
             grad_v_lanes: LaneVectors::default(),
+            grad_cv_lanes: LaneVectors::default(),
             grad_cv: vec![DVec2::ZERO; grad0.len() + 1],
             grad_v: vec![DVec2::ZERO; grad0.len() + 1],
             pair_volume: vec![0.0; grad0.len() + 1],
@@ -311,6 +314,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         self.pair_volume = pair_volume;
         self.grad_v_lanes
             .refresh(&self.lanes, &self.grad_v, &self.stale);
+        self.grad_cv_lanes
+            .refresh(&self.lanes, &self.grad_cv, &self.stale);
         self.stale.fill(false);
         self.any_stale = false;
     }
@@ -427,47 +432,34 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// which is tested as well).
     fn update_particles(&mut self, p: &Particles) -> usize {
         use rayon::prelude::*;
+        const C: usize = lanes::CHUNK;
         let mut f = std::mem::take(&mut self.f);
         let mut piola_b = std::mem::take(&mut self.piola_b);
         let mut kappa = std::mem::take(&mut self.history.kappa);
         let mut damage = std::mem::take(&mut self.history.damage);
         let mut dissipated = std::mem::take(&mut self.history.dissipated);
         let mut changed = std::mem::take(&mut self.damage_changed);
-        let this = &*self;
-        let damp = this.beta > 0.0;
+        let kernel = UpdateRows { solver: &*self, p };
         let (count, finite) = (
-            f.par_iter_mut(),
-            piola_b.par_iter_mut(),
-            kappa.par_iter_mut(),
-            damage.par_iter_mut(),
-            dissipated.par_iter_mut(),
-            changed.par_iter_mut(),
+            f.par_chunks_mut(C),
+            piola_b.par_chunks_mut(C),
+            kappa.par_chunks_mut(C),
+            damage.par_chunks_mut(C),
+            dissipated.par_chunks_mut(C),
+            changed.par_chunks_mut(C),
         )
             .into_par_iter()
-            .with_min_len(parallel::MIN_LEN)
             .enumerate()
-            .map(|(i, (fi, pbi, k, d, w, ch))| {
-                // F is kept in a local and stored once: reading it back
-                // through `fi` made the compiler reload it with loads that
-                // straddle its two stores, which stalls store forwarding.
-                let (f_new, fdi) = if damp {
-                    let (g, gv) = this.displacement_and_velocity_gradients(p, i);
-                    (DMat2::IDENTITY + g, gv)
-                } else {
-                    let g = this.ref_gradient_displacement(p, i);
-                    (DMat2::IDENTITY + g, DMat2::ZERO)
+            .map(|(c, (f, piola_b, kappa, damage, dissipated, changed))| {
+                let out = UpdateOut {
+                    f,
+                    piola_b,
+                    kappa,
+                    damage,
+                    dissipated,
+                    changed,
                 };
-                *fi = f_new;
-                *ch = false;
-                let strain = this.strain_of(f_new);
-                if D::ACTIVE && this.can_damage.as_ref().is_none_or(|c| c[i]) {
-                    *ch =
-                        advance_particle(&this.law, &this.material, &strain, p.volume[i], k, d, w);
-                }
-                let pk = this.piola_of(f_new, &strain, fdi, if D::ACTIVE { *d } else { 0.0 });
-                *pbi = pk * this.b[i].transpose();
-                let finite = pk.is_finite() && f_new.is_finite() && f_new.determinant() != 0.0;
-                (usize::from(*ch), finite)
+                lanes::run(&kernel, c * C, out)
             })
             .reduce(|| (0, true), |a, b| (a.0 + b.0, a.1 & b.1));
         self.f = f;
@@ -479,6 +471,150 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         self.history.dissipated = dissipated;
         self.damage_changed = changed;
         count
+    }
+
+    /// [`Self::update_particles`] for rows `first..` (as many as `out`
+    /// holds): `F - I` and `Ḟ` (with `DAMP`) of full blocks four lanes at a
+    /// time with `wide` (AVX2), of the others row by row; then each row's
+    /// damage and stress. Returns how many particles' damage changed and
+    /// whether every `P` and `F` is finite with `det F ≠ 0`.
+    #[inline(always)]
+    fn update_rows<const DAMP: bool>(
+        &self,
+        p: &Particles,
+        first: usize,
+        mut out: UpdateOut<'_>,
+        wide: bool,
+    ) -> (usize, bool) {
+        let n = out.f.len();
+        let (mut count, mut finite) = (0, true);
+        let mut r = 0;
+        while r < n {
+            let i0 = first + r;
+            #[cfg(target_arch = "x86_64")]
+            if wide && i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n {
+                let grads = self.deformation_block::<DAMP>(p, i0 / lanes::LANES);
+                for (l, (g, g_dot)) in grads.into_iter().enumerate() {
+                    let (ch, ok) = self.update_row(p, i0 + l, g, g_dot, &mut out, r + l);
+                    count += usize::from(ch);
+                    finite &= ok;
+                }
+                r += lanes::LANES;
+                continue;
+            }
+            let _ = wide;
+            let (g, g_dot) = if DAMP {
+                self.displacement_and_velocity_gradients(p, i0)
+            } else {
+                (self.ref_gradient_displacement(p, i0), DMat2::ZERO)
+            };
+            let (ch, ok) = self.update_row(p, i0, g, g_dot, &mut out, r);
+            count += usize::from(ch);
+            finite &= ok;
+            r += 1;
+        }
+        (count, finite)
+    }
+
+    /// Damage and Piola stress of particle `i` (row `r` of `out`) from
+    /// `F - I = g` and `Ḟ = g_dot`; returns whether its damage changed and
+    /// whether `P` and `F` are finite with `det F ≠ 0`.
+    #[inline(always)]
+    fn update_row(
+        &self,
+        p: &Particles,
+        i: usize,
+        g: DMat2,
+        g_dot: DMat2,
+        out: &mut UpdateOut<'_>,
+        r: usize,
+    ) -> (bool, bool) {
+        // F is kept in a local and stored once: reading it back through
+        // the output made the compiler reload it with loads that straddle
+        // its two stores, which stalls store forwarding.
+        let f = DMat2::IDENTITY + g;
+        out.f[r] = f;
+        let strain = self.strain_of(f);
+        let mut changed = false;
+        if D::ACTIVE && self.can_damage.as_ref().is_none_or(|c| c[i]) {
+            changed = advance_particle(
+                &self.law,
+                &self.material,
+                &strain,
+                p.volume[i],
+                &mut out.kappa[r],
+                &mut out.damage[r],
+                &mut out.dissipated[r],
+            );
+        }
+        out.changed[r] = changed;
+        let d = if D::ACTIVE { out.damage[r] } else { 0.0 };
+        let pk = self.piola_of(f, &strain, g_dot, d);
+        out.piola_b[r] = pk * self.b[i].transpose();
+        (
+            changed,
+            pk.is_finite() && f.is_finite() && f.determinant() != 0.0,
+        )
+    }
+
+    /// `F - I` and `Ḟ` ([`Self::displacement_and_velocity_gradients`], `Ḟ`
+    /// zero unless `DAMP`) of the four rows of block `b`, one lane per
+    /// row, term for term. AVX2 only.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn deformation_block<const DAMP: bool>(
+        &self,
+        p: &Particles,
+        b: usize,
+    ) -> [(DMat2, DMat2); lanes::LANES] {
+        use super::simd::{F64x4, Vec2x4};
+        let i0 = b * lanes::LANES;
+        let (x0, x, v) = (&self.reference, &p.position, &p.velocity);
+        let (xi, ri, vi) = (
+            Vec2x4::load(&x[i0..]),
+            Vec2x4::load(&x0[i0..]),
+            Vec2x4::load(&v[i0..]),
+        );
+        let (uix, uiy) = (xi.x - ri.x, xi.y - ri.y);
+        let z = F64x4::zero();
+        let (mut mxx, mut mxy, mut myx, mut myy) = (z, z, z, z);
+        let (mut nxx, mut nxy, mut nyx, mut nyy) = (z, z, z, z);
+        let slots = self.lanes.slots(b);
+        let (gx, gy) = self.grad_cv_lanes.block(&self.lanes, b);
+        for s in 0..slots.j.len() {
+            let j = slots.j(s);
+            let (gx, gy) = (F64x4::load(&gx[s]), F64x4::load(&gy[s]));
+            let (xj, rj) = if slots.consecutive[s] {
+                (Vec2x4::load(&x[j[0]..]), Vec2x4::load(&x0[j[0]..]))
+            } else {
+                (Vec2x4::gather(x, j), Vec2x4::gather(x0, j))
+            };
+            // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
+            let (ax, ay) = ((xj.x - rj.x) - uix, (xj.y - rj.y) - uiy);
+            mxx += ax * gx;
+            mxy += ay * gx;
+            myx += ax * gy;
+            myy += ay * gy;
+            if DAMP {
+                let vj = if slots.consecutive[s] {
+                    Vec2x4::load(&v[j[0]..])
+                } else {
+                    Vec2x4::gather(v, j)
+                };
+                let (bx, by) = (vj.x - vi.x, vj.y - vi.y);
+                nxx += bx * gx;
+                nxy += by * gx;
+                nyx += bx * gy;
+                nyy += by * gy;
+            }
+        }
+        let m = [mxx, mxy, myx, myy].map(F64x4::to_array);
+        let n = [nxx, nxy, nyx, nyy].map(F64x4::to_array);
+        std::array::from_fn(|l| {
+            let mat =
+                |e: &[[f64; 4]; 4]| DMat2::from_cols_array(&[e[0][l], e[1][l], e[2][l], e[3][l]]);
+            (mat(&m), if DAMP { mat(&n) } else { DMat2::ZERO })
+        })
     }
 
     /// The strain measure of deformation gradient `f`.
@@ -674,6 +810,39 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         a.x = a.x * inv;
         a.y = a.y * inv;
         a.to_array()
+    }
+}
+
+/// The per-particle outputs of [`TotalLagrangianSolver::update_particles`]
+/// for one chunk of rows.
+struct UpdateOut<'a> {
+    f: &'a mut [DMat2],
+    piola_b: &'a mut [DMat2],
+    kappa: &'a mut [f64],
+    damage: &'a mut [f64],
+    dissipated: &'a mut [f64],
+    changed: &'a mut [bool],
+}
+
+/// The deformation, damage and stress pass as a [`lanes::Rows`] kernel.
+struct UpdateRows<'a, K, C, S, D> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for UpdateRows<'_, K, C, S, D>
+{
+    type Out<'a> = UpdateOut<'a>;
+    type Ret = (usize, bool);
+
+    #[inline(always)]
+    fn rows(&self, first: usize, out: UpdateOut<'_>, wide: bool) -> (usize, bool) {
+        if self.solver.beta > 0.0 {
+            self.solver.update_rows::<true>(self.p, first, out, wide)
+        } else {
+            self.solver.update_rows::<false>(self.p, first, out, wide)
+        }
     }
 }
 
@@ -890,6 +1059,7 @@ mod tests {
     /// some rows are damaged and take the row-by-row path.
     fn solver(
         ratio: f64,
+        beta: f64,
     ) -> (
         TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
         Particles,
@@ -905,7 +1075,7 @@ mod tests {
             material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
             search: CellGrid::new(),
             dx,
-            stiffness_damping: 3e-4,
+            stiffness_damping: beta,
             damage: Kurumatani::new(concrete)
                 .unwrap()
                 .with_band_width(dx)
@@ -927,12 +1097,28 @@ mod tests {
     }
 
     #[test]
-    fn lane_force_pass_is_bitwise_the_row_by_row_one() {
-        for ratio in [0.9, 1.3] {
-            let (mut s, p) = solver(ratio);
+    fn lane_passes_are_bitwise_the_row_by_row_ones() {
+        for (ratio, beta) in [(0.9, 3e-4), (1.3, 3e-4), (0.9, 0.0)] {
+            let (mut s, p) = solver(ratio, beta);
             assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
             let mut acc = vec![DVec2::ZERO; p.len()];
             s.accelerations(&p, &mut acc);
+            for i in 0..p.len() {
+                // The deformation pass, row by row, with the damage it left.
+                let (g, mut g_dot) = s.displacement_and_velocity_gradients(&p, i);
+                if beta == 0.0 {
+                    g_dot = DMat2::ZERO;
+                }
+                let f = DMat2::IDENTITY + g;
+                let pk = s.piola_of(f, &s.strain_of(f), g_dot, s.history.damage[i]);
+                let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
+                assert_eq!(bits(s.f[i]), bits(f), "F of particle {i}");
+                assert_eq!(
+                    bits(s.piola_b[i]),
+                    bits(pk * s.b[i].transpose()),
+                    "P of particle {i}"
+                );
+            }
             let rows: Vec<DVec2> = (0..p.len()).map(|i| s.force_row(&p, i)).collect();
             assert!(rows.iter().any(|a| a.length() > 0.0));
             for (i, (a, b)) in acc.iter().zip(&rows).enumerate() {
@@ -947,7 +1133,7 @@ mod tests {
 
     #[test]
     fn cauchy_stress_on_request_follows_the_last_evaluation() {
-        let (mut s, p0) = solver(0.9);
+        let (mut s, p0) = solver(0.9, 3e-4);
         let e = 5e-5; // below the damage threshold f_t / E = 1.03e-4
         let mut p = p0.clone();
         p.velocity.fill(DVec2::ZERO);
@@ -980,7 +1166,7 @@ mod tests {
         let first = s.stress().to_vec();
         s.accelerations(&p0, &mut acc);
         let second = s.stress().to_vec();
-        let (mut fresh, _) = solver(0.9);
+        let (mut fresh, _) = solver(0.9, 3e-4);
         fresh.accelerations(&p0, &mut acc);
         assert_ne!(first, second);
         assert_eq!(second, fresh.stress());
