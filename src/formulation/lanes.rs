@@ -13,6 +13,7 @@
 //! run time), where it may use the four-lane types of the `simd` module;
 //! elsewhere it runs row by row.
 
+use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
 
 /// Rows per block: four `f64` lanes, one AVX2 register.
@@ -42,10 +43,24 @@ pub(crate) struct LaneTable {
 }
 
 impl LaneTable {
-    /// Lays out `list`; missing slots point at pair index `pad`, which the
-    /// caller keeps at zero weight in every pair array.
-    pub(crate) fn new(list: &NeighbourList) -> Self {
-        let n = list.len();
+    /// Lays out `list`, a neighbour list of `n` particles; missing slots
+    /// point at pair index `pad` (the list's pair count), which the caller
+    /// keeps at zero weight in every pair array. The lane passes read
+    /// particle data at these indices without bounds checks, so a list
+    /// that is not a well-formed list of `n` particles is refused.
+    pub(crate) fn new(list: &NeighbourList, n: usize) -> Result<Self> {
+        let well_formed = list.offsets.len() == n + 1
+            && list.offsets.first() == Some(&0)
+            && list.offsets.windows(2).all(|w| w[0] <= w[1])
+            && list.offsets[n] == list.indices.len()
+            && list.indices.len() < u32::MAX as usize
+            && list.indices.iter().all(|&j| (j as usize) < n);
+        if !well_formed {
+            return Err(Error::IncompatibleParts(format!(
+                "the neighbour search returned a list that is not a neighbour list of the {n} particles \
+                 (offsets must run from 0 to the pair count, indices below {n})"
+            )));
+        }
         let blocks = n / LANES;
         let pad = list.indices.len() as u32;
         let mut offsets = Vec::with_capacity(blocks + 1);
@@ -76,13 +91,13 @@ impl LaneTable {
             }
             offsets.push(j.len());
         }
-        Self {
+        Ok(Self {
             offsets,
             j,
             k,
             consecutive,
             blocks,
-        }
+        })
     }
 
     /// Number of full blocks.
@@ -153,14 +168,6 @@ pub(crate) struct Slots<'a> {
     pub consecutive: &'a [bool],
 }
 
-impl Slots<'_> {
-    /// Neighbours of slot `s` as indices.
-    #[inline(always)]
-    pub(crate) fn j(&self, s: usize) -> [usize; LANES] {
-        self.j[s].map(|x| x as usize)
-    }
-}
-
 /// A computation of consecutive rows, run by [`run`] and
 /// [`for_each_chunk`].
 pub(crate) trait Rows: Sync {
@@ -220,7 +227,7 @@ mod tests {
             offsets: vec![0, 2, 2, 5, 6, 8],
             indices: vec![1, 2, 0, 1, 3, 2, 0, 1],
         };
-        let t = LaneTable::new(&list);
+        let t = LaneTable::new(&list, 5).unwrap();
         assert_eq!(t.blocks(), 1);
         let sl = t.slots(0);
         let (j, k) = (sl.j, &t.k[..]);
@@ -241,6 +248,13 @@ mod tests {
             }
         }
         assert_eq!(&seen[..6], &[1; 6]);
+        // A neighbour index past the particles is refused.
+        assert!(LaneTable::new(&list, 3).is_err());
+        let bad = NeighbourList {
+            offsets: vec![0, 1, 1],
+            indices: vec![2],
+        };
+        assert!(LaneTable::new(&bad, 2).is_err());
     }
 
     #[test]
@@ -250,7 +264,7 @@ mod tests {
             offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
             indices: vec![1, 2, 0, 2, 0, 1, 2, 4, 5, 6, 4, 6, 4, 5, 6, 4],
         };
-        let t = LaneTable::new(&list);
+        let t = LaneTable::new(&list, 8).unwrap();
         let mut field: Vec<glam::DVec2> = (0..=16)
             .map(|k| glam::DVec2::new(k as f64, -(k as f64)))
             .collect();

@@ -40,6 +40,26 @@ impl F64x4 {
         unsafe { Self(_mm256_loadu_pd(v.as_ptr())) }
     }
 
+    /// Lanes `v[i..i + 4]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `i + 4 <= v.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+        debug_assert!(i + 4 <= v.len());
+        unsafe { Self(_mm256_loadu_pd(v.as_ptr().add(i))) }
+    }
+
+    /// Lanes `[v[idx[0]], …, v[idx[3]]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < v.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn gather_unchecked(v: &[f64], idx: [usize; 4]) -> Self {
+        debug_assert!(idx.iter().all(|&i| i < v.len()));
+        unsafe { Self::from_fn(|l| *v.get_unchecked(idx[l])) }
+    }
+
     /// Lanes `[f(0), f(1), f(2), f(3)]`.
     #[inline(always)]
     pub(crate) fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
@@ -133,10 +153,25 @@ impl Vec2x4 {
         }
     }
 
-    /// `v[idx[0]], …, v[idx[3]]`.
+    /// `v[i..i + 4]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `i + 4 <= v.len()`.
     #[inline(always)]
-    pub(crate) fn gather(v: &[DVec2], idx: [usize; 4]) -> Self {
-        let (a, b, c, d) = (v[idx[0]], v[idx[1]], v[idx[2]], v[idx[3]]);
+    pub(crate) unsafe fn load_unchecked(v: &[DVec2], i: usize) -> Self {
+        debug_assert!(i + 4 <= v.len());
+        unsafe { Self::load(std::slice::from_raw_parts(v.as_ptr().add(i), 4)) }
+    }
+
+    /// `v[idx[0]], …, v[idx[3]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < v.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn gather_unchecked(v: &[DVec2], idx: [usize; 4]) -> Self {
+        debug_assert!(idx.iter().all(|&i| i < v.len()));
+        let at = |l: usize| unsafe { *v.get_unchecked(idx[l]) };
+        let (a, b, c, d) = (at(0), at(1), at(2), at(3));
         Self {
             x: F64x4::from_fn(|l| [a.x, b.x, c.x, d.x][l]),
             y: F64x4::from_fn(|l| [a.y, b.y, c.y, d.y][l]),
@@ -203,10 +238,24 @@ impl Mat2x4 {
         }
     }
 
-    /// `m[idx[0]], …, m[idx[3]]`.
+    /// `m[i..i + 4]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `i + 4 <= m.len()`.
     #[inline(always)]
-    pub(crate) fn gather(m: &[DMat2], idx: [usize; 4]) -> Self {
-        let rows: [&DMat2; 4] = std::array::from_fn(|l| &m[idx[l]]);
+    pub(crate) unsafe fn load_unchecked(m: &[DMat2], i: usize) -> Self {
+        debug_assert!(i + 4 <= m.len());
+        unsafe { Self::load(std::slice::from_raw_parts(m.as_ptr().add(i), 4)) }
+    }
+
+    /// `m[idx[0]], …, m[idx[3]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < m.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn gather_unchecked(m: &[DMat2], idx: [usize; 4]) -> Self {
+        debug_assert!(idx.iter().all(|&i| i < m.len()));
+        let rows: [&DMat2; 4] = std::array::from_fn(|l| unsafe { m.get_unchecked(idx[l]) });
         unsafe {
             Self::transpose(std::array::from_fn(|l| {
                 _mm256_loadu_pd(rows[l] as *const DMat2 as *const f64)
@@ -235,18 +284,18 @@ mod tests {
             .map(|i| DVec2::new(i as f64, 10.0 + i as f64))
             .collect();
         let a = Vec2x4::load(&v[1..]).to_array();
-        let b = Vec2x4::gather(&v, [1, 2, 3, 4]).to_array();
+        // SAFETY: the indices are in bounds.
+        let b = unsafe { Vec2x4::gather_unchecked(&v, [1, 2, 3, 4]) }.to_array();
         assert_eq!(a, [v[1], v[2], v[3], v[4]]);
         assert_eq!(a, b);
         let m: Vec<DMat2> = (0..5)
             .map(|i| DMat2::from_cols_array(&[1.0, 2.0, 3.0, 4.0].map(|e| e + 10.0 * i as f64)))
             .collect();
         let lm = Mat2x4::load(&m[1..]);
-        let gm = Mat2x4::gather(&m, [4, 3, 2, 1]);
+        // SAFETY: the indices are in bounds.
+        let gm = unsafe { Mat2x4::gather_unchecked(&m, [4, 3, 2, 1]) };
         let g = DVec2::new(0.3, -0.7);
-        let s = lm
-            .sum_times(&gm, Vec2x4::gather(&[g; 4], [0; 4]))
-            .to_array();
+        let s = lm.sum_times(&gm, Vec2x4::load(&[g; 4])).to_array();
         for l in 0..4 {
             assert_eq!(s[l], (m[1 + l] + m[4 - l]) * g);
         }

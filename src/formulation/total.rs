@@ -208,7 +208,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             parts.material.bulk_modulus(),
             parts.material.shear_modulus(),
         );
-        let lanes = LaneTable::new(&neighbours);
+        let lanes = LaneTable::new(&neighbours, n)?;
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
             can_damage: parts.can_damage.clone(),
@@ -487,6 +487,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         wide: bool,
     ) -> (usize, bool) {
         let n = out.f.len();
+        let wide = wide && self.lanes_fit(p);
         let (mut count, mut finite) = (0, true);
         let mut r = 0;
         while r < n {
@@ -581,13 +582,37 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let (mut nxx, mut nxy, mut nyx, mut nyy) = (z, z, z, z);
         let slots = self.lanes.slots(b);
         let (gx, gy) = self.grad_cv_lanes.block(&self.lanes, b);
-        for s in 0..slots.j.len() {
-            let j = slots.j(s);
-            let (gx, gy) = (F64x4::load(&gx[s]), F64x4::load(&gy[s]));
-            let (xj, rj) = if slots.consecutive[s] {
-                (Vec2x4::load(&x[j[0]..]), Vec2x4::load(&x0[j[0]..]))
-            } else {
-                (Vec2x4::gather(x, j), Vec2x4::gather(x0, j))
+        let pairs = slots.j.iter().zip(slots.consecutive).zip(gx.iter().zip(gy));
+        for ((j, &consecutive), (gx, gy)) in pairs {
+            let j = j.map(|j| j as usize);
+            let (gx, gy) = (F64x4::load(gx), F64x4::load(gy));
+            // SAFETY: every neighbour in the lane table is below the
+            // particle count, the length of `x`, `x0` and `v` (checked by
+            // `lanes_fit`); consecutive neighbours end at `j[0] + 3`.
+            let (xj, rj, vj) = unsafe {
+                if consecutive {
+                    let v = if DAMP {
+                        Vec2x4::load_unchecked(v, j[0])
+                    } else {
+                        Vec2x4::zero()
+                    };
+                    let (xj, rj) = (
+                        Vec2x4::load_unchecked(x, j[0]),
+                        Vec2x4::load_unchecked(x0, j[0]),
+                    );
+                    (xj, rj, v)
+                } else {
+                    let v = if DAMP {
+                        Vec2x4::gather_unchecked(v, j)
+                    } else {
+                        Vec2x4::zero()
+                    };
+                    let (xj, rj) = (
+                        Vec2x4::gather_unchecked(x, j),
+                        Vec2x4::gather_unchecked(x0, j),
+                    );
+                    (xj, rj, v)
+                }
             };
             // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
             let (ax, ay) = ((xj.x - rj.x) - uix, (xj.y - rj.y) - uiy);
@@ -596,11 +621,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             myx += ax * gy;
             myy += ay * gy;
             if DAMP {
-                let vj = if slots.consecutive[s] {
-                    Vec2x4::load(&v[j[0]..])
-                } else {
-                    Vec2x4::gather(v, j)
-                };
                 let (bx, by) = (vj.x - vi.x, vj.y - vi.y);
                 nxx += bx * gx;
                 nxy += by * gx;
@@ -708,6 +728,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// hourglass control and contact only.
     #[inline(always)]
     fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], wide: bool) {
+        let wide = wide && self.lanes_fit(p);
         let mut r = 0;
         while r < out.len() {
             let i0 = first + r;
@@ -732,6 +753,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             }
             r = end;
         }
+    }
+
+    /// Whether the particle arrays have the length the lane table was
+    /// built for, which the unchecked loads of the lane passes rely on.
+    #[inline]
+    fn lanes_fit(&self, p: &Particles) -> bool {
+        let n = self.reference.len();
+        p.position.len() == n && p.velocity.len() == n && p.density.len() == n
     }
 
     /// [`Self::force_row`] for the rows of block `b`, none damaged, without
@@ -760,34 +789,43 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let (mut a, mut c) = (Vec2x4::zero(), Vec2x4::zero());
         let slots = self.lanes.slots(b);
         let (gx, gy) = self.grad_v_lanes.block(&self.lanes, b);
-        for s in 0..slots.j.len() {
-            let j = slots.j(s);
+        let pairs = slots.j.iter().zip(slots.consecutive).zip(gx.iter().zip(gy));
+        for ((j, &consecutive), (gx, gy)) in pairs {
+            let j = j.map(|j| j as usize);
             let g = Vec2x4 {
-                x: F64x4::load(&gx[s]),
-                y: F64x4::load(&gy[s]),
+                x: F64x4::load(gx),
+                y: F64x4::load(gy),
             };
-            let consecutive = slots.consecutive[s];
-            let pbj = if consecutive {
-                Mat2x4::load(&pb[j[0]..])
-            } else {
-                Mat2x4::gather(pb, j)
+            // SAFETY: every neighbour in the lane table is below the
+            // particle count, the length of `pb` and of the particle arrays
+            // (checked by `lanes_fit`); consecutive neighbours end at
+            // `j[0] + 3`.
+            let pbj = unsafe {
+                if consecutive {
+                    Mat2x4::load_unchecked(pb, j[0])
+                } else {
+                    Mat2x4::gather_unchecked(pb, j)
+                }
             };
             let f = pbi.sum_times(&pbj, g);
             a.x += f.x;
             a.y += f.y;
             if VISC {
-                let (xj, vj, rho_j) = if consecutive {
-                    (
-                        Vec2x4::load(&p.position[j[0]..]),
-                        Vec2x4::load(&p.velocity[j[0]..]),
-                        F64x4::load(&p.density[j[0]..]),
-                    )
-                } else {
-                    (
-                        Vec2x4::gather(&p.position, j),
-                        Vec2x4::gather(&p.velocity, j),
-                        F64x4::from_fn(|l| p.density[j[l]]),
-                    )
+                // SAFETY: as above.
+                let (xj, vj, rho_j) = unsafe {
+                    if consecutive {
+                        (
+                            Vec2x4::load_unchecked(&p.position, j[0]),
+                            Vec2x4::load_unchecked(&p.velocity, j[0]),
+                            F64x4::load_unchecked(&p.density, j[0]),
+                        )
+                    } else {
+                        (
+                            Vec2x4::gather_unchecked(&p.position, j),
+                            Vec2x4::gather_unchecked(&p.velocity, j),
+                            F64x4::gather_unchecked(&p.density, j),
+                        )
+                    }
                 };
                 let (x, y) = (xi.x - xj.x, xi.y - xj.y);
                 let (u, v) = (vi.x - vj.x, vi.y - vj.y);
