@@ -183,6 +183,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let mut search = parts.search;
         let mut neighbours = NeighbourList::default();
         search.search(&p.position, kernel.support_radius(), &mut neighbours)?;
+        // Also checks that the list is a well-formed list of the particles.
+        let lanes = LaneTable::new(&neighbours, n)?;
         let x0 = p.position.clone();
         let mut grad0 = vec![DVec2::ZERO; neighbours.pair_count()];
         let mut w0 = vec![0.0; neighbours.pair_count()];
@@ -208,7 +210,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             parts.material.bulk_modulus(),
             parts.material.shear_modulus(),
         );
-        let lanes = LaneTable::new(&neighbours, n)?;
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
             can_damage: parts.can_damage.clone(),
@@ -1086,7 +1087,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 mod tests {
     use super::*;
     use crate::bonds::BondDamageRule;
-    use crate::damage::{FractureMaterial, Kurumatani};
+    use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
     use crate::geometry::{Lattice, Rectangle};
     use crate::kernel::{CubicSpline, Dimension};
     use crate::material::LinearElastic;
@@ -1208,5 +1209,38 @@ mod tests {
         fresh.accelerations(&p0, &mut acc);
         assert_ne!(first, second);
         assert_eq!(second, fresh.stress());
+    }
+
+    /// A search that gives every particle the next one as its neighbour,
+    /// the last one an index past the end.
+    #[derive(Debug)]
+    struct PastTheEnd;
+
+    impl NeighbourSearch for PastTheEnd {
+        fn search(&mut self, x: &[DVec2], _radius: f64, list: &mut NeighbourList) -> Result<()> {
+            list.offsets = (0..=x.len()).collect();
+            list.indices = (1..=x.len() as u32).collect();
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
+        let (_, p) = solver(0.9, 0.0);
+        let concrete = FractureMaterial::koyna_concrete();
+        let parts = SolverParts {
+            kernel: CubicSpline::new(0.45, Dimension::Two).unwrap(),
+            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
+            search: PastTheEnd,
+            dx: 0.5,
+            stiffness_damping: 0.0,
+            damage: NoDamage,
+            bond_rule: BondDamageRule::Max,
+            critical_damage: 0.9,
+            pre_cracks: vec![],
+            can_damage: None,
+        };
+        let r = TotalLagrangian::st_venant_kirchhoff().into_solver(parts, &p);
+        assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
     }
 }
