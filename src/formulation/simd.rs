@@ -11,6 +11,16 @@ use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
 
+/// `v[i..i + 4]` without a bounds check, for the `load` functions below.
+///
+/// # Safety
+/// `i + 4 <= v.len()`.
+#[inline(always)]
+pub(crate) unsafe fn four<T>(v: &[T], i: usize) -> &[T] {
+    debug_assert!(i + 4 <= v.len());
+    unsafe { v.get_unchecked(i..i + 4) }
+}
+
 /// Four `f64` lanes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct F64x4(__m256d);
@@ -38,16 +48,6 @@ impl F64x4 {
     pub(crate) fn load(v: &[f64]) -> Self {
         assert!(v.len() >= 4);
         unsafe { Self(_mm256_loadu_pd(v.as_ptr())) }
-    }
-
-    /// Lanes `v[i..i + 4]`, without a bounds check.
-    ///
-    /// # Safety
-    /// `i + 4 <= v.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
-        debug_assert!(i + 4 <= v.len());
-        unsafe { Self(_mm256_loadu_pd(v.as_ptr().add(i))) }
     }
 
     /// Lanes `[v[idx[0]], …, v[idx[3]]]`, without bounds checks.
@@ -85,42 +85,28 @@ impl F64x4 {
     }
 }
 
-impl Add for F64x4 {
-    type Output = Self;
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        unsafe { Self(_mm256_add_pd(self.0, o.0)) }
-    }
+/// `impl $op for F64x4` with the lane-wise intrinsic `$f`.
+macro_rules! lane_op {
+    ($op:ident, $method:ident, $f:ident) => {
+        impl $op for F64x4 {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                unsafe { Self($f(self.0, o.0)) }
+            }
+        }
+    };
 }
+
+lane_op!(Add, add, _mm256_add_pd);
+lane_op!(Sub, sub, _mm256_sub_pd);
+lane_op!(Mul, mul, _mm256_mul_pd);
+lane_op!(Div, div, _mm256_div_pd);
 
 impl AddAssign for F64x4 {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         *self = *self + o;
-    }
-}
-
-impl Sub for F64x4 {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        unsafe { Self(_mm256_sub_pd(self.0, o.0)) }
-    }
-}
-
-impl Mul for F64x4 {
-    type Output = Self;
-    #[inline(always)]
-    fn mul(self, o: Self) -> Self {
-        unsafe { Self(_mm256_mul_pd(self.0, o.0)) }
-    }
-}
-
-impl Div for F64x4 {
-    type Output = Self;
-    #[inline(always)]
-    fn div(self, o: Self) -> Self {
-        unsafe { Self(_mm256_div_pd(self.0, o.0)) }
     }
 }
 
@@ -151,16 +137,6 @@ impl Vec2x4 {
                 y: F64x4(_mm256_unpackhi_pd(lo, hi)),
             }
         }
-    }
-
-    /// `v[i..i + 4]`, without a bounds check.
-    ///
-    /// # Safety
-    /// `i + 4 <= v.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn load_unchecked(v: &[DVec2], i: usize) -> Self {
-        debug_assert!(i + 4 <= v.len());
-        unsafe { Self::load(std::slice::from_raw_parts(v.as_ptr().add(i), 4)) }
     }
 
     /// `v[idx[0]], …, v[idx[3]]`, without bounds checks.
@@ -236,16 +212,6 @@ impl Mat2x4 {
             let p = m.as_ptr() as *const f64;
             Self::transpose(std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l))))
         }
-    }
-
-    /// `m[i..i + 4]`, without a bounds check.
-    ///
-    /// # Safety
-    /// `i + 4 <= m.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn load_unchecked(m: &[DMat2], i: usize) -> Self {
-        debug_assert!(i + 4 <= m.len());
-        unsafe { Self::load(std::slice::from_raw_parts(m.as_ptr().add(i), 4)) }
     }
 
     /// `m[idx[0]], …, m[idx[3]]`, without bounds checks.

@@ -569,7 +569,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         p: &Particles,
         b: usize,
     ) -> [(DMat2, DMat2); lanes::LANES] {
-        use super::simd::{F64x4, Vec2x4};
+        use super::simd::{four, F64x4, Vec2x4};
         let i0 = b * lanes::LANES;
         let (x0, x, v) = (&self.reference, &p.position, &p.velocity);
         let (xi, ri, vi) = (
@@ -593,14 +593,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let (xj, rj, vj) = unsafe {
                 if consecutive {
                     let v = if DAMP {
-                        Vec2x4::load_unchecked(v, j[0])
+                        Vec2x4::load(four(v, j[0]))
                     } else {
                         Vec2x4::zero()
                     };
-                    let (xj, rj) = (
-                        Vec2x4::load_unchecked(x, j[0]),
-                        Vec2x4::load_unchecked(x0, j[0]),
-                    );
+                    let (xj, rj) = (Vec2x4::load(four(x, j[0])), Vec2x4::load(four(x0, j[0])));
                     (xj, rj, v)
                 } else {
                     let v = if DAMP {
@@ -775,7 +772,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         b: usize,
         av: ArtificialViscosity,
     ) -> [DVec2; lanes::LANES] {
-        use super::simd::{F64x4, Mat2x4, Vec2x4};
+        use super::simd::{four, F64x4, Mat2x4, Vec2x4};
         let i0 = b * lanes::LANES;
         let h = self.h;
         let hh = F64x4::splat(0.01 * h * h);
@@ -803,7 +800,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // `j[0] + 3`.
             let pbj = unsafe {
                 if consecutive {
-                    Mat2x4::load_unchecked(pb, j[0])
+                    Mat2x4::load(four(pb, j[0]))
                 } else {
                     Mat2x4::gather_unchecked(pb, j)
                 }
@@ -816,9 +813,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (xj, vj, rho_j) = unsafe {
                     if consecutive {
                         (
-                            Vec2x4::load_unchecked(&p.position, j[0]),
-                            Vec2x4::load_unchecked(&p.velocity, j[0]),
-                            F64x4::load_unchecked(&p.density, j[0]),
+                            Vec2x4::load(four(&p.position, j[0])),
+                            Vec2x4::load(four(&p.velocity, j[0])),
+                            F64x4::load(four(&p.density, j[0])),
                         )
                     } else {
                         (
