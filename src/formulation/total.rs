@@ -131,6 +131,10 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     dx: f64,
     beta: f64,
     young: f64,
+    /// Bulk sound speed of the material (m/s), for the viscosity.
+    sound_speed: f64,
+    /// P-wave modulus of the material (Pa), for crack closure.
+    p_wave_modulus: f64,
     reference: Vec<DVec2>,
     /// Reference neighbours (the pseudo-spring list).
     neighbours: NeighbourList,
@@ -185,6 +189,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         search.search(&p.position, kernel.support_radius(), &mut neighbours)?;
         // Also checks that the list is a well-formed list of the particles.
         let lanes = LaneTable::new(&neighbours, n)?;
+        let (sound_speed, p_wave_modulus) = (
+            parts.material.bulk_sound_speed(),
+            parts.material.p_wave_modulus(),
+        );
         let x0 = p.position.clone();
         let mut grad0 = vec![DVec2::ZERO; neighbours.pair_count()];
         let mut w0 = vec![0.0; neighbours.pair_count()];
@@ -223,6 +231,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             dx: parts.dx,
             beta: parts.stiffness_damping,
             young: 9.0 * kb * g / (3.0 * kb + g),
+            sound_speed,
+            p_wave_modulus,
             reference: x0,
             neighbours,
             lanes,
@@ -673,8 +683,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn force_row(&self, p: &Particles, i: usize) -> DVec2 {
         let contact = self.opts.contact_distance.map(|c| c * self.dx);
         let viscosity = self.opts.viscosity;
-        let c0 = self.material.bulk_sound_speed();
-        let modulus = self.material.p_wave_modulus();
+        let (c0, modulus) = (self.sound_speed, self.p_wave_modulus);
         // Viscosity and crack closure gathered in the force's pass.
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
         let mut visc = DVec2::ZERO;
@@ -776,7 +785,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let i0 = b * lanes::LANES;
         let h = self.h;
         let hh = F64x4::splat(0.01 * h * h);
-        let c0 = self.material.bulk_sound_speed();
+        let c0 = self.sound_speed;
         let (alpha_c, beta) = (F64x4::splat(av.alpha * c0), F64x4::splat(av.beta));
         let (h, half) = (F64x4::splat(h), F64x4::splat(0.5));
         let pb = &self.piola_b;
