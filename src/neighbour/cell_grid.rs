@@ -1,6 +1,6 @@
 //! Uniform cell grid with a counting sort: the production neighbour search.
 
-use super::{build_chunked, check_input, within, NeighbourList, NeighbourSearch};
+use super::{append_within, build_chunked, check_input, NeighbourList, NeighbourSearch};
 use crate::error::{Error, Result};
 use glam::DVec2;
 use rayon::prelude::*;
@@ -124,11 +124,8 @@ impl CellGrid {
                 let c0 = (row + cx.saturating_sub(1)) as usize;
                 let c1 = (row + (cx + 1).min(f.nx - 1)) as usize;
                 // Cells of one row are contiguous in the CSR.
-                for &j in &sorted[start[c0]..start[c1 + 1]] {
-                    if j as usize != i && within(xi, positions[j as usize], r2) {
-                        out.push(j);
-                    }
-                }
+                let row = &sorted[start[c0]..start[c1 + 1]];
+                append_within(out, row.iter().copied(), i, xi, positions, r2);
             }
         });
     }
@@ -159,11 +156,8 @@ impl CellGrid {
                 let k1 = key((cx + 1).min(f.nx - 1), y);
                 let a = keys.partition_point(|e| e.0 < k0);
                 let b = keys.partition_point(|e| e.0 <= k1);
-                for &(_, j) in &keys[a..b] {
-                    if j as usize != i && within(xi, positions[j as usize], r2) {
-                        out.push(j);
-                    }
-                }
+                let row = keys[a..b].iter().map(|&(_, j)| j);
+                append_within(out, row, i, xi, positions, r2);
             }
         });
     }

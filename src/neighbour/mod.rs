@@ -89,6 +89,31 @@ pub(crate) fn check_input(positions: &[DVec2], radius: f64) -> Result<()> {
     Ok(())
 }
 
+/// Appends to `out` the `candidates` `j ≠ i` that lie [`within`] `r2` of
+/// `xi`, in the order given. Each candidate is written and then kept or
+/// overwritten by the next, without a branch on the test: about a third of
+/// a cell grid's candidates pass it, in no order a branch predictor can
+/// learn.
+#[inline]
+pub(crate) fn append_within<I>(
+    out: &mut Vec<u32>,
+    candidates: I,
+    i: usize,
+    xi: DVec2,
+    positions: &[DVec2],
+    r2: f64,
+) where
+    I: ExactSizeIterator<Item = u32>,
+{
+    let mut len = out.len();
+    out.resize(len + candidates.len(), 0);
+    for j in candidates {
+        out[len] = j;
+        len += usize::from(j as usize != i && within(xi, positions[j as usize], r2));
+    }
+    out.truncate(len);
+}
+
 /// Particles per parallel work item when lists are built in chunks.
 pub(crate) const CHUNK: usize = 2048;
 
