@@ -42,6 +42,21 @@ pub(crate) struct LaneTable {
     blocks: usize,
 }
 
+/// Refuses, with [`Error::IncompatibleParts`], a list from a neighbour
+/// search that is not [a well-formed list](NeighbourList::is_list_of) of
+/// the `n` particles: the lane passes read particle data at its indices
+/// without bounds checks.
+pub(crate) fn check_list(list: &NeighbourList, n: usize) -> Result<()> {
+    if list.is_list_of(n) {
+        Ok(())
+    } else {
+        Err(Error::IncompatibleParts(format!(
+            "the neighbour search returned a list that is not a neighbour list of the {n} particles \
+             (offsets must run from 0 to the pair count, indices below {n})"
+        )))
+    }
+}
+
 impl LaneTable {
     /// Lays out `list`, a neighbour list of `n` particles; missing slots
     /// point at pair index `pad` (the list's pair count), which the caller
@@ -49,18 +64,7 @@ impl LaneTable {
     /// particle data at these indices without bounds checks, so a list
     /// that is not a well-formed list of `n` particles is refused.
     pub(crate) fn new(list: &NeighbourList, n: usize) -> Result<Self> {
-        let well_formed = list.offsets.len() == n + 1
-            && list.offsets.first() == Some(&0)
-            && list.offsets.windows(2).all(|w| w[0] <= w[1])
-            && list.offsets[n] == list.indices.len()
-            && list.indices.len() < u32::MAX as usize
-            && list.indices.iter().all(|&j| (j as usize) < n);
-        if !well_formed {
-            return Err(Error::IncompatibleParts(format!(
-                "the neighbour search returned a list that is not a neighbour list of the {n} particles \
-                 (offsets must run from 0 to the pair count, indices below {n})"
-            )));
-        }
+        check_list(list, n)?;
         let blocks = n / LANES;
         let pad = list.indices.len() as u32;
         let mut offsets = Vec::with_capacity(blocks + 1);

@@ -1,5 +1,6 @@
 //! Updated-Lagrangian SPH: the seed paper's equations (4)–(6).
 
+use super::lanes;
 use super::{
     build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Formulation,
     FormulationSpec, SolverParts,
@@ -217,6 +218,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let mut list = NeighbourList::default();
             let radius = parts.kernel.support_radius();
             parts.search.search(&p.position, radius, &mut list)?;
+            lanes::check_list(&list, n)?;
             Some(build_bonds(
                 parts.bond_rule,
                 parts.critical_damage,
@@ -262,9 +264,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         };
         match &s.springs {
             Some(springs) => s.neighbours = springs.bonds().clone(),
-            None => s
-                .search
-                .search(&p.position, s.search_radius(), &mut s.verlet)?,
+            None => {
+                s.search
+                    .search(&p.position, s.search_radius(), &mut s.verlet)?;
+                lanes::check_list(&s.verlet, n)?;
+            }
         }
         s.update_pairs(p);
         s.update_correction(p);
@@ -446,6 +450,191 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     UpdatedLagrangianSolver<K, C, S, D>
 {
+    /// Whether the force pass sums each row in four interleaved partial
+    /// sums ([`Self::force_row`]): without kernel correction and the energy
+    /// equation.
+    fn force_in_lanes(&self) -> bool {
+        !self.opts.kernel_correction && !self.opts.energy_equation
+    }
+
+    /// Whether every array the lane groups read without bounds checks has
+    /// the length of the neighbour list's particle count, below which all
+    /// its indices lie (each list is checked by `lanes::check_list` when
+    /// searched).
+    #[inline]
+    fn lanes_fit(&self, p: &Particles) -> bool {
+        let n = self.neighbours.len();
+        [
+            p.position.len(),
+            p.velocity.len(),
+            p.density.len(),
+            p.mass.len(),
+            self.stress_total.len(),
+            self.art.len(),
+        ]
+        .iter()
+        .all(|&len| len == n)
+    }
+
+    /// Pair `c` of row `i`'s share of the acceleration (m/s²),
+    /// `m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`,
+    /// without kernel correction.
+    #[inline(always)]
+    fn force_term(&self, p: &Particles, i: usize, c: usize) -> DVec2 {
+        let nl = &self.neighbours;
+        let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+        let j = nl.indices[c] as usize;
+        let g = self.pair_grad[c];
+        let force = self.stress_total[i].dot_vec(g) + self.stress_total[j].dot_vec(g);
+        let mut pi = 0.0;
+        if let Some(av) = self.opts.viscosity {
+            let rho_bar = 0.5 * (rho_i + p.density[j]);
+            pi = av.pi(
+                vi - p.velocity[j],
+                xi - p.position[j],
+                self.h,
+                self.c0,
+                rho_bar,
+            );
+        }
+        let mut t = force - g * pi;
+        if let Some(asr) = self.opts.artificial_stress {
+            let f = asr.pair_factor(self.pair_w[c], self.inv_w_dx);
+            t += (self.art[i] + self.art[j]).dot_vec(g) * f;
+        }
+        t * (p.mass[j] * self.weight(c))
+    }
+
+    /// Row `i`'s pair sum as four partial sums, pair `k` of the row into
+    /// sum `k mod 4`, then `(s0 + s1) + (s2 + s3)`; with `wide` (AVX2) the
+    /// full groups of four pairs run one pair per lane, with the same
+    /// operations in the same order, so both give the same bits.
+    #[inline(always)]
+    fn force_row(&self, p: &Particles, i: usize, wide: bool) -> DVec2 {
+        let nl = &self.neighbours;
+        let (start, end) = (nl.offsets[i], nl.offsets[i + 1]);
+        let mut first = start;
+        let mut sums = [DVec2::ZERO; 4];
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            first = start + (end - start) / 4 * 4;
+            sums = self.force_groups(p, i, start..first);
+        }
+        let _ = wide;
+        for (k, c) in (first..end).enumerate() {
+            sums[k % 4] += self.force_term(p, i, c);
+        }
+        let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+        match &self.springs {
+            Some(springs) => {
+                a + closure_acceleration(
+                    springs,
+                    i,
+                    &p.position,
+                    p.mass[i],
+                    self.material.p_wave_modulus(),
+                    self.dx,
+                )
+            }
+            None => a,
+        }
+    }
+
+    /// [`Self::force_term`] summed over `pairs` of row `i`, a whole number
+    /// of groups of four, pair `4g + l` into lane `l`: the same operations
+    /// in the same order, one pair per lane. AVX2 only, and only where
+    /// [`Self::lanes_fit`] holds: the neighbours' data are read without
+    /// bounds checks.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn force_groups(&self, p: &Particles, i: usize, pairs: std::ops::Range<usize>) -> [DVec2; 4] {
+        use super::simd::{F64x4, Vec2x4};
+        let nl = &self.neighbours;
+        let splat = F64x4::splat;
+        let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+        let (si, ri) = (self.stress_total[i], self.art[i]);
+        let (sxx, syy, sxy) = (splat(si.xx), splat(si.yy), splat(si.xy));
+        let (rxx, ryy, rxy) = (splat(ri.xx), splat(ri.yy), splat(ri.xy));
+        let (xix, xiy, vix, viy) = (splat(xi.x), splat(xi.y), splat(vi.x), splat(vi.y));
+        let rho_i = splat(rho_i);
+        let h = self.h;
+        let hh = splat(0.01 * h * h);
+        let (h, half) = (splat(h), splat(0.5));
+        let visc = self.opts.viscosity;
+        let (alpha_c, beta) = visc.map_or((splat(0.0), splat(0.0)), |av| {
+            (splat(av.alpha * self.c0), splat(av.beta))
+        });
+        let asr = self.opts.artificial_stress;
+        let inv_w_dx = splat(self.inv_w_dx);
+        /// Lanes `f(j[0]), …, f(j[3])`.
+        #[inline(always)]
+        fn lanes_at(j: [usize; 4], f: impl Fn(usize) -> f64) -> F64x4 {
+            F64x4::from_fn(|l| f(j[l]))
+        }
+        let (mut ax, mut ay) = (F64x4::zero(), F64x4::zero());
+        for c in pairs.step_by(4) {
+            let j: [usize; 4] = std::array::from_fn(|l| nl.indices[c + l] as usize);
+            // Per-particle data at the neighbours, read unchecked.
+            // SAFETY: every index of the list is below its particle count
+            // (`check_list` at each search), which is the length of every
+            // array read here (`lanes_fit`, checked by the caller).
+            let (st, art) = (&self.stress_total, &self.art);
+            let get = |v: &[SymTensor2], k: usize| unsafe { *v.get_unchecked(k) };
+            let scalar = |v: &[f64], k: usize| unsafe { *v.get_unchecked(k) };
+            let g = Vec2x4::load(&self.pair_grad[c..c + 4]);
+            let sjxx = lanes_at(j, |k| get(st, k).xx);
+            let sjyy = lanes_at(j, |k| get(st, k).yy);
+            let sjxy = lanes_at(j, |k| get(st, k).xy);
+            let fx = (sxx * g.x + sxy * g.y) + (sjxx * g.x + sjxy * g.y);
+            let fy = (sxy * g.x + syy * g.y) + (sjxy * g.x + sjyy * g.y);
+            let mut pi = F64x4::zero();
+            if visc.is_some() {
+                // SAFETY: as above.
+                let (xj, vj) = unsafe {
+                    (
+                        Vec2x4::gather_unchecked(&p.position, j),
+                        Vec2x4::gather_unchecked(&p.velocity, j),
+                    )
+                };
+                let rho_j = lanes_at(j, |k| scalar(&p.density, k));
+                let (x, y) = (xix - xj.x, xiy - xj.y);
+                let (u, v) = (vix - vj.x, viy - vj.y);
+                let rho_bar = half * (rho_i + rho_j);
+                // ArtificialViscosity::pi, term for term.
+                let vx = u * x + v * y;
+                let q = (x * x + y * y) + hh;
+                let hv = h * vx;
+                pi = vx.zero_where_non_negative(hv * (beta * hv - alpha_c * q) / (q * q * rho_bar));
+            }
+            let mut tx = fx - g.x * pi;
+            let mut ty = fy - g.y * pi;
+            if let Some(asr) = asr {
+                let f = if asr.exponent == 4 {
+                    // ArtificialStress::pair_factor, term for term.
+                    let f = F64x4::load(&self.pair_w[c..c + 4]) * inv_w_dx;
+                    let f2 = f * f;
+                    f2 * f2
+                } else {
+                    F64x4::from_fn(|l| asr.pair_factor(self.pair_w[c + l], self.inv_w_dx))
+                };
+                let qxx = rxx + lanes_at(j, |k| get(art, k).xx);
+                let qyy = ryy + lanes_at(j, |k| get(art, k).yy);
+                let qxy = rxy + lanes_at(j, |k| get(art, k).xy);
+                tx += (qxx * g.x + qxy * g.y) * f;
+                ty += (qxy * g.x + qyy * g.y) * f;
+            }
+            let mj = lanes_at(j, |k| scalar(&p.mass, k));
+            let mjw = match &self.springs {
+                Some(s) => mj * F64x4::from_fn(|l| s.factor(c + l)),
+                None => mj,
+            };
+            ax += tx * mjw;
+            ay += ty * mjw;
+        }
+        let (x, y) = (ax.to_array(), ay.to_array());
+        std::array::from_fn(|l| DVec2::new(x[l], y[l]))
+    }
+
     /// History, damage and dissipation of every particle from its total
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
@@ -517,6 +706,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         if !bonded && (moved.is_nan() || 4.0 * moved >= skin * skin) {
             self.search
                 .search(&p.position, self.search_radius(), &mut self.verlet)?;
+            lanes::check_list(&self.verlet, p.len())?;
             self.searched_at.clone_from(&p.position);
         }
         self.update_pairs(p);
@@ -643,6 +833,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             this.opts.artificial_stress,
             this.opts.energy_equation,
         );
+        if this.force_in_lanes() {
+            de.fill(0.0);
+            lanes::for_each_chunk(acc, &ForceRows { solver: this, p });
+            self.energy_rate = de;
+            return;
+        }
         parallel::fill2(acc, &mut de, |i, a_out, e_out| {
             // One pass over the pairs: stress divergence, viscosity,
             // artificial stress and (if asked) the energy equation.
@@ -828,5 +1024,179 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
+    }
+}
+
+/// The force pass as a [`lanes::Rows`] kernel.
+struct ForceRows<'a, K, C, S, D> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for ForceRows<'_, K, C, S, D>
+{
+    type Out<'a> = &'a mut [DVec2];
+    type Ret = ();
+
+    #[inline(always)]
+    fn rows(&self, first: usize, out: &mut [DVec2], wide: bool) {
+        let wide = wide && self.solver.lanes_fit(self.p);
+        for (o, i) in out.iter_mut().zip(first..) {
+            *o = self.solver.force_row(self.p, i, wide);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bonds::BondDamageRule;
+    use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
+    use crate::geometry::{Lattice, Rectangle};
+    use crate::kernel::{CubicSpline, Dimension};
+    use crate::material::LinearElastic;
+    use crate::neighbour::CellGrid;
+    use crate::particles::ParticleFlags;
+
+    /// A 41 × 23 concrete block, stretched, sheared and shaken smoothly,
+    /// its rates and stresses evaluated twice.
+    fn evaluated<D: DamageLaw>(
+        spec: UpdatedLagrangian,
+        damage: D,
+        pre_cracks: Vec<(DVec2, DVec2)>,
+    ) -> (
+        UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
+        Particles,
+        Vec<DVec2>,
+    ) {
+        let dx = 0.5;
+        let block = Rectangle::new(DVec2::ZERO, DVec2::new(20.5, 11.5)).unwrap();
+        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
+        let mut p = Particles::new();
+        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
+        let concrete = FractureMaterial::koyna_concrete();
+        let parts = SolverParts {
+            kernel: CubicSpline::new(1.3 * dx, Dimension::Two).unwrap(),
+            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
+            search: CellGrid::new(),
+            dx,
+            stiffness_damping: 1e-4,
+            damage,
+            bond_rule: BondDamageRule::Max,
+            critical_damage: 0.9,
+            pre_cracks,
+            can_damage: None,
+        };
+        let mut s = spec.into_solver(parts, &p).unwrap();
+        let mut acc = vec![DVec2::ZERO; p.len()];
+        for step in 0..2 {
+            for i in 0..p.len() {
+                let x = p.position[i];
+                p.velocity[i] = DVec2::new(
+                    0.3 * (x.y * 0.7 + step as f64).sin(),
+                    0.2 * (x.x * 0.3).cos(),
+                );
+                p.position[i] += p.velocity[i] * 1e-4 + DVec2::new(1e-4 * x.x, 0.0);
+            }
+            s.compute_rates(&p).unwrap();
+            s.advance(1e-4, &mut p);
+            s.accelerations(&p, &mut acc);
+        }
+        (s, p, acc)
+    }
+
+    /// The force pass (four-lane groups where the processor has AVX2) is
+    /// bit for bit its partial sums taken pair by pair.
+    fn check_lanes<D: DamageLaw>(
+        (s, p, acc): (
+            UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
+            Particles,
+            Vec<DVec2>,
+        ),
+    ) {
+        assert!(s.force_in_lanes() && s.lanes_fit(&p));
+        let nl = &s.neighbours;
+        assert!((0..p.len()).any(|i| nl.neighbours(i).len() % 4 != 0));
+        assert!(acc.iter().any(|a| a.length() > 0.0));
+        for (i, a) in acc.iter().enumerate() {
+            let row = s.force_row(&p, i, false);
+            assert_eq!(
+                a.to_array().map(f64::to_bits),
+                row.to_array().map(f64::to_bits),
+                "particle {i}"
+            );
+        }
+    }
+
+    #[test]
+    fn force_lanes_are_bitwise_the_pair_by_pair_sums() {
+        // Equation of state, viscosity, artificial stress, XSPH; Verlet list.
+        let gray = UpdatedLagrangian::gray();
+        let (s, p, acc) = evaluated(gray.clone(), NoDamage, vec![]);
+        assert!(s.springs.is_none() && s.art.iter().any(|r| *r != SymTensor2::ZERO));
+        check_lanes((s, p, acc));
+        // An artificial-stress exponent other than 4.
+        let mut cubed = gray;
+        cubed.artificial_stress = Some(ArtificialStress {
+            epsilon: 0.3,
+            exponent: 3,
+        });
+        check_lanes(evaluated(cubed, NoDamage, vec![]));
+        // Total strain with damage and a pre-cut crack: bond factors below 1.
+        let concrete = FractureMaterial::koyna_concrete();
+        let law = Kurumatani::new(concrete)
+            .unwrap()
+            .with_band_width(0.5)
+            .unwrap();
+        let crack = vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))];
+        let (s, p, acc) = evaluated(UpdatedLagrangian::seed(), law, crack);
+        let springs = s.springs.as_ref().unwrap();
+        assert!((0..s.neighbours.pair_count()).any(|c| springs.factor(c) < 1.0));
+        check_lanes((s, p, acc));
+    }
+
+    /// A cell-grid search whose answers after the first give every particle
+    /// the next one as its neighbour, the last one an index past the end.
+    #[derive(Debug, Default)]
+    struct BrokenAfterFirst {
+        grid: CellGrid,
+        calls: usize,
+    }
+
+    impl NeighbourSearch for BrokenAfterFirst {
+        fn search(&mut self, x: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()> {
+            self.calls += 1;
+            if self.calls == 1 {
+                return self.grid.search(x, radius, list);
+            }
+            list.offsets = (0..=x.len()).collect();
+            list.indices = (1..=x.len() as u32).collect();
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_malformed_list_from_a_later_search_is_an_error_not_a_panic() {
+        let (_, mut p, _) = evaluated(UpdatedLagrangian::gray(), NoDamage, vec![]);
+        let concrete = FractureMaterial::koyna_concrete();
+        let parts = SolverParts {
+            kernel: CubicSpline::new(0.65, Dimension::Two).unwrap(),
+            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
+            search: BrokenAfterFirst::default(),
+            dx: 0.5,
+            stiffness_damping: 0.0,
+            damage: NoDamage,
+            bond_rule: BondDamageRule::Max,
+            critical_damage: 0.9,
+            pre_cracks: vec![],
+            can_damage: None,
+        };
+        let mut s = UpdatedLagrangian::gray().into_solver(parts, &p).unwrap();
+        s.compute_rates(&p).unwrap();
+        // Past the skin: the next evaluation searches again.
+        p.position[7].x += 0.5;
+        let r = s.compute_rates(&p);
+        assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
     }
 }

@@ -51,6 +51,20 @@ impl NeighbourList {
         self.indices.len()
     }
 
+    /// Whether this is a well-formed list of `n` particles: `n + 1`
+    /// offsets running from 0, never decreasing, to the pair count, and
+    /// every index below `n` (and the pair count below `u32::MAX`). The
+    /// solvers' vector passes read particle data at these indices without
+    /// bounds checks, so they refuse a list that is not.
+    pub fn is_list_of(&self, n: usize) -> bool {
+        self.offsets.len() == n + 1
+            && self.offsets.first() == Some(&0)
+            && self.offsets.windows(2).all(|w| w[0] <= w[1])
+            && self.offsets[n] == self.indices.len()
+            && self.indices.len() < u32::MAX as usize
+            && self.indices.iter().all(|&j| (j as usize) < n)
+    }
+
     /// Mean number of neighbours per particle.
     pub fn mean_neighbours(&self) -> f64 {
         if self.is_empty() {
