@@ -110,6 +110,24 @@ impl<'a, T> SharedSlice<'a, T> {
         unsafe { self.ptr.add(index).write(value) }
     }
 
+    /// The elements at `range`, for one task to fill.
+    ///
+    /// # Safety
+    /// No other call, from any thread, may touch an index in `range` while
+    /// the returned slice lives.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    pub unsafe fn range_mut(&self, range: std::ops::Range<usize>) -> &mut [T] {
+        assert!(
+            range.start <= range.end && range.end <= self.len,
+            "range {range:?} out of bounds {}",
+            self.len
+        );
+        // SAFETY: in bounds (checked above); exclusive use of the range is
+        // the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
+    }
+
     /// Reads the value at `index`.
     ///
     /// # Safety

@@ -18,7 +18,7 @@
 mod lanes;
 mod pair_terms;
 #[cfg(target_arch = "x86_64")]
-mod simd;
+pub(crate) mod simd;
 mod total;
 mod updated;
 

@@ -74,6 +74,30 @@ impl F64x4 {
         out
     }
 
+    /// Lane-wise square root, correctly rounded as `f64::sqrt`.
+    #[inline(always)]
+    pub(crate) fn sqrt(self) -> Self {
+        unsafe { Self(_mm256_sqrt_pd(self.0)) }
+    }
+
+    /// Lane by lane: `then` where `self < bound` (ordered, so NaN fails
+    /// the test), `otherwise` elsewhere; as
+    /// `if x < bound { then } else { otherwise }`.
+    #[inline(always)]
+    pub(crate) fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        unsafe {
+            let lt = _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, bound.0);
+            Self(_mm256_blendv_pd(otherwise.0, then.0, lt))
+        }
+    }
+
+    /// Stores the lanes in `out[0..4]`.
+    #[inline(always)]
+    pub(crate) fn store(self, out: &mut [f64]) {
+        assert!(out.len() >= 4);
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+
     /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
     /// test), `value` elsewhere; as `if x >= 0.0 { 0.0 } else { value }`.
     #[inline(always)]
@@ -161,6 +185,12 @@ impl Vec2x4 {
             x: F64x4::zero(),
             y: F64x4::zero(),
         }
+    }
+
+    /// Stores the four vectors in `out[0..4]`.
+    #[inline(always)]
+    pub(crate) fn store(self, out: &mut [DVec2]) {
+        out[..4].copy_from_slice(&self.to_array());
     }
 
     /// The four vectors.

@@ -304,14 +304,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let w = crate::parallel::SharedSlice::new(&mut self.pair_w);
         crate::parallel::for_each_index(n, |i| {
             let xi = p.position[i];
-            for c in nl.offsets[i]..nl.offsets[i + 1] {
-                let (g, wc) = pair_geometry(&k, xi - p.position[nl.indices[c] as usize]);
-                // SAFETY: each pair index c belongs to exactly one particle i.
-                unsafe {
-                    grad.write(c, g);
-                    w.write(c, wc);
-                }
+            let row = nl.offsets[i]..nl.offsets[i + 1];
+            // SAFETY: each pair index c belongs to exactly one particle i.
+            let (grad, w) = unsafe { (grad.range_mut(row.clone()), w.range_mut(row.clone())) };
+            for (g, c) in grad.iter_mut().zip(row) {
+                *g = xi - p.position[nl.indices[c] as usize];
             }
+            // The separations become gradients, several pairs at a time.
+            k.gradients_and_values(grad, w);
         });
     }
 
@@ -356,20 +356,26 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let w = parallel::SharedSlice::new(&mut self.pair_w);
         parallel::for_each_index(n, |i| {
             let xi = p.position[i];
-            let mut c = offsets[i];
+            let row = offsets[i]..offsets[i + 1];
+            // SAFETY: row i's range is written by this task only.
+            let (idx, grad, w) = unsafe {
+                (
+                    indices.range_mut(row.clone()),
+                    grad.range_mut(row.clone()),
+                    w.range_mut(row),
+                )
+            };
+            let mut c = 0;
             for &j in verlet.neighbours(i) {
                 let x_ij = xi - p.position[j as usize];
                 if x_ij.length_squared() < r2 {
-                    let (g, wc) = pair_geometry(&k, x_ij);
-                    // SAFETY: row i's range is written by this task only.
-                    unsafe {
-                        indices.write(c, j);
-                        grad.write(c, g);
-                        w.write(c, wc);
-                    }
+                    idx[c] = j;
+                    grad[c] = x_ij;
                     c += 1;
                 }
             }
+            // The separations become gradients, several pairs at a time.
+            k.gradients_and_values(grad, w);
         });
     }
 
@@ -649,18 +655,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             s.update(&self.history.damage);
         }
     }
-}
-
-/// `∇_i W(x_ij)` and `W(|x_ij|)` of one pair.
-#[inline]
-fn pair_geometry<K: Kernel>(k: &K, x_ij: DVec2) -> (DVec2, f64) {
-    let r = x_ij.length();
-    let g = if r > 0.0 {
-        x_ij * (k.derivative(r) / r)
-    } else {
-        DVec2::ZERO
-    };
-    (g, k.value(r))
 }
 
 /// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).

@@ -50,6 +50,18 @@ pub trait Kernel: Copy + Send + Sync + std::fmt::Debug {
             DVec2::ZERO
         }
     }
+
+    /// For every separation `x[k]` (m): replaces it with the gradient
+    /// [`Kernel::gradient`] (1/m^(d+1)) and writes the value
+    /// [`Kernel::value`] at its length to `w[k]` (1/m^d). The same bits as
+    /// the two calls pair by pair, which is what the default does; a kernel
+    /// may compute several pairs at a time. `w` is at least as long as `x`.
+    fn gradients_and_values(&self, x: &mut [DVec2], w: &mut [f64]) {
+        for (x, w) in x.iter_mut().zip(w.iter_mut()) {
+            *w = self.value(x.length());
+            *x = self.gradient(*x);
+        }
+    }
 }
 
 #[cfg(test)]
