@@ -477,6 +477,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             p.mass.len(),
             self.stress_total.len(),
             self.art.len(),
+            self.volume.len(),
         ]
         .iter()
         .all(|&len| len == n)
@@ -641,6 +642,136 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         std::array::from_fn(|l| DVec2::new(x[l], y[l]))
     }
 
+    /// Velocity gradient `Σ_j V_j f_ij (v_j - v_i) ⊗ L_i ∇_i W_ij`, density
+    /// rate `-Σ_j m_j f_ij (v_j - v_i) · ∇_i W_ij` and the XSPH sum
+    /// `Σ_j m_j / ρ̄_ij W_ij (v_j - v_i)` (zero without XSPH) of row `i`.
+    /// Without kernel correction each is summed as four partial sums, like
+    /// [`Self::force_row`], in AVX2 lanes with `wide`.
+    #[inline(always)]
+    fn rate_sums(&self, p: &Particles, i: usize, wide: bool) -> (DMat2, f64, DVec2) {
+        let nl = &self.neighbours;
+        let (start, end) = (nl.offsets[i], nl.offsets[i + 1]);
+        if self.opts.kernel_correction {
+            let mut sums = RateSums::default();
+            for c in start..end {
+                self.add_rate_term(p, i, c, &mut sums);
+            }
+            return (sums.grad, sums.drho, sums.xsph);
+        }
+        let mut first = start;
+        let mut sums = [RateSums::default(); 4];
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            first = start + (end - start) / 4 * 4;
+            sums = self.rate_groups(p, i, start..first);
+        }
+        let _ = wide;
+        for (k, c) in (first..end).enumerate() {
+            self.add_rate_term(p, i, c, &mut sums[k % 4]);
+        }
+        let [a, b, c, d] = sums;
+        (
+            (a.grad + b.grad) + (c.grad + d.grad),
+            (a.drho + b.drho) + (c.drho + d.drho),
+            (a.xsph + b.xsph) + (c.xsph + d.xsph),
+        )
+    }
+
+    /// Adds pair `c` of row `i` to the rate sums `s`.
+    #[inline(always)]
+    fn add_rate_term(&self, p: &Particles, i: usize, c: usize, s: &mut RateSums) {
+        let j = self.neighbours.indices[c] as usize;
+        let gw = self.pair_grad[c];
+        let v_ji = p.velocity[j] - p.velocity[i];
+        let w = self.weight(c);
+        s.grad += outer(v_ji, self.corrected(self.correction[i], gw)) * (self.volume[j] * w);
+        s.drho -= p.mass[j] * w * v_ji.dot(gw);
+        if self.opts.xsph.is_some() {
+            let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+            s.xsph += v_ji * (p.mass[j] / rho_bar * self.pair_w[c]);
+        }
+    }
+
+    /// [`Self::add_rate_term`] over `pairs` of row `i` (no kernel
+    /// correction), a whole number of groups of four, pair `4g + l` into
+    /// lane `l`. AVX2 only.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn rate_groups(&self, p: &Particles, i: usize, pairs: std::ops::Range<usize>) -> [RateSums; 4] {
+        use super::simd::{F64x4, Vec2x4};
+        let nl = &self.neighbours;
+        let splat = F64x4::splat;
+        let (vi, rho_i) = (p.velocity[i], p.density[i]);
+        let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
+        let xsph = self.opts.xsph.is_some();
+        let z = F64x4::zero();
+        let (mut gxx, mut gyx, mut gxy, mut gyy) = (z, z, z, z);
+        let (mut d, mut sx, mut sy) = (z, z, z);
+        for c in pairs.step_by(4) {
+            let j: [usize; 4] = std::array::from_fn(|l| nl.indices[c + l] as usize);
+            let g = Vec2x4::load(&self.pair_grad[c..c + 4]);
+            // SAFETY: every index of the list is below its particle count
+            // (`check_list` at each search), which is the length of every
+            // array read here (`lanes_fit`, checked by the caller).
+            let vj = unsafe { Vec2x4::gather_unchecked(&p.velocity, j) };
+            let scalar = |v: &[f64], l: usize| unsafe { *v.get_unchecked(j[l]) };
+            let (u, v) = (vj.x - vix, vj.y - viy);
+            let mj = F64x4::from_fn(|l| scalar(&p.mass, l));
+            let vol = F64x4::from_fn(|l| scalar(&self.volume, l));
+            let (vw, mw) = match &self.springs {
+                Some(s) => {
+                    let w = F64x4::from_fn(|l| s.factor(c + l));
+                    (vol * w, mj * w)
+                }
+                None => (vol, mj),
+            };
+            // outer(v_ji, g) * (V_j w), entry by entry, as glam rounds it.
+            gxx += (u * g.x) * vw;
+            gyx += (v * g.x) * vw;
+            gxy += (u * g.y) * vw;
+            gyy += (v * g.y) * vw;
+            d = d - mw * (u * g.x + v * g.y);
+            if xsph {
+                let rho_j = F64x4::from_fn(|l| scalar(&p.density, l));
+                let rho_bar = half * (rho_i + rho_j);
+                let k = mj / rho_bar * F64x4::load(&self.pair_w[c..c + 4]);
+                sx += u * k;
+                sy += v * k;
+            }
+        }
+        let (gxx, gyx, gxy, gyy) = (
+            gxx.to_array(),
+            gyx.to_array(),
+            gxy.to_array(),
+            gyy.to_array(),
+        );
+        let (d, sx, sy) = (d.to_array(), sx.to_array(), sy.to_array());
+        std::array::from_fn(|l| RateSums {
+            grad: DMat2::from_cols(DVec2::new(gxx[l], gyx[l]), DVec2::new(gxy[l], gyy[l])),
+            drho: d[l],
+            xsph: DVec2::new(sx[l], sy[l]),
+        })
+    }
+
+    /// Rates of particle `i` into row `r` of `out`.
+    #[inline(always)]
+    fn rate_row(&self, p: &Particles, i: usize, out: &mut RatesOut<'_>, r: usize, wide: bool) {
+        let (g, d, x) = self.rate_sums(p, i, wide);
+        out.grad[r] = g;
+        out.drho[r] = d;
+        if let Some(eps) = self.opts.xsph {
+            out.xsph[r] = x * eps;
+        }
+        let rs = SymTensor2::from_mat2_sym(g, 0.0);
+        let spin = jaumann_rate(&self.state[i], spin_rate(&g));
+        out.rate[r] = match self.opts.stress {
+            UlStress::TotalStrain => rs + spin,
+            UlStress::EosDeviator => {
+                (rs.deviatoric() * (2.0 * self.material.shear_modulus())) + spin
+            }
+        };
+    }
+
     /// History, damage and dissipation of every particle from its total
     /// strain, then the bond factors.
     fn update_damage(&mut self, p: &Particles) {
@@ -711,51 +842,24 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let mut xsph = std::mem::take(&mut self.xsph);
         let mut rate = std::mem::take(&mut self.state_rate);
         {
-            let this = &*self;
-            let eps = this.opts.xsph;
-            let g2 = 2.0 * this.material.shear_modulus();
-            let (mode, state) = (this.opts.stress, &this.state);
+            const C: usize = lanes::CHUNK;
+            let kernel = RatesRows { solver: &*self, p };
             (
-                grad.par_iter_mut(),
-                drho.par_iter_mut(),
-                xsph.par_iter_mut(),
-                rate.par_iter_mut(),
+                grad.par_chunks_mut(C),
+                drho.par_chunks_mut(C),
+                xsph.par_chunks_mut(C),
+                rate.par_chunks_mut(C),
             )
                 .into_par_iter()
-                .with_min_len(parallel::MIN_LEN)
                 .enumerate()
-                .for_each(|(i, (gi, di, xi_out, ri))| {
-                    // One pass over the pairs: velocity gradient,
-                    // continuity and XSPH; then the stress rate.
-                    let nl = &this.neighbours;
-                    let li = this.correction[i];
-                    let (vi, rho_i) = (p.velocity[i], p.density[i]);
-                    let mut g = DMat2::ZERO;
-                    let mut d = 0.0;
-                    let mut x = DVec2::ZERO;
-                    for c in nl.offsets[i]..nl.offsets[i + 1] {
-                        let j = nl.indices[c] as usize;
-                        let gw = this.pair_grad[c];
-                        let v_ji = p.velocity[j] - vi;
-                        let w = this.weight(c);
-                        g += outer(v_ji, this.corrected(li, gw)) * (this.volume[j] * w);
-                        d -= p.mass[j] * w * v_ji.dot(gw);
-                        if eps.is_some() {
-                            let rho_bar = 0.5 * (rho_i + p.density[j]);
-                            x += v_ji * (p.mass[j] / rho_bar * this.pair_w[c]);
-                        }
-                    }
-                    *gi = g;
-                    *di = d;
-                    if let Some(eps) = eps {
-                        *xi_out = x * eps;
-                    }
-                    let r = SymTensor2::from_mat2_sym(g, 0.0);
-                    let spin = jaumann_rate(&state[i], spin_rate(&g));
-                    *ri = match mode {
-                        UlStress::TotalStrain => r + spin,
-                        UlStress::EosDeviator => (r.deviatoric() * g2) + spin,
+                .for_each(|(c, (grad, drho, xsph, rate))| {
+                    let out = RatesOut {
+                        grad,
+                        drho,
+                        xsph,
+                        rate,
                     };
+                    lanes::run(&kernel, c * C, out);
                 });
         }
         self.grad_v = grad;
@@ -1042,6 +1146,54 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     }
 }
 
+/// One partial sum of [`UpdatedLagrangianSolver::rate_sums`].
+#[derive(Debug, Clone, Copy)]
+struct RateSums {
+    grad: DMat2,
+    drho: f64,
+    xsph: DVec2,
+}
+
+impl Default for RateSums {
+    /// All zero (glam's default matrix is the identity).
+    fn default() -> Self {
+        Self {
+            grad: DMat2::ZERO,
+            drho: 0.0,
+            xsph: DVec2::ZERO,
+        }
+    }
+}
+
+/// The per-particle outputs of the rates pass for one chunk of rows.
+struct RatesOut<'a> {
+    grad: &'a mut [DMat2],
+    drho: &'a mut [f64],
+    xsph: &'a mut [DVec2],
+    rate: &'a mut [SymTensor2],
+}
+
+/// The rates pass as a [`lanes::Rows`] kernel.
+struct RatesRows<'a, K, C, S, D> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for RatesRows<'_, K, C, S, D>
+{
+    type Out<'a> = RatesOut<'a>;
+    type Ret = ();
+
+    #[inline(always)]
+    fn rows(&self, first: usize, mut out: RatesOut<'_>, wide: bool) {
+        let wide = wide && self.solver.lanes_fit(self.p);
+        for r in 0..out.grad.len() {
+            self.solver.rate_row(self.p, first + r, &mut out, r, wide);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1100,10 +1252,10 @@ mod tests {
         (s, p, acc)
     }
 
-    /// The force pass (four-lane groups where the processor has AVX2) is
-    /// bit for bit its partial sums taken pair by pair.
+    /// The force and rates passes (four-lane groups where the processor
+    /// has AVX2) are bit for bit their partial sums taken pair by pair.
     fn check_lanes<D: DamageLaw>(
-        (s, p, acc): (
+        (mut s, p, acc): (
             UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
             Particles,
             Vec<DVec2>,
@@ -1113,18 +1265,25 @@ mod tests {
         let nl = &s.neighbours;
         assert!((0..p.len()).any(|i| nl.neighbours(i).len() % 4 != 0));
         assert!(acc.iter().any(|a| a.length() > 0.0));
+        let bits = |v: DVec2| v.to_array().map(f64::to_bits);
         for (i, a) in acc.iter().enumerate() {
-            let row = s.force_row(&p, i, false);
-            assert_eq!(
-                a.to_array().map(f64::to_bits),
-                row.to_array().map(f64::to_bits),
-                "particle {i}"
-            );
+            assert_eq!(bits(*a), bits(s.force_row(&p, i, false)), "particle {i}");
+        }
+        s.compute_rates(&p).unwrap();
+        assert!(s.grad_v.iter().any(|g| g.x_axis.x != 0.0));
+        let m = |m: DMat2| m.to_cols_array().map(f64::to_bits);
+        for i in 0..p.len() {
+            let (g, d, x) = s.rate_sums(&p, i, false);
+            assert_eq!(m(s.grad_v[i]), m(g), "velocity gradient of particle {i}");
+            assert_eq!(s.density_rate[i].to_bits(), d.to_bits(), "density rate {i}");
+            if let Some(eps) = s.opts.xsph {
+                assert_eq!(bits(s.xsph[i]), bits(x * eps), "XSPH of particle {i}");
+            }
         }
     }
 
     #[test]
-    fn force_lanes_are_bitwise_the_pair_by_pair_sums() {
+    fn lane_passes_are_bitwise_the_pair_by_pair_sums() {
         // Equation of state, viscosity, artificial stress, XSPH; Verlet list.
         let gray = UpdatedLagrangian::gray();
         let (s, p, acc) = evaluated(gray.clone(), NoDamage, vec![]);
