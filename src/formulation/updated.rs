@@ -16,6 +16,8 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
+use std::sync::OnceLock;
 
 /// Default Verlet skin, a fraction of the support radius.
 pub const DEFAULT_SKIN: f64 = 0.2;
@@ -171,10 +173,21 @@ pub struct UpdatedLagrangianSolver<K, C, S, D> {
     beta: f64,
     rho0: f64,
     c0: f64,
+    /// The pairs, row by row: with bonds the bond list; without, the rows
+    /// of `verlet`, each filled from the front with its pairs inside the
+    /// kernel support (see `row_end`).
     neighbours: NeighbourList,
+    /// Where each row's pairs end in `neighbours` (row `i` is
+    /// `neighbours.offsets[i]..row_end[i]`).
+    row_end: Vec<usize>,
+    /// `neighbours` as a plain list of the pairs inside the support, built
+    /// when first asked for after a step.
+    compact: OnceLock<NeighbourList>,
     /// Without bonds: the list searched with the Verlet skin, from which
     /// `neighbours` (the pairs inside the kernel support) is taken each step.
     verlet: NeighbourList,
+    /// Whether `verlet` was searched since `neighbours` last took its rows.
+    verlet_fresh: bool,
     /// Positions at the last neighbour search.
     searched_at: Vec<DVec2>,
     /// `∇_i W_ij` per neighbour pair (CSR order), at the positions of the
@@ -246,7 +259,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             beta: parts.stiffness_damping,
             opts,
             neighbours: NeighbourList::default(),
+            row_end: Vec::new(),
+            compact: OnceLock::new(),
             verlet: NeighbourList::default(),
+            verlet_fresh: true,
             searched_at: p.position.clone(),
             pair_grad: Vec::new(),
             pair_w: Vec::new(),
@@ -263,7 +279,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             art: vec![SymTensor2::ZERO; n],
         };
         match &s.springs {
-            Some(springs) => s.neighbours = springs.bonds().clone(),
+            Some(springs) => {
+                s.neighbours = springs.bonds().clone();
+                s.row_end = s.neighbours.offsets[1..].to_vec();
+            }
             None => {
                 s.search
                     .search(&p.position, s.search_radius(), &mut s.verlet)?;
@@ -315,68 +334,68 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         });
     }
 
-    /// `neighbours` = the pairs of the Verlet list closer than the kernel
-    /// support at the current positions, with their kernel values and
-    /// gradients. The pairs left out contribute exact zeros to every sum,
-    /// so results are those of the whole list, at the cost of the pairs
-    /// that count.
+    /// Packs, at the front of each row's room in `neighbours` (the Verlet
+    /// list's rows), the pairs closer than the kernel support at the current
+    /// positions, with their kernel values and gradients, and records where
+    /// each row ends. The pairs left out contribute exact zeros to every
+    /// sum, so results are those of the whole list, at the cost of the
+    /// pairs that count; one pass, without counting the pairs first.
     fn take_inside_support(&mut self, p: &Particles) {
         use rayon::prelude::*;
         let k = self.kernel;
         let support = k.support_radius();
         let r2 = support * support;
         let verlet = &self.verlet;
-        let n = verlet.len();
-        let inside =
-            |i: usize, j: u32| (p.position[i] - p.position[j as usize]).length_squared() < r2;
         let out = &mut self.neighbours;
-        out.offsets.resize(n + 1, 0);
-        out.offsets[0] = 0;
-        out.offsets[1..]
-            .par_iter_mut()
-            .with_min_len(parallel::MIN_LEN)
-            .enumerate()
-            .for_each(|(i, o)| {
-                *o = verlet
-                    .neighbours(i)
-                    .iter()
-                    .filter(|&&j| inside(i, j))
-                    .count()
-            });
-        for i in 0..n {
-            out.offsets[i + 1] += out.offsets[i];
+        if self.verlet_fresh {
+            out.offsets.clone_from(&verlet.offsets);
+            let pairs = verlet.pair_count();
+            out.indices.resize(pairs, 0);
+            self.pair_grad.resize(pairs, DVec2::ZERO);
+            self.pair_w.resize(pairs, 0.0);
+            self.row_end.resize(verlet.len(), 0);
+            self.verlet_fresh = false;
         }
-        let pairs = out.offsets[n];
-        out.indices.resize(pairs, 0);
-        self.pair_grad.resize(pairs, DVec2::ZERO);
-        self.pair_w.resize(pairs, 0.0);
         let offsets = &out.offsets;
         let indices = parallel::SharedSlice::new(&mut out.indices);
         let grad = parallel::SharedSlice::new(&mut self.pair_grad);
         let w = parallel::SharedSlice::new(&mut self.pair_w);
-        parallel::for_each_index(n, |i| {
-            let xi = p.position[i];
-            let row = offsets[i]..offsets[i + 1];
-            // SAFETY: row i's range is written by this task only.
-            let (idx, grad, w) = unsafe {
-                (
-                    indices.range_mut(row.clone()),
-                    grad.range_mut(row.clone()),
-                    w.range_mut(row),
-                )
-            };
-            let mut c = 0;
-            for &j in verlet.neighbours(i) {
-                let x_ij = xi - p.position[j as usize];
-                if x_ij.length_squared() < r2 {
-                    idx[c] = j;
-                    grad[c] = x_ij;
-                    c += 1;
+        self.row_end
+            .par_iter_mut()
+            .with_min_len(parallel::MIN_LEN)
+            .enumerate()
+            .for_each(|(i, end)| {
+                let xi = p.position[i];
+                let row = offsets[i]..offsets[i + 1];
+                // SAFETY: row i's range is written by this task only.
+                let (idx, grad, w) = unsafe {
+                    (
+                        indices.range_mut(row.clone()),
+                        grad.range_mut(row.clone()),
+                        w.range_mut(row.clone()),
+                    )
+                };
+                let mut c = 0;
+                for &j in verlet.neighbours(i) {
+                    let x_ij = xi - p.position[j as usize];
+                    if x_ij.length_squared() < r2 {
+                        idx[c] = j;
+                        grad[c] = x_ij;
+                        c += 1;
+                    }
                 }
-            }
-            // The separations become gradients, several pairs at a time.
-            k.gradients_and_values(grad, w);
-        });
+                // The separations become gradients, several pairs at a time.
+                k.gradients_and_values(&mut grad[..c], &mut w[..c]);
+                *end = row.start + c;
+            });
+        self.compact = OnceLock::new();
+    }
+
+    /// The pairs of particle `i`: indices into `neighbours.indices`,
+    /// `pair_grad` and `pair_w`.
+    #[inline(always)]
+    fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.neighbours.offsets[i]..self.row_end[i]
     }
 
     fn update_correction(&mut self, p: &Particles) {
@@ -388,7 +407,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         parallel::fill(&mut correction, |i| {
             let xi = p.position[i];
             let mut m = DMat2::ZERO;
-            for c in nl.offsets[i]..nl.offsets[i + 1] {
+            for c in self.row(i) {
                 let j = nl.indices[c] as usize;
                 m += outer(p.position[j] - xi, pg[c]) * (p.mass[j] / p.density[j] * self.weight(c));
             }
@@ -404,7 +423,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let li = self.correction[i];
         let nl = &self.neighbours;
         let mut g = DMat2::ZERO;
-        for c in nl.offsets[i]..nl.offsets[i + 1] {
+        for c in self.row(i) {
             let j = nl.indices[c] as usize;
             let gw = self.corrected(li, self.pair_grad[c]);
             g += outer(v[j] - v[i], gw) * (self.volume[j] * self.weight(c));
@@ -441,7 +460,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let si = sigma[i] * (1.0 / (p.density[i] * p.density[i]));
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
-        for c in nl.offsets[i]..nl.offsets[i + 1] {
+        for c in self.row(i) {
             let j = nl.indices[c] as usize;
             let g = self.pair_grad[c];
             let sj = sigma[j] * (1.0 / (p.density[j] * p.density[j]));
@@ -518,8 +537,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// operations in the same order, so both give the same bits.
     #[inline(always)]
     fn force_row(&self, p: &Particles, i: usize, wide: bool) -> DVec2 {
-        let nl = &self.neighbours;
-        let (start, end) = (nl.offsets[i], nl.offsets[i + 1]);
+        let Range { start, end } = self.row(i);
         let mut first = start;
         let mut sums = [DVec2::ZERO; 4];
         #[cfg(target_arch = "x86_64")]
@@ -649,8 +667,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// [`Self::force_row`], in AVX2 lanes with `wide`.
     #[inline(always)]
     fn rate_sums(&self, p: &Particles, i: usize, wide: bool) -> (DMat2, f64, DVec2) {
-        let nl = &self.neighbours;
-        let (start, end) = (nl.offsets[i], nl.offsets[i + 1]);
+        let Range { start, end } = self.row(i);
         if self.opts.kernel_correction {
             let mut sums = RateSums::default();
             for c in start..end {
@@ -832,6 +849,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             self.search
                 .search(&p.position, self.search_radius(), &mut self.verlet)?;
             lanes::check_list(&self.verlet, p.len())?;
+            self.verlet_fresh = true;
             self.searched_at.clone_from(&p.position);
         }
         self.update_pairs(p);
@@ -947,7 +965,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             let ri = this.art[i];
             let mut a = DVec2::ZERO;
             let mut e = 0.0;
-            for c in nl.offsets[i]..nl.offsets[i + 1] {
+            for c in this.row(i) {
                 let j = nl.indices[c] as usize;
                 let g = this.pair_grad[c];
                 let mj = p.mass[j];
@@ -1121,7 +1139,23 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 
     fn neighbours(&self) -> &NeighbourList {
-        &self.neighbours
+        if self.springs.is_some() {
+            return &self.neighbours;
+        }
+        self.compact.get_or_init(|| {
+            let n = self.row_end.len();
+            let mut list = NeighbourList {
+                offsets: Vec::with_capacity(n + 1),
+                indices: Vec::new(),
+            };
+            list.offsets.push(0);
+            for i in 0..n {
+                list.indices
+                    .extend_from_slice(&self.neighbours.indices[self.row(i)]);
+                list.offsets.push(list.indices.len());
+            }
+            list
+        })
     }
 }
 
@@ -1262,8 +1296,7 @@ mod tests {
         ),
     ) {
         assert!(s.force_in_lanes() && s.lanes_fit(&p));
-        let nl = &s.neighbours;
-        assert!((0..p.len()).any(|i| nl.neighbours(i).len() % 4 != 0));
+        assert!((0..p.len()).any(|i| s.row(i).len() % 4 != 0));
         assert!(acc.iter().any(|a| a.length() > 0.0));
         let bits = |v: DVec2| v.to_array().map(f64::to_bits);
         for (i, a) in acc.iter().enumerate() {
