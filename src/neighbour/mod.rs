@@ -131,20 +131,24 @@ pub(crate) fn append_within<I>(
 /// Particles per parallel work item when lists are built in chunks.
 pub(crate) const CHUNK: usize = 2048;
 
-/// Builds a CSR list from a per-particle gather in parallel chunks. `gather`
-/// appends the sorted neighbours of `i` to the vector it is given.
+/// Builds a CSR list from a per-particle gather in parallel chunks.
+/// `gather` appends the neighbours of `i` to the vector it is given; they
+/// are then sorted ascending.
 pub(crate) fn build_chunked<F>(n: usize, list: &mut NeighbourList, gather: F)
 where
     F: Fn(usize, &mut Vec<u32>) + Sync,
 {
     use rayon::prelude::*;
+    // Room for as many pairs per particle as the list held before, plus a
+    // margin, so that the chunks rarely grow.
+    let per_particle = list.indices.len() / list.len().max(1) + 4;
     let chunks: Vec<(Vec<usize>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
             let start = c * CHUNK;
             let end = (start + CHUNK).min(n);
             let mut counts = Vec::with_capacity(end - start);
-            let mut idx = Vec::new();
+            let mut idx = Vec::with_capacity((end - start) * per_particle);
             for i in start..end {
                 let before = idx.len();
                 gather(i, &mut idx);
@@ -155,17 +159,25 @@ where
         })
         .collect();
     list.offsets.clear();
-    list.indices.clear();
     list.offsets.reserve(n + 1);
-    list.indices
-        .reserve(chunks.iter().map(|(_, idx)| idx.len()).sum());
     list.offsets.push(0);
     let mut total = 0;
-    for (counts, idx) in chunks {
+    for (counts, _) in &chunks {
         for c in counts {
             total += c;
             list.offsets.push(total);
         }
-        list.indices.extend_from_slice(&idx);
     }
+    // The chunks' pairs are copied into place in parallel.
+    list.indices.resize(total, 0);
+    let mut rest = list.indices.as_mut_slice();
+    let mut parts = Vec::with_capacity(chunks.len());
+    for (_, idx) in &chunks {
+        let (part, tail) = rest.split_at_mut(idx.len());
+        parts.push((part, idx));
+        rest = tail;
+    }
+    parts
+        .into_par_iter()
+        .for_each(|(part, idx)| part.copy_from_slice(idx));
 }
