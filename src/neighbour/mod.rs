@@ -119,13 +119,16 @@ pub(crate) fn append_within<I>(
 ) where
     I: ExactSizeIterator<Item = u32>,
 {
-    let mut len = out.len();
-    out.resize(len + candidates.len(), 0);
+    out.reserve(candidates.len());
+    let spare = out.spare_capacity_mut();
+    let mut kept = 0;
     for j in candidates {
-        out[len] = j;
-        len += usize::from(j as usize != i && within(xi, positions[j as usize], r2));
+        spare[kept].write(j);
+        kept += usize::from(j as usize != i && within(xi, positions[j as usize], r2));
     }
-    out.truncate(len);
+    // SAFETY: the first `kept` spare elements were written just above, and
+    // `kept` is at most the reserved room.
+    unsafe { out.set_len(out.len() + kept) };
 }
 
 /// Particles per parallel work item when lists are built in chunks.
