@@ -502,32 +502,40 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         .all(|&len| len == n)
     }
 
-    /// Pair `c` of row `i`'s share of the acceleration (m/s²),
-    /// `m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`,
-    /// without kernel correction.
+    /// Pair `c = (i, j)`'s viscosity `Π_ij` (0 without) and its pair term
+    /// `force - Π_ij ∇W + f^n (R_i + R_j) ∇W` for the stress part `force`
+    /// of the term (the unit of `σ/ρ²` times 1/m).
     #[inline(always)]
-    fn force_term(&self, p: &Particles, i: usize, c: usize) -> DVec2 {
-        let nl = &self.neighbours;
-        let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
-        let j = nl.indices[c] as usize;
+    fn viscous_and_artificial(
+        &self,
+        p: &Particles,
+        (i, j, c): (usize, usize, usize),
+        force: DVec2,
+    ) -> (f64, DVec2) {
         let g = self.pair_grad[c];
-        let force = self.stress_total[i].dot_vec(g) + self.stress_total[j].dot_vec(g);
         let mut pi = 0.0;
         if let Some(av) = self.opts.viscosity {
-            let rho_bar = 0.5 * (rho_i + p.density[j]);
-            pi = av.pi(
-                vi - p.velocity[j],
-                xi - p.position[j],
-                self.h,
-                self.c0,
-                rho_bar,
-            );
+            let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+            let (v_ij, x_ij) = (p.velocity[i] - p.velocity[j], p.position[i] - p.position[j]);
+            pi = av.pi(v_ij, x_ij, self.h, self.c0, rho_bar);
         }
         let mut t = force - g * pi;
         if let Some(asr) = self.opts.artificial_stress {
             let f = asr.pair_factor(self.pair_w[c], self.inv_w_dx);
             t += (self.art[i] + self.art[j]).dot_vec(g) * f;
         }
+        (pi, t)
+    }
+
+    /// Pair `c` of row `i`'s share of the acceleration (m/s²),
+    /// `m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`,
+    /// without kernel correction.
+    #[inline(always)]
+    fn force_term(&self, p: &Particles, i: usize, c: usize) -> DVec2 {
+        let j = self.neighbours.indices[c] as usize;
+        let g = self.pair_grad[c];
+        let force = self.stress_total[i].dot_vec(g) + self.stress_total[j].dot_vec(g);
+        let (_, t) = self.viscous_and_artificial(p, (i, j, c), force);
         t * (p.mass[j] * self.weight(c))
     }
 
@@ -944,11 +952,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let mut de = std::mem::take(&mut self.energy_rate);
         let this = &*self;
         let kc = this.opts.kernel_correction;
-        let (visc, asr, energy) = (
-            this.opts.viscosity,
-            this.opts.artificial_stress,
-            this.opts.energy_equation,
-        );
+        let energy = this.opts.energy_equation;
         if this.force_in_lanes() {
             de.fill(0.0);
             lanes::for_each_chunk(acc, &ForceRows { solver: this, p });
@@ -959,10 +963,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             // One pass over the pairs: stress divergence, viscosity,
             // artificial stress and (if asked) the energy equation.
             let nl = &this.neighbours;
-            let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+            let vi = p.velocity[i];
             let li = this.correction[i];
             let si = this.stress_total[i];
-            let ri = this.art[i];
             let mut a = DVec2::ZERO;
             let mut e = 0.0;
             for c in this.row(i) {
@@ -977,22 +980,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                     g
                 };
                 let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(gj);
-                let mut pi = 0.0;
-                if let Some(av) = visc {
-                    let rho_bar = 0.5 * (rho_i + p.density[j]);
-                    pi = av.pi(
-                        vi - p.velocity[j],
-                        xi - p.position[j],
-                        this.h,
-                        this.c0,
-                        rho_bar,
-                    );
-                }
-                let mut t = force - g * pi;
-                if let Some(asr) = asr {
-                    let f = asr.pair_factor(this.pair_w[c], this.inv_w_dx);
-                    t += (ri + this.art[j]).dot_vec(g) * f;
-                }
+                let (pi, t) = this.viscous_and_artificial(p, (i, j, c), force);
                 a += t * (mj * w);
                 if energy {
                     let tv = (si + sj - SymTensor2::IDENTITY * pi).dot_vec(g);
