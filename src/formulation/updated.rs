@@ -342,53 +342,87 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// pairs that count; one pass, without counting the pairs first.
     fn take_inside_support(&mut self, p: &Particles) {
         use rayon::prelude::*;
-        let k = self.kernel;
-        let support = k.support_radius();
-        let r2 = support * support;
-        let verlet = &self.verlet;
-        let out = &mut self.neighbours;
+        self.prepare_rows();
+        let mut arrays = self.take_pair_arrays();
+        {
+            let this = &*self;
+            let (rows, row_end) = arrays.split();
+            row_end
+                .par_iter_mut()
+                .with_min_len(parallel::MIN_LEN)
+                .enumerate()
+                .for_each(|(i, end)| {
+                    let start = this.neighbours.offsets[i];
+                    // SAFETY: row i is packed by this task only.
+                    let (idx, grad, w) = unsafe { rows.row(&this.neighbours, i) };
+                    *end = start + this.pack_row(p, i, idx, grad, w);
+                });
+        }
+        self.put_pair_arrays(arrays);
+    }
+
+    /// Sizes the pair arrays to the Verlet list's rows after a search.
+    fn prepare_rows(&mut self) {
         if self.verlet_fresh {
-            out.offsets.clone_from(&verlet.offsets);
+            let verlet = &self.verlet;
+            self.neighbours.offsets.clone_from(&verlet.offsets);
             let pairs = verlet.pair_count();
-            out.indices.resize(pairs, 0);
+            self.neighbours.indices.resize(pairs, 0);
             self.pair_grad.resize(pairs, DVec2::ZERO);
             self.pair_w.resize(pairs, 0.0);
             self.row_end.resize(verlet.len(), 0);
             self.verlet_fresh = false;
         }
-        let offsets = &out.offsets;
-        let indices = parallel::SharedSlice::new(&mut out.indices);
-        let grad = parallel::SharedSlice::new(&mut self.pair_grad);
-        let w = parallel::SharedSlice::new(&mut self.pair_w);
-        self.row_end
-            .par_iter_mut()
-            .with_min_len(parallel::MIN_LEN)
-            .enumerate()
-            .for_each(|(i, end)| {
-                let xi = p.position[i];
-                let row = offsets[i]..offsets[i + 1];
-                // SAFETY: row i's range is written by this task only.
-                let (idx, grad, w) = unsafe {
-                    (
-                        indices.range_mut(row.clone()),
-                        grad.range_mut(row.clone()),
-                        w.range_mut(row.clone()),
-                    )
-                };
-                let mut c = 0;
-                for &j in verlet.neighbours(i) {
-                    let x_ij = xi - p.position[j as usize];
-                    if x_ij.length_squared() < r2 {
-                        idx[c] = j;
-                        grad[c] = x_ij;
-                        c += 1;
-                    }
-                }
-                // The separations become gradients, several pairs at a time.
-                k.gradients_and_values(&mut grad[..c], &mut w[..c]);
-                *end = row.start + c;
-            });
+    }
+
+    /// The pair arrays, taken out of the solver while a pass fills them.
+    fn take_pair_arrays(&mut self) -> PairArrays {
+        PairArrays {
+            idx: std::mem::take(&mut self.neighbours.indices),
+            grad: std::mem::take(&mut self.pair_grad),
+            w: std::mem::take(&mut self.pair_w),
+            row_end: std::mem::take(&mut self.row_end),
+        }
+    }
+
+    /// Puts back what [`Self::take_pair_arrays`] took; the plain list of
+    /// [`Formulation::neighbours`] is then out of date.
+    fn put_pair_arrays(&mut self, a: PairArrays) {
+        self.neighbours.indices = a.idx;
+        self.pair_grad = a.grad;
+        self.pair_w = a.w;
+        self.row_end = a.row_end;
         self.compact = OnceLock::new();
+    }
+
+    /// Packs particle `i`'s Verlet candidates inside the kernel support
+    /// into the front of its row (`idx`, `grad`, `w`), with their kernel
+    /// gradients and values; returns how many there are.
+    #[inline(always)]
+    fn pack_row(
+        &self,
+        p: &Particles,
+        i: usize,
+        idx: &mut [u32],
+        grad: &mut [DVec2],
+        w: &mut [f64],
+    ) -> usize {
+        let support = self.kernel.support_radius();
+        let r2 = support * support;
+        let xi = p.position[i];
+        let mut c = 0;
+        for &j in self.verlet.neighbours(i) {
+            let x_ij = xi - p.position[j as usize];
+            if x_ij.length_squared() < r2 {
+                idx[c] = j;
+                grad[c] = x_ij;
+                c += 1;
+            }
+        }
+        // The separations become gradients, several pairs at a time.
+        self.kernel
+            .gradients_and_values(&mut grad[..c], &mut w[..c]);
+        c
     }
 
     /// The pairs of particle `i`: indices into `neighbours.indices`,
@@ -396,6 +430,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     #[inline(always)]
     fn row(&self, i: usize) -> std::ops::Range<usize> {
         self.neighbours.offsets[i]..self.row_end[i]
+    }
+
+    /// The pairs of particle `i` with their kernel gradients and values.
+    #[cfg(test)]
+    fn row_pairs(&self, i: usize) -> RowPairs<'_> {
+        let r = self.row(i);
+        RowPairs {
+            idx: &self.neighbours.indices[r.clone()],
+            grad: &self.pair_grad[r.clone()],
+            w: &self.pair_w[r.clone()],
+            first: r.start,
+        }
     }
 
     fn update_correction(&mut self, p: &Particles) {
@@ -674,25 +720,31 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// Without kernel correction each is summed as four partial sums, like
     /// [`Self::force_row`], in AVX2 lanes with `wide`.
     #[inline(always)]
-    fn rate_sums(&self, p: &Particles, i: usize, wide: bool) -> (DMat2, f64, DVec2) {
-        let Range { start, end } = self.row(i);
+    fn rate_sums(
+        &self,
+        p: &Particles,
+        i: usize,
+        row: RowPairs<'_>,
+        wide: bool,
+    ) -> (DMat2, f64, DVec2) {
+        let len = row.idx.len();
         if self.opts.kernel_correction {
             let mut sums = RateSums::default();
-            for c in start..end {
-                self.add_rate_term(p, i, c, &mut sums);
+            for k in 0..len {
+                self.add_rate_term(p, i, &row, k, &mut sums);
             }
             return (sums.grad, sums.drho, sums.xsph);
         }
-        let mut first = start;
+        let mut first = 0;
         let mut sums = [RateSums::default(); 4];
         #[cfg(target_arch = "x86_64")]
         if wide {
-            first = start + (end - start) / 4 * 4;
-            sums = self.rate_groups(p, i, start..first);
+            first = len / 4 * 4;
+            sums = self.rate_groups(p, i, &row, first);
         }
         let _ = wide;
-        for (k, c) in (first..end).enumerate() {
-            self.add_rate_term(p, i, c, &mut sums[k % 4]);
+        for k in first..len {
+            self.add_rate_term(p, i, &row, k, &mut sums[k % 4]);
         }
         let [a, b, c, d] = sums;
         (
@@ -702,29 +754,41 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         )
     }
 
-    /// Adds pair `c` of row `i` to the rate sums `s`.
+    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`.
     #[inline(always)]
-    fn add_rate_term(&self, p: &Particles, i: usize, c: usize, s: &mut RateSums) {
-        let j = self.neighbours.indices[c] as usize;
-        let gw = self.pair_grad[c];
+    fn add_rate_term(
+        &self,
+        p: &Particles,
+        i: usize,
+        row: &RowPairs<'_>,
+        k: usize,
+        s: &mut RateSums,
+    ) {
+        let j = row.idx[k] as usize;
+        let gw = row.grad[k];
         let v_ji = p.velocity[j] - p.velocity[i];
-        let w = self.weight(c);
+        let w = self.weight(row.first + k);
         s.grad += outer(v_ji, self.corrected(self.correction[i], gw)) * (self.volume[j] * w);
         s.drho -= p.mass[j] * w * v_ji.dot(gw);
         if self.opts.xsph.is_some() {
             let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-            s.xsph += v_ji * (p.mass[j] / rho_bar * self.pair_w[c]);
+            s.xsph += v_ji * (p.mass[j] / rho_bar * row.w[k]);
         }
     }
 
-    /// [`Self::add_rate_term`] over `pairs` of row `i` (no kernel
-    /// correction), a whole number of groups of four, pair `4g + l` into
-    /// lane `l`. AVX2 only.
+    /// [`Self::add_rate_term`] over the first `groups` pairs of row `i`
+    /// (`row`, no kernel correction), a whole number of groups of four,
+    /// pair `4g + l` into lane `l`. AVX2 only.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn rate_groups(&self, p: &Particles, i: usize, pairs: std::ops::Range<usize>) -> [RateSums; 4] {
+    fn rate_groups(
+        &self,
+        p: &Particles,
+        i: usize,
+        row: &RowPairs<'_>,
+        groups: usize,
+    ) -> [RateSums; 4] {
         use super::simd::{F64x4, Vec2x4};
-        let nl = &self.neighbours;
         let splat = F64x4::splat;
         let (vi, rho_i) = (p.velocity[i], p.density[i]);
         let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
@@ -732,9 +796,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let z = F64x4::zero();
         let (mut gxx, mut gyx, mut gxy, mut gyy) = (z, z, z, z);
         let (mut d, mut sx, mut sy) = (z, z, z);
-        for c in pairs.step_by(4) {
-            let j: [usize; 4] = std::array::from_fn(|l| nl.indices[c + l] as usize);
-            let g = Vec2x4::load(&self.pair_grad[c..c + 4]);
+        for k in (0..groups).step_by(4) {
+            let j: [usize; 4] = std::array::from_fn(|l| row.idx[k + l] as usize);
+            let g = Vec2x4::load(&row.grad[k..k + 4]);
             // SAFETY: every index of the list is below its particle count
             // (`check_list` at each search), which is the length of every
             // array read here (`lanes_fit`, checked by the caller).
@@ -745,7 +809,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let vol = F64x4::from_fn(|l| scalar(&self.volume, l));
             let (vw, mw) = match &self.springs {
                 Some(s) => {
-                    let w = F64x4::from_fn(|l| s.factor(c + l));
+                    let w = F64x4::from_fn(|l| s.factor(row.first + k + l));
                     (vol * w, mj * w)
                 }
                 None => (vol, mj),
@@ -759,9 +823,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             if xsph {
                 let rho_j = F64x4::from_fn(|l| scalar(&p.density, l));
                 let rho_bar = half * (rho_i + rho_j);
-                let k = mj / rho_bar * F64x4::load(&self.pair_w[c..c + 4]);
-                sx += u * k;
-                sy += v * k;
+                let kw = mj / rho_bar * F64x4::load(&row.w[k..k + 4]);
+                sx += u * kw;
+                sy += v * kw;
             }
         }
         let (gxx, gyx, gxy, gyy) = (
@@ -780,8 +844,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     /// Rates of particle `i` into row `r` of `out`.
     #[inline(always)]
-    fn rate_row(&self, p: &Particles, i: usize, out: &mut RatesOut<'_>, r: usize, wide: bool) {
-        let (g, d, x) = self.rate_sums(p, i, wide);
+    fn rate_row(
+        &self,
+        p: &Particles,
+        i: usize,
+        row: RowPairs<'_>,
+        out: &mut RatesOut<'_>,
+        r: usize,
+        wide: bool,
+    ) {
+        let (g, d, x) = self.rate_sums(p, i, row, wide);
         out.grad[r] = g;
         out.drho[r] = d;
         if let Some(eps) = self.opts.xsph {
@@ -860,34 +932,52 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             self.verlet_fresh = true;
             self.searched_at.clone_from(&p.position);
         }
-        self.update_pairs(p);
-        self.update_correction(p);
+        // Without bonds and kernel correction each row's pairs are packed in
+        // the rates pass itself, while the row is in cache; otherwise first,
+        // for the correction.
+        let pack = self.springs.is_none() && !self.opts.kernel_correction;
+        if pack {
+            self.prepare_rows();
+        } else {
+            self.update_pairs(p);
+            self.update_correction(p);
+        }
         parallel::fill(&mut self.volume, |i| p.mass[i] / p.density[i]);
+        let mut arrays = self.take_pair_arrays();
         let mut grad = std::mem::take(&mut self.grad_v);
         let mut drho = std::mem::take(&mut self.density_rate);
         let mut xsph = std::mem::take(&mut self.xsph);
         let mut rate = std::mem::take(&mut self.state_rate);
         {
             const C: usize = lanes::CHUNK;
-            let kernel = RatesRows { solver: &*self, p };
+            let (rows, row_end) = arrays.split();
+            let kernel = RatesRows {
+                solver: &*self,
+                p,
+                rows: &rows,
+                pack,
+            };
             (
                 grad.par_chunks_mut(C),
                 drho.par_chunks_mut(C),
                 xsph.par_chunks_mut(C),
                 rate.par_chunks_mut(C),
+                row_end.par_chunks_mut(C),
             )
                 .into_par_iter()
                 .enumerate()
-                .for_each(|(c, (grad, drho, xsph, rate))| {
+                .for_each(|(c, (grad, drho, xsph, rate, ends))| {
                     let out = RatesOut {
                         grad,
                         drho,
                         xsph,
                         rate,
+                        ends,
                     };
                     lanes::run(&kernel, c * C, out);
                 });
         }
+        self.put_pair_arrays(arrays);
         self.grad_v = grad;
         self.density_rate = drho;
         self.xsph = xsph;
@@ -1168,6 +1258,66 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     }
 }
 
+/// The pair arrays of the updated-Lagrangian solver, out of it while a
+/// pass fills them.
+struct PairArrays {
+    idx: Vec<u32>,
+    grad: Vec<DVec2>,
+    w: Vec<f64>,
+    row_end: Vec<usize>,
+}
+
+impl PairArrays {
+    /// The three pair arrays for rows to be filled in parallel, and the
+    /// rows' ends.
+    fn split(&mut self) -> (SharedRows<'_>, &mut [usize]) {
+        let rows = SharedRows {
+            idx: parallel::SharedSlice::new(&mut self.idx),
+            grad: parallel::SharedSlice::new(&mut self.grad),
+            w: parallel::SharedSlice::new(&mut self.w),
+        };
+        (rows, &mut self.row_end)
+    }
+}
+
+/// The pair arrays shared by the tasks that fill their rows.
+struct SharedRows<'a> {
+    idx: parallel::SharedSlice<'a, u32>,
+    grad: parallel::SharedSlice<'a, DVec2>,
+    w: parallel::SharedSlice<'a, f64>,
+}
+
+impl SharedRows<'_> {
+    /// Row `i`'s room (`list.offsets[i]..list.offsets[i + 1]`) in each
+    /// array.
+    ///
+    /// # Safety
+    /// No other task may use row `i` while the slices live.
+    #[allow(clippy::type_complexity)]
+    unsafe fn row(&self, list: &NeighbourList, i: usize) -> (&mut [u32], &mut [DVec2], &mut [f64]) {
+        let r = list.offsets[i]..list.offsets[i + 1];
+        // SAFETY: the caller's contract; rows do not overlap.
+        unsafe {
+            (
+                self.idx.range_mut(r.clone()),
+                self.grad.range_mut(r.clone()),
+                self.w.range_mut(r),
+            )
+        }
+    }
+}
+
+/// One row's pairs: neighbour, kernel gradient and value of pair `k` at
+/// `idx[k]`, `grad[k]`, `w[k]`; `first` is the row's first pair index in
+/// the solver's pair arrays (for the bond factors).
+#[derive(Debug, Clone, Copy)]
+struct RowPairs<'a> {
+    idx: &'a [u32],
+    grad: &'a [DVec2],
+    w: &'a [f64],
+    first: usize,
+}
+
 /// One partial sum of [`UpdatedLagrangianSolver::rate_sums`].
 #[derive(Debug, Clone, Copy)]
 struct RateSums {
@@ -1187,18 +1337,24 @@ impl Default for RateSums {
     }
 }
 
-/// The per-particle outputs of the rates pass for one chunk of rows.
+/// The per-particle outputs of the rates pass for one chunk of rows, and
+/// where the rows' pairs end.
 struct RatesOut<'a> {
     grad: &'a mut [DMat2],
     drho: &'a mut [f64],
     xsph: &'a mut [DVec2],
     rate: &'a mut [SymTensor2],
+    ends: &'a mut [usize],
 }
 
-/// The rates pass as a [`lanes::Rows`] kernel.
+/// The rates pass as a [`lanes::Rows`] kernel: with `pack`, each row's
+/// pairs are packed first ([`UpdatedLagrangianSolver::pack_row`]) and
+/// their ends written; without, the rows are read as they are.
 struct RatesRows<'a, K, C, S, D> {
     solver: &'a UpdatedLagrangianSolver<K, C, S, D>,
     p: &'a Particles,
+    rows: &'a SharedRows<'a>,
+    pack: bool,
 }
 
 impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
@@ -1211,7 +1367,24 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     fn rows(&self, first: usize, mut out: RatesOut<'_>, wide: bool) {
         let wide = wide && self.solver.lanes_fit(self.p);
         for r in 0..out.grad.len() {
-            self.solver.rate_row(self.p, first + r, &mut out, r, wide);
+            let (s, i) = (self.solver, first + r);
+            let start = s.neighbours.offsets[i];
+            // SAFETY: row i belongs to this chunk only.
+            let (idx, grad, w) = unsafe { self.rows.row(&s.neighbours, i) };
+            let n = if self.pack {
+                let n = s.pack_row(self.p, i, idx, grad, w);
+                out.ends[r] = start + n;
+                n
+            } else {
+                out.ends[r] - start
+            };
+            let row = RowPairs {
+                idx: &idx[..n],
+                grad: &grad[..n],
+                w: &w[..n],
+                first: start,
+            };
+            s.rate_row(self.p, i, row, &mut out, r, wide);
         }
     }
 }
@@ -1294,7 +1467,7 @@ mod tests {
         assert!(s.grad_v.iter().any(|g| g.x_axis.x != 0.0));
         let m = |m: DMat2| m.to_cols_array().map(f64::to_bits);
         for i in 0..p.len() {
-            let (g, d, x) = s.rate_sums(&p, i, false);
+            let (g, d, x) = s.rate_sums(&p, i, s.row_pairs(i), false);
             assert_eq!(m(s.grad_v[i]), m(g), "velocity gradient of particle {i}");
             assert_eq!(s.density_rate[i].to_bits(), d.to_bits(), "density rate {i}");
             if let Some(eps) = s.opts.xsph {
