@@ -1293,7 +1293,7 @@ impl SharedRows<'_> {
     ///
     /// # Safety
     /// No other task may use row `i` while the slices live.
-    #[allow(clippy::type_complexity)]
+    #[allow(clippy::type_complexity, clippy::mut_from_ref)]
     unsafe fn row(&self, list: &NeighbourList, i: usize) -> (&mut [u32], &mut [DVec2], &mut [f64]) {
         let r = list.offsets[i]..list.offsets[i + 1];
         // SAFETY: the caller's contract; rows do not overlap.
