@@ -659,7 +659,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // array read here (`lanes_fit`, checked by the caller).
             let (st, art) = (&self.stress_total, &self.art);
             let get = |v: &[SymTensor2], k: usize| unsafe { *v.get_unchecked(k) };
-            let scalar = |v: &[f64], k: usize| unsafe { *v.get_unchecked(k) };
+            // SAFETY: as above.
+            let scalar = |v: &[f64]| unsafe { F64x4::gather_unchecked(v, j) };
             let g = Vec2x4::load(&self.pair_grad[c..c + 4]);
             let sjxx = lanes_at(j, |k| get(st, k).xx);
             let sjyy = lanes_at(j, |k| get(st, k).yy);
@@ -675,7 +676,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                         Vec2x4::gather_unchecked(&p.velocity, j),
                     )
                 };
-                let rho_j = lanes_at(j, |k| scalar(&p.density, k));
+                let rho_j = scalar(&p.density);
                 let (x, y) = (xix - xj.x, xiy - xj.y);
                 let (u, v) = (vix - vj.x, viy - vj.y);
                 let rho_bar = half * (rho_i + rho_j);
@@ -702,7 +703,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 tx += (qxx * g.x + qxy * g.y) * f;
                 ty += (qxy * g.x + qyy * g.y) * f;
             }
-            let mj = lanes_at(j, |k| scalar(&p.mass, k));
+            let mj = scalar(&p.mass);
             let mjw = match &self.springs {
                 Some(s) => mj * F64x4::from_fn(|l| s.factor(c + l)),
                 None => mj,
@@ -803,10 +804,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // (`check_list` at each search), which is the length of every
             // array read here (`lanes_fit`, checked by the caller).
             let vj = unsafe { Vec2x4::gather_unchecked(&p.velocity, j) };
-            let scalar = |v: &[f64], l: usize| unsafe { *v.get_unchecked(j[l]) };
+            let scalar = |v: &[f64]| unsafe { F64x4::gather_unchecked(v, j) };
             let (u, v) = (vj.x - vix, vj.y - viy);
-            let mj = F64x4::from_fn(|l| scalar(&p.mass, l));
-            let vol = F64x4::from_fn(|l| scalar(&self.volume, l));
+            let mj = scalar(&p.mass);
+            let vol = scalar(&self.volume);
             let (vw, mw) = match &self.springs {
                 Some(s) => {
                     let w = F64x4::from_fn(|l| s.factor(row.first + k + l));
@@ -821,7 +822,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             gyy += (v * g.y) * vw;
             d = d - mw * (u * g.x + v * g.y);
             if xsph {
-                let rho_j = F64x4::from_fn(|l| scalar(&p.density, l));
+                let rho_j = scalar(&p.density);
                 let rho_bar = half * (rho_i + rho_j);
                 let kw = mj / rho_bar * F64x4::load(&row.w[k..k + 4]);
                 sx += u * kw;
