@@ -87,7 +87,10 @@ impl DamageHistory {
 /// Updates one particle's history `kappa`, damage `damage` and dissipated
 /// energy `dissipated` (J/m) for its in-plane small strain `strain` and
 /// volume `volume` (m²); returns whether the damage changed.
-#[inline]
+///
+/// The common case, a strain that does not raise the history variable, is
+/// a test inlined into the caller; the update itself is out of line.
+#[inline(always)]
 pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     law: &D,
     material: &C,
@@ -97,12 +100,27 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     damage: &mut f64,
     dissipated: &mut f64,
 ) -> bool {
-    let full = material.full_strain(strain);
-    if !law.exceeds(&full, *kappa) {
+    if !law.exceeds(&material.full_strain(strain), *kappa) {
         // No growth of the history variable: `D(κ)` is unchanged, and the
         // damage with it.
         return false;
     }
+    grow_damage(law, material, strain, volume, kappa, damage, dissipated)
+}
+
+/// [`advance_particle`] once the strain is known to raise `kappa`.
+#[cold]
+#[inline(never)]
+fn grow_damage<D: DamageLaw, C: Constitutive>(
+    law: &D,
+    material: &C,
+    strain: &SymTensor2,
+    volume: f64,
+    kappa: &mut f64,
+    damage: &mut f64,
+    dissipated: &mut f64,
+) -> bool {
+    let full = material.full_strain(strain);
     let (k1, d1) = step(law, *kappa, *damage, &full);
     *dissipated += material.energy_density(strain) * (d1 - *damage) * volume;
     let changed = d1 != *damage;
