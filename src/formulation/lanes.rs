@@ -187,6 +187,16 @@ pub(crate) trait Rows: Sync {
     fn rows(&self, first: usize, out: Self::Out<'_>, wide: bool) -> Self::Ret;
 }
 
+/// Whether [`run`] runs its kernels compiled for AVX2 on this processor.
+#[inline]
+pub(crate) fn wide() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return true;
+    }
+    false
+}
+
 /// Runs `kernel` on rows `first..` (`out`'s rows). Where the processor has
 /// AVX2, the kernel runs inlined into a function compiled for it; it must
 /// give the same results either way (no fused multiply–add is enabled, so
@@ -194,7 +204,7 @@ pub(crate) trait Rows: Sync {
 #[inline]
 pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if wide() {
         // SAFETY: the processor has AVX2 (checked just above).
         return unsafe { rows_avx2(kernel, first, out) };
     }

@@ -15,6 +15,7 @@
 //! chooses) plus the kernel, constitutive model and neighbour search into a
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
+mod columns;
 mod lanes;
 mod pair_terms;
 #[cfg(target_arch = "x86_64")]

@@ -7,19 +7,10 @@
 //! with `#[target_feature(enable = "avx2")]`, and it may only run on a
 //! processor that has AVX2.
 
+use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
-
-/// `v[i..i + 4]` without a bounds check, for the `load` functions below.
-///
-/// # Safety
-/// `i + 4 <= v.len()`.
-#[inline(always)]
-pub(crate) unsafe fn four<T>(v: &[T], i: usize) -> &[T] {
-    debug_assert!(i + 4 <= v.len());
-    unsafe { v.get_unchecked(i..i + 4) }
-}
 
 /// Four `f64` lanes.
 #[derive(Clone, Copy, Debug)]
@@ -48,6 +39,16 @@ impl F64x4 {
     pub(crate) fn load(v: &[f64]) -> Self {
         assert!(v.len() >= 4);
         unsafe { Self(_mm256_loadu_pd(v.as_ptr())) }
+    }
+
+    /// Lanes `v[i..i + 4]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `i + 4 <= v.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+        debug_assert!(i + 4 <= v.len());
+        unsafe { Self(_mm256_loadu_pd(v.as_ptr().add(i))) }
     }
 
     /// Lanes `[v[idx[0]], …, v[idx[3]]]`, without bounds checks.
@@ -96,6 +97,27 @@ impl F64x4 {
     pub(crate) fn store(self, out: &mut [f64]) {
         assert!(out.len() >= 4);
         unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+
+    /// Whether every lane of every value in `values` is finite.
+    #[inline(always)]
+    pub(crate) fn all_finite(values: &[F64x4]) -> bool {
+        // x · 0 is ±0 for finite x and NaN for infinite or NaN x.
+        let zero = F64x4::zero();
+        let mut acc = zero;
+        for &v in values {
+            acc += v * zero;
+        }
+        unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(acc.0, zero.0)) == 0b1111 }
+    }
+
+    /// Whether every lane is `!= 0.0` (NaN included, as `f64`'s `!=`).
+    #[inline(always)]
+    pub(crate) fn all_non_zero(self) -> bool {
+        unsafe {
+            let ne = _mm256_cmp_pd::<_CMP_NEQ_UQ>(self.0, _mm256_setzero_pd());
+            _mm256_movemask_pd(ne) == 0b1111
+        }
     }
 
     /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
@@ -178,6 +200,36 @@ impl Vec2x4 {
         }
     }
 
+    /// Entries `i..i + 4` of `c`, without bounds checks.
+    ///
+    /// # Safety
+    /// `i + 4 <= c.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn load_columns(c: &VectorColumns, i: usize) -> Self {
+        debug_assert!(i + 4 <= c.len());
+        unsafe {
+            Self {
+                x: F64x4::load_unchecked(&c.x, i),
+                y: F64x4::load_unchecked(&c.y, i),
+            }
+        }
+    }
+
+    /// Entries `idx[0]`, …, `idx[3]` of `c`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < c.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn gather_columns(c: &VectorColumns, idx: [usize; 4]) -> Self {
+        debug_assert!(idx.iter().all(|&i| i < c.len()));
+        unsafe {
+            Self {
+                x: F64x4::gather_unchecked(&c.x, idx),
+                y: F64x4::gather_unchecked(&c.y, idx),
+            }
+        }
+    }
+
     /// Zero in every lane.
     #[inline(always)]
     pub(crate) fn zero() -> Self {
@@ -218,7 +270,7 @@ pub(crate) struct Mat2x4 {
 impl Mat2x4 {
     /// From four matrices, each as glam lays it out in memory.
     #[inline(always)]
-    fn transpose(m: [__m256d; 4]) -> Self {
+    fn from_glam_layout(m: [__m256d; 4]) -> Self {
         unsafe {
             // (a0 a1 c0 c1), (b0 b1 d0 d1), (a2 a3 c2 c3), (b2 b3 d2 d3).
             let l01 = _mm256_unpacklo_pd(m[0], m[1]);
@@ -240,22 +292,152 @@ impl Mat2x4 {
         assert!(m.len() >= 4);
         unsafe {
             let p = m.as_ptr() as *const f64;
-            Self::transpose(std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l))))
+            Self::from_glam_layout(std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l))))
         }
     }
 
-    /// `m[idx[0]], …, m[idx[3]]`, without bounds checks.
+    /// Entries `i..i + 4` of `c`, without bounds checks.
     ///
     /// # Safety
-    /// Every `idx[l] < m.len()`.
+    /// `i + 4 <= c.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn gather_unchecked(m: &[DMat2], idx: [usize; 4]) -> Self {
-        debug_assert!(idx.iter().all(|&i| i < m.len()));
-        let rows: [&DMat2; 4] = std::array::from_fn(|l| unsafe { m.get_unchecked(idx[l]) });
+    pub(crate) unsafe fn load_columns(c: &MatrixColumns, i: usize) -> Self {
+        debug_assert!(i + 4 <= c.len());
+        let e = &c.e;
         unsafe {
-            Self::transpose(std::array::from_fn(|l| {
-                _mm256_loadu_pd(rows[l] as *const DMat2 as *const f64)
-            }))
+            Self {
+                xx: F64x4::load_unchecked(&e[0], i),
+                xy: F64x4::load_unchecked(&e[1], i),
+                yx: F64x4::load_unchecked(&e[2], i),
+                yy: F64x4::load_unchecked(&e[3], i),
+            }
+        }
+    }
+
+    /// Entries `idx[0]`, …, `idx[3]` of `c`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every `idx[l] < c.len()`.
+    #[inline(always)]
+    pub(crate) unsafe fn gather_columns(c: &MatrixColumns, idx: [usize; 4]) -> Self {
+        debug_assert!(idx.iter().all(|&i| i < c.len()));
+        let e = &c.e;
+        unsafe {
+            Self {
+                xx: F64x4::gather_unchecked(&e[0], idx),
+                xy: F64x4::gather_unchecked(&e[1], idx),
+                yx: F64x4::gather_unchecked(&e[2], idx),
+                yy: F64x4::gather_unchecked(&e[3], idx),
+            }
+        }
+    }
+
+    /// The identity in every lane.
+    #[inline(always)]
+    pub(crate) fn identity() -> Self {
+        let (one, zero) = (F64x4::splat(1.0), F64x4::zero());
+        Self {
+            xx: one,
+            xy: zero,
+            yx: zero,
+            yy: one,
+        }
+    }
+
+    /// The symmetric matrix with diagonal `xx`, `yy` and off-diagonal `xy`
+    /// in every lane, as `SymTensor2::to_mat2` builds it.
+    #[inline(always)]
+    pub(crate) fn symmetric(xx: F64x4, yy: F64x4, xy: F64x4) -> Self {
+        Self { xx, xy, yx: xy, yy }
+    }
+
+    /// `self + o`, entry by entry (glam's `+`).
+    #[inline(always)]
+    pub(crate) fn add(&self, o: &Self) -> Self {
+        Self {
+            xx: self.xx + o.xx,
+            xy: self.xy + o.xy,
+            yx: self.yx + o.yx,
+            yy: self.yy + o.yy,
+        }
+    }
+
+    /// `self - o`, entry by entry (glam's `-`).
+    #[inline(always)]
+    pub(crate) fn sub(&self, o: &Self) -> Self {
+        Self {
+            xx: self.xx - o.xx,
+            xy: self.xy - o.xy,
+            yx: self.yx - o.yx,
+            yy: self.yy - o.yy,
+        }
+    }
+
+    /// `self · s` with a scalar per lane (glam's `* f64`).
+    #[inline(always)]
+    pub(crate) fn scale(&self, s: F64x4) -> Self {
+        Self {
+            xx: self.xx * s,
+            xy: self.xy * s,
+            yx: self.yx * s,
+            yy: self.yy * s,
+        }
+    }
+
+    /// The transpose.
+    #[inline(always)]
+    pub(crate) fn transpose(&self) -> Self {
+        Self {
+            xx: self.xx,
+            xy: self.yx,
+            yx: self.xy,
+            yy: self.yy,
+        }
+    }
+
+    /// The matrix product `self · o`, rounded as glam's: each column of
+    /// the product is `self.x_axis o.c.x + self.y_axis o.c.y`.
+    #[inline(always)]
+    pub(crate) fn mul(&self, o: &Self) -> Self {
+        Self {
+            xx: self.xx * o.xx + self.yx * o.xy,
+            xy: self.xy * o.xx + self.yy * o.xy,
+            yx: self.xx * o.yx + self.yx * o.yy,
+            yy: self.xy * o.yx + self.yy * o.yy,
+        }
+    }
+
+    /// The symmetric part as `SymTensor2::from_mat2_sym` takes it:
+    /// `[xx, yy, 0.5 (y_axis.x + x_axis.y)]`.
+    #[inline(always)]
+    pub(crate) fn symmetric_part(&self) -> [F64x4; 3] {
+        [self.xx, self.yy, F64x4::splat(0.5) * (self.yx + self.xy)]
+    }
+
+    /// The determinant, rounded as glam's.
+    #[inline(always)]
+    pub(crate) fn determinant(&self) -> F64x4 {
+        self.xx * self.yy - self.xy * self.yx
+    }
+
+    /// The four entries, in glam's order.
+    #[inline(always)]
+    pub(crate) fn entries(&self) -> [F64x4; 4] {
+        [self.xx, self.xy, self.yx, self.yy]
+    }
+
+    /// The four matrices.
+    #[inline(always)]
+    pub(crate) fn to_array(self) -> [DMat2; 4] {
+        let e = self.entries().map(F64x4::to_array);
+        std::array::from_fn(|l| DMat2::from_cols_array(&[e[0][l], e[1][l], e[2][l], e[3][l]]))
+    }
+
+    /// Stores the four matrices in entries `r..r + 4` of `out`.
+    #[inline(always)]
+    pub(crate) fn store_columns(&self, out: &mut MatrixChunk<'_>, r: usize) {
+        for (e, v) in out.e.iter_mut().zip(self.entries()) {
+            v.store(&mut e[r..]);
         }
     }
 
@@ -273,6 +455,16 @@ impl Mat2x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tensor::SymTensor2;
+
+    fn mats(seed: f64) -> Vec<DMat2> {
+        (0..6)
+            .map(|i| {
+                let k = seed + i as f64;
+                DMat2::from_cols_array(&[1.1 * k, -0.3 * k + 0.7, 0.25 * k * k, 2.0 - k])
+            })
+            .collect()
+    }
 
     #[target_feature(enable = "avx2")]
     fn check_layouts() {
@@ -284,20 +476,91 @@ mod tests {
         let b = unsafe { Vec2x4::gather_unchecked(&v, [1, 2, 3, 4]) }.to_array();
         assert_eq!(a, [v[1], v[2], v[3], v[4]]);
         assert_eq!(a, b);
-        let m: Vec<DMat2> = (0..5)
-            .map(|i| DMat2::from_cols_array(&[1.0, 2.0, 3.0, 4.0].map(|e| e + 10.0 * i as f64)))
-            .collect();
+        let vc = VectorColumns {
+            x: v.iter().map(|v| v.x).collect(),
+            y: v.iter().map(|v| v.y).collect(),
+        };
+        // SAFETY: the indices are in bounds.
+        let (c, d) = unsafe {
+            (
+                Vec2x4::load_columns(&vc, 1).to_array(),
+                Vec2x4::gather_columns(&vc, [4, 3, 2, 1]).to_array(),
+            )
+        };
+        assert_eq!(c, a);
+        assert_eq!(d, [v[4], v[3], v[2], v[1]]);
+
+        let (m, o) = (mats(0.0), mats(3.5));
+        let mc = MatrixColumns {
+            e: std::array::from_fn(|e| m.iter().map(|m| m.to_cols_array()[e]).collect()),
+        };
         let lm = Mat2x4::load(&m[1..]);
         // SAFETY: the indices are in bounds.
-        let gm = unsafe { Mat2x4::gather_unchecked(&m, [4, 3, 2, 1]) };
+        let (cm, gm) = unsafe {
+            (
+                Mat2x4::load_columns(&mc, 1),
+                Mat2x4::gather_columns(&mc, [4, 3, 2, 1]),
+            )
+        };
+        assert_eq!(lm.to_array(), [m[1], m[2], m[3], m[4]]);
+        assert_eq!(cm.to_array(), lm.to_array());
+        assert_eq!(gm.to_array(), [m[4], m[3], m[2], m[1]]);
         let g = DVec2::new(0.3, -0.7);
         let s = lm.sum_times(&gm, Vec2x4::load(&[g; 4])).to_array();
         for l in 0..4 {
             assert_eq!(s[l], (m[1 + l] + m[4 - l]) * g);
         }
+
+        // Matrix arithmetic rounds as glam's, bit for bit.
+        let ol = Mat2x4::load(&o[1..]);
+        let k = F64x4::from_fn(|l| 0.5 + l as f64 / 3.0);
+        let (kk, e) = (k.to_array(), Mat2x4::identity().to_array());
+        let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
+        for l in 0..4 {
+            let (a, b) = (m[1 + l], o[1 + l]);
+            let check =
+                |lanes: Mat2x4, glam: DMat2| assert_eq!(bits(lanes.to_array()[l]), bits(glam));
+            check(lm.add(&ol), a + b);
+            check(lm.sub(&ol), a - b);
+            check(lm.mul(&ol), a * b);
+            check(lm.transpose().mul(&ol), a.transpose() * b);
+            check(lm.scale(k), a * kk[l]);
+            assert_eq!(e[l], DMat2::IDENTITY);
+            let sym = lm.symmetric_part().map(F64x4::to_array);
+            let t = SymTensor2::from_mat2_sym(a, 0.0);
+            assert_eq!([sym[0][l], sym[1][l], sym[2][l]], [t.xx, t.yy, t.xy]);
+            let full =
+                Mat2x4::symmetric(F64x4::splat(t.xx), F64x4::splat(t.yy), F64x4::splat(t.xy));
+            check(full, t.to_mat2());
+            assert_eq!(
+                lm.determinant().to_array()[l].to_bits(),
+                a.determinant().to_bits()
+            );
+        }
+        let mut out = MatrixColumns::filled(6, DMat2::ZERO);
+        let mut chunks: Vec<_> = {
+            use rayon::prelude::*;
+            out.par_chunks_mut(6).collect()
+        };
+        lm.store_columns(&mut chunks[0], 2);
+        drop(chunks);
+        assert_eq!(
+            [out.get(2), out.get(3), out.get(4), out.get(5)],
+            lm.to_array()
+        );
+
         let x = F64x4::from_fn(|l| [-1.0, 0.0, 2.0, f64::NAN][l]);
         let z = x.zero_where_non_negative(F64x4::splat(5.0)).to_array();
         assert_eq!(z, [5.0, 0.0, 0.0, 5.0]);
+        let finite = F64x4::from_fn(|l| [-1.0, 0.0, 2.0, 1e300][l]);
+        assert!(F64x4::all_finite(&[finite, finite * F64x4::splat(1e-10)]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let y = F64x4::from_fn(|l| if l == 2 { bad } else { 1.0 });
+            assert!(!F64x4::all_finite(&[finite, y]));
+        }
+        assert!(!finite.all_non_zero());
+        assert!(F64x4::from_fn(|l| [-1.0, 3.0, f64::NAN, 1e-300][l]).all_non_zero());
+        assert!(!F64x4::from_fn(|l| [-1.0, 3.0, -0.0, 1.0][l]).all_non_zero());
     }
 
     #[test]

@@ -2,7 +2,10 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
+use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
 use super::lanes::{self, LaneTable, LaneVectors};
+#[cfg(target_arch = "x86_64")]
+use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
 use super::{
     build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
@@ -156,8 +159,15 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     grad_cv_lanes: LaneVectors,
     b: Vec<DMat2>,
     f: Vec<DMat2>,
-    /// `P_i B_iᵀ` per particle: the Piola stress as the pair sums see it.
-    piola_b: Vec<DMat2>,
+    /// `P_i B_iᵀ` per particle (Pa): the Piola stress as the pair sums see
+    /// it, entry by entry so that the lane passes load it directly.
+    piola_b: MatrixColumns,
+    /// Copies of the current displacements `x - X` (m), positions (m) and
+    /// velocities (m/s), entry by entry, taken before each evaluation for
+    /// the lane passes (left empty where those cannot run).
+    displacement_cols: VectorColumns,
+    position_cols: VectorColumns,
+    velocity_cols: VectorColumns,
     /// Whether a bond of the particle is damaged (factor below 1).
     damaged_row: Vec<bool>,
     /// `V0_j f_ij` per reference pair (m²).
@@ -246,7 +256,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
             damaged_row: vec![false; n],
-            piola_b: vec![DMat2::ZERO; n],
+            piola_b: MatrixColumns::filled(n, DMat2::ZERO),
+            displacement_cols: VectorColumns::default(),
+            position_cols: VectorColumns::default(),
+            velocity_cols: VectorColumns::default(),
             stress: OnceLock::new(),
             stress_finite: true,
             contacts: NeighbourList::default(),
@@ -404,10 +417,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// reference pair `k = (i, j)` in the same pass, for the terms the
     /// caller adds.
     #[inline]
-    fn force_of<P: FnMut(usize, usize)>(
+    fn force_of<B: Fn(usize) -> DMat2, P: FnMut(usize, usize)>(
         &self,
         x: &[DVec2],
-        piola_b: &[DMat2],
+        piola_b: B,
         f: &[DMat2],
         i: usize,
         mut per_pair: P,
@@ -415,10 +428,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let nl = &self.neighbours;
         let mut a = DVec2::ZERO;
         let chg = self.opts.hourglass;
-        let pbi = piola_b[i];
+        let pbi = piola_b(i);
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            a += (pbi + piola_b[j]) * self.grad_v[k];
+            a += (pbi + piola_b(j)) * self.grad_v[k];
             per_pair(k, j);
             if chg > 0.0 {
                 let vw = self.pair_volume[k];
@@ -434,6 +447,49 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             }
         }
         a
+    }
+
+    /// Copies the displacements, positions and velocities of `p` into
+    /// their columns for the lane passes, in one parallel pass; leaves
+    /// them empty if `p` does not have the particle count of the solver.
+    fn copy_state_columns(&mut self, p: &Particles) {
+        use rayon::prelude::*;
+        const C: usize = lanes::CHUNK;
+        let n = self.reference.len();
+        let fits = p.position.len() == n && p.velocity.len() == n;
+        let n = if fits { n } else { 0 };
+        let cols = [
+            &mut self.displacement_cols,
+            &mut self.position_cols,
+            &mut self.velocity_cols,
+        ];
+        for c in cols {
+            c.x.resize(n, 0.0);
+            c.y.resize(n, 0.0);
+        }
+        let x0 = &self.reference;
+        let (u, x, v) = (
+            &mut self.displacement_cols,
+            &mut self.position_cols,
+            &mut self.velocity_cols,
+        );
+        (
+            (u.x.par_chunks_mut(C), u.y.par_chunks_mut(C)),
+            (x.x.par_chunks_mut(C), x.y.par_chunks_mut(C)),
+            (v.x.par_chunks_mut(C), v.y.par_chunks_mut(C)),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, ((ux, uy), (xx, xy), (vx, vy)))| {
+                for r in 0..ux.len() {
+                    let i = c * C + r;
+                    let (xi, vi) = (p.position[i], p.velocity[i]);
+                    let ui = xi - x0[i];
+                    (ux[r], uy[r]) = (ui.x, ui.y);
+                    (xx[r], xy[r]) = (xi.x, xi.y);
+                    (vx[r], vy[r]) = (vi.x, vi.y);
+                }
+            });
     }
 
     /// Deformation gradient, its rate, damage (when active), Piola and
@@ -505,12 +561,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let i0 = first + r;
             #[cfg(target_arch = "x86_64")]
             if wide && i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n {
-                let grads = self.deformation_block::<DAMP>(p, i0 / lanes::LANES);
-                for (l, (g, g_dot)) in grads.into_iter().enumerate() {
-                    let (ch, ok) = self.update_row(p, i0 + l, g, g_dot, &mut out, r + l);
-                    count += usize::from(ch);
-                    finite &= ok;
-                }
+                let (g, g_dot) = self.deformation_block::<DAMP>(i0 / lanes::LANES);
+                let (ch, ok) = self.stress_block::<DAMP>(p, i0, g, g_dot, &mut out, r);
+                count += ch;
+                finite &= ok;
                 r += lanes::LANES;
                 continue;
             }
@@ -562,7 +616,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         out.changed[r] = changed;
         let d = if D::ACTIVE { out.damage[r] } else { 0.0 };
         let pk = self.piola_of(f, &strain, g_dot, d);
-        out.piola_b[r] = pk * self.b[i].transpose();
+        out.piola_b.set(r, pk * self.b[i].transpose());
         (
             changed,
             pk.is_finite() && f.is_finite() && f.determinant() != 0.0,
@@ -574,20 +628,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// row, term for term. AVX2 only.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn deformation_block<const DAMP: bool>(
-        &self,
-        p: &Particles,
-        b: usize,
-    ) -> [(DMat2, DMat2); lanes::LANES] {
-        use super::simd::{four, F64x4, Vec2x4};
+    fn deformation_block<const DAMP: bool>(&self, b: usize) -> (Mat2x4, Mat2x4) {
+        use super::simd::{F64x4, Vec2x4};
         let i0 = b * lanes::LANES;
-        let (x0, x, v) = (&self.reference, &p.position, &p.velocity);
-        let (xi, ri, vi) = (
-            Vec2x4::load(&x[i0..]),
-            Vec2x4::load(&x0[i0..]),
-            Vec2x4::load(&v[i0..]),
-        );
-        let (uix, uiy) = (xi.x - ri.x, xi.y - ri.y);
+        let (u, v) = (&self.displacement_cols, &self.velocity_cols);
+        // SAFETY: block `b` is a full block of rows below the particle
+        // count, the length of every column (checked by `lanes_fit`).
+        let (ui, vi) = unsafe { (Vec2x4::load_columns(u, i0), Vec2x4::load_columns(v, i0)) };
         let z = F64x4::zero();
         let (mut mxx, mut mxy, mut myx, mut myy) = (z, z, z, z);
         let (mut nxx, mut nxy, mut nyx, mut nyy) = (z, z, z, z);
@@ -598,32 +645,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let j = j.map(|j| j as usize);
             let (gx, gy) = (F64x4::load(gx), F64x4::load(gy));
             // SAFETY: every neighbour in the lane table is below the
-            // particle count, the length of `x`, `x0` and `v` (checked by
+            // particle count, the length of every column (checked by
             // `lanes_fit`); consecutive neighbours end at `j[0] + 3`.
-            let (xj, rj, vj) = unsafe {
+            let (uj, vj) = unsafe {
                 if consecutive {
-                    let v = if DAMP {
-                        Vec2x4::load(four(v, j[0]))
+                    let vj = if DAMP {
+                        Vec2x4::load_columns(v, j[0])
                     } else {
                         Vec2x4::zero()
                     };
-                    let (xj, rj) = (Vec2x4::load(four(x, j[0])), Vec2x4::load(four(x0, j[0])));
-                    (xj, rj, v)
+                    (Vec2x4::load_columns(u, j[0]), vj)
                 } else {
-                    let v = if DAMP {
-                        Vec2x4::gather_unchecked(v, j)
+                    let vj = if DAMP {
+                        Vec2x4::gather_columns(v, j)
                     } else {
                         Vec2x4::zero()
                     };
-                    let (xj, rj) = (
-                        Vec2x4::gather_unchecked(x, j),
-                        Vec2x4::gather_unchecked(x0, j),
-                    );
-                    (xj, rj, v)
+                    (Vec2x4::gather_columns(u, j), vj)
                 }
             };
             // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
-            let (ax, ay) = ((xj.x - rj.x) - uix, (xj.y - rj.y) - uiy);
+            let (ax, ay) = (uj.x - ui.x, uj.y - ui.y);
             mxx += ax * gx;
             mxy += ay * gx;
             myx += ax * gy;
@@ -636,13 +678,122 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 nyy += by * gy;
             }
         }
-        let m = [mxx, mxy, myx, myy].map(F64x4::to_array);
-        let n = [nxx, nxy, nyx, nyy].map(F64x4::to_array);
-        std::array::from_fn(|l| {
-            let mat =
-                |e: &[[f64; 4]; 4]| DMat2::from_cols_array(&[e[0][l], e[1][l], e[2][l], e[3][l]]);
-            (mat(&m), if DAMP { mat(&n) } else { DMat2::ZERO })
-        })
+        // outer(a, g) has columns a g.x and a g.y.
+        let m = Mat2x4 {
+            xx: mxx,
+            xy: mxy,
+            yx: myx,
+            yy: myy,
+        };
+        let n = Mat2x4 {
+            xx: nxx,
+            xy: nxy,
+            yx: nyx,
+            yy: nyy,
+        };
+        (m, n)
+    }
+
+    /// [`Self::update_row`] for the four rows `i0..i0 + 4` (rows `r..r +
+    /// 4` of `out`) from their `F - I = g` and `Ḟ = g_dot` (zero unless
+    /// `DAMP`), one lane per row: the same operations in the same order.
+    /// The damage law runs lane by lane; the material's stress is taken
+    /// lane by lane too, through [`Self::stress_lanes`]. Returns how many
+    /// of the four particles' damage changed, and whether every `P` and
+    /// `F` is finite with `det F ≠ 0`. AVX2 only.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn stress_block<const DAMP: bool>(
+        &self,
+        p: &Particles,
+        i0: usize,
+        g: Mat2x4,
+        g_dot: Mat2x4,
+        out: &mut UpdateOut<'_>,
+        r: usize,
+    ) -> (usize, bool) {
+        use super::simd::F64x4;
+        const L: usize = lanes::LANES;
+        let eye = Mat2x4::identity();
+        let f = eye.add(&g);
+        out.f[r..r + L].copy_from_slice(&f.to_array());
+        let green = matches!(self.opts.strain, StrainMeasure::GreenLagrange);
+        let strain = if green {
+            f.transpose()
+                .mul(&f)
+                .sub(&eye)
+                .scale(F64x4::splat(0.5))
+                .symmetric_part()
+        } else {
+            f.sub(&eye).symmetric_part()
+        };
+        let mut count = 0;
+        let keep = if D::ACTIVE {
+            let e = strain.map(F64x4::to_array);
+            for l in 0..L {
+                let (i, row) = (i0 + l, r + l);
+                let mut changed = false;
+                if self.can_damage.as_ref().is_none_or(|c| c[i]) {
+                    let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
+                    changed = advance_particle(
+                        &self.law,
+                        &self.material,
+                        &strain,
+                        p.volume[i],
+                        &mut out.kappa[row],
+                        &mut out.damage[row],
+                        &mut out.dissipated[row],
+                    );
+                }
+                out.changed[row] = changed;
+                count += usize::from(changed);
+            }
+            F64x4::splat(1.0) - F64x4::load(&out.damage[r..])
+        } else {
+            out.changed[r..r + L].fill(false);
+            F64x4::splat(1.0) - F64x4::zero()
+        };
+        let [sxx, syy, sxy] = self.stress_lanes(strain);
+        let mut s = if D::ACTIVE {
+            Mat2x4::symmetric(sxx * keep, syy * keep, sxy * keep)
+        } else {
+            Mat2x4::symmetric(sxx, syy, sxy)
+        };
+        if DAMP {
+            let rate = if green {
+                g_dot.transpose().mul(&f).symmetric_part()
+            } else {
+                g_dot.symmetric_part()
+            };
+            let [rxx, ryy, rxy] = self.stress_lanes(rate);
+            let bk = F64x4::splat(self.beta) * keep;
+            s = s.add(&Mat2x4::symmetric(rxx, ryy, rxy).scale(bk));
+        }
+        let pk = if green { f.mul(&s) } else { s };
+        let b = Mat2x4::load(&self.b[i0..]);
+        pk.mul(&b.transpose()).store_columns(&mut out.piola_b, r);
+        let finite = F64x4::all_finite(&pk.entries())
+            && F64x4::all_finite(&f.entries())
+            && f.determinant().all_non_zero();
+        (count, finite)
+    }
+
+    /// The material's in-plane stress `[xx, yy, xy]` (Pa) for in-plane
+    /// strains `[xx, yy, xy]` with `zz = 0`, lane by lane, each lane
+    /// exactly `Constitutive::stress` of its strain.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn stress_lanes(&self, e: [F64x4; 3]) -> [F64x4; 3] {
+        let [xx, yy, xy] = e.map(F64x4::to_array);
+        let s: [SymTensor2; lanes::LANES] = std::array::from_fn(|l| {
+            self.material
+                .stress(&SymTensor2::new(xx[l], yy[l], xy[l], 0.0))
+        });
+        [
+            F64x4::from_fn(|l| s[l].xx),
+            F64x4::from_fn(|l| s[l].yy),
+            F64x4::from_fn(|l| s[l].xy),
+        ]
     }
 
     /// The strain measure of deformation gradient `f`.
@@ -689,7 +840,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let mut visc = DVec2::ZERO;
         let mut close = DVec2::ZERO;
         let damaged_row = self.damaged_row[i];
-        let mut a = self.force_of(&p.position, &self.piola_b, &self.f, i, |k, j| {
+        let pb = |j| self.piola_b.get(j);
+        let mut a = self.force_of(&p.position, pb, &self.f, i, |k, j| {
             let x_ij = xi - p.position[j];
             if let Some(av) = viscosity {
                 let rho_j = p.density[j];
@@ -735,7 +887,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// hourglass control and contact only.
     #[inline(always)]
     fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], wide: bool) {
-        let wide = wide && self.lanes_fit(p);
+        let wide = wide && self.lanes_fit(p) && self.piola_b.len() == self.reference.len();
         let mut r = 0;
         while r < out.len() {
             let i0 = first + r;
@@ -762,12 +914,20 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
     }
 
-    /// Whether the particle arrays have the length the lane table was
-    /// built for, which the unchecked loads of the lane passes rely on.
+    /// Whether the particle arrays and the column copies of the current
+    /// state have the length the lane table was built for, which the
+    /// unchecked loads of the lane passes rely on (the force pass checks
+    /// the Piola columns as well: the update pass takes them out while it
+    /// writes them).
     #[inline]
     fn lanes_fit(&self, p: &Particles) -> bool {
         let n = self.reference.len();
-        p.position.len() == n && p.velocity.len() == n && p.density.len() == n
+        p.position.len() == n
+            && p.velocity.len() == n
+            && p.density.len() == n
+            && self.displacement_cols.len() == n
+            && self.position_cols.len() == n
+            && self.velocity_cols.len() == n
     }
 
     /// [`Self::force_row`] for the rows of block `b`, none damaged, without
@@ -781,18 +941,24 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         b: usize,
         av: ArtificialViscosity,
     ) -> [DVec2; lanes::LANES] {
-        use super::simd::{four, F64x4, Mat2x4, Vec2x4};
+        use super::simd::Vec2x4;
         let i0 = b * lanes::LANES;
         let h = self.h;
         let hh = F64x4::splat(0.01 * h * h);
         let c0 = self.sound_speed;
         let (alpha_c, beta) = (F64x4::splat(av.alpha * c0), F64x4::splat(av.beta));
         let (h, half) = (F64x4::splat(h), F64x4::splat(0.5));
-        let pb = &self.piola_b;
-        let xi = Vec2x4::load(&p.position[i0..]);
-        let vi = Vec2x4::load(&p.velocity[i0..]);
+        let (pb, xc, vc) = (&self.piola_b, &self.position_cols, &self.velocity_cols);
+        // SAFETY: block `b` is a full block of rows below the particle
+        // count, the length of every column (checked by `lanes_fit`).
+        let (xi, vi, pbi) = unsafe {
+            (
+                Vec2x4::load_columns(xc, i0),
+                Vec2x4::load_columns(vc, i0),
+                Mat2x4::load_columns(pb, i0),
+            )
+        };
         let rho_i = F64x4::load(&p.density[i0..]);
-        let pbi = Mat2x4::load(&pb[i0..]);
         let (mut a, mut c) = (Vec2x4::zero(), Vec2x4::zero());
         let slots = self.lanes.slots(b);
         let (gx, gy) = self.grad_v_lanes.block(&self.lanes, b);
@@ -804,14 +970,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 y: F64x4::load(gy),
             };
             // SAFETY: every neighbour in the lane table is below the
-            // particle count, the length of `pb` and of the particle arrays
-            // (checked by `lanes_fit`); consecutive neighbours end at
-            // `j[0] + 3`.
+            // particle count, the length of every column and of the
+            // particle arrays (checked by `lanes_fit`); consecutive
+            // neighbours end at `j[0] + 3`.
             let pbj = unsafe {
                 if consecutive {
-                    Mat2x4::load(four(pb, j[0]))
+                    Mat2x4::load_columns(pb, j[0])
                 } else {
-                    Mat2x4::gather_unchecked(pb, j)
+                    Mat2x4::gather_columns(pb, j)
                 }
             };
             let f = pbi.sum_times(&pbj, g);
@@ -822,14 +988,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (xj, vj, rho_j) = unsafe {
                     if consecutive {
                         (
-                            Vec2x4::load(four(&p.position, j[0])),
-                            Vec2x4::load(four(&p.velocity, j[0])),
-                            F64x4::load(four(&p.density, j[0])),
+                            Vec2x4::load_columns(xc, j[0]),
+                            Vec2x4::load_columns(vc, j[0]),
+                            F64x4::load_unchecked(&p.density, j[0]),
                         )
                     } else {
                         (
-                            Vec2x4::gather_unchecked(&p.position, j),
-                            Vec2x4::gather_unchecked(&p.velocity, j),
+                            Vec2x4::gather_columns(xc, j),
+                            Vec2x4::gather_columns(vc, j),
                             F64x4::gather_unchecked(&p.density, j),
                         )
                     }
@@ -862,7 +1028,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 /// for one chunk of rows.
 struct UpdateOut<'a> {
     f: &'a mut [DMat2],
-    piola_b: &'a mut [DMat2],
+    piola_b: MatrixChunk<'a>,
     kappa: &'a mut [f64],
     damage: &'a mut [f64],
     dissipated: &'a mut [f64],
@@ -933,6 +1099,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         self.update_correction(p);
+        if lanes::wide() {
+            self.copy_state_columns(p);
+        }
         if self.update_particles(p) > 0 {
             self.update_bonds();
         }
@@ -1023,7 +1192,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         });
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
         parallel::fill(acc, |i| {
-            this.force_of(&x, &piola_b, &f, i, |_, _| ()) * (1.0 / p.density[i])
+            this.force_of(&x, |j| piola_b[j], &f, i, |_, _| ()) * (1.0 / p.density[i])
         });
     }
 
@@ -1109,6 +1278,20 @@ mod tests {
         TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
         Particles,
     ) {
+        solver_with(ratio, beta, TotalLagrangian::st_venant_kirchhoff(), None)
+    }
+
+    /// [`solver`] with the formulation's options `spec` (viscosity added)
+    /// and the particles that may damage.
+    fn solver_with(
+        ratio: f64,
+        beta: f64,
+        mut spec: TotalLagrangian,
+        can_damage: Option<Vec<bool>>,
+    ) -> (
+        TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+        Particles,
+    ) {
         let dx = 0.5;
         let block = Rectangle::new(DVec2::ZERO, DVec2::new(20.5, 11.5)).unwrap();
         let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
@@ -1128,14 +1311,16 @@ mod tests {
             bond_rule: BondDamageRule::Max,
             critical_damage: 0.9,
             pre_cracks: vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))],
-            can_damage: None,
+            can_damage,
         };
-        let mut spec = TotalLagrangian::st_venant_kirchhoff();
         spec.viscosity = Some(ArtificialViscosity::seed());
         let s = spec.into_solver(parts, &p).unwrap();
         for i in 0..p.len() {
             let x = p.position[i];
-            p.position[i] += DVec2::new(2e-4 * (x.y * 0.7).sin(), 1e-4 * (x.x * 0.3).cos());
+            p.position[i] += DVec2::new(
+                2e-4 * (x.y * 0.7).sin() + 5e-4 * (x.x * 0.5).sin(),
+                1e-4 * (x.x * 0.3).cos(),
+            );
             p.velocity[i] = DVec2::new(1e-2 * (x.x * 1.3 + x.y).sin(), 1e-2 * (x.y * 2.1).cos());
         }
         (s, p)
@@ -1143,11 +1328,24 @@ mod tests {
 
     #[test]
     fn lane_passes_are_bitwise_the_row_by_row_ones() {
-        for (ratio, beta) in [(0.9, 3e-4), (1.3, 3e-4), (0.9, 0.0)] {
-            let (mut s, p) = solver(ratio, beta);
+        let n = solver(0.9, 0.0).1.len();
+        // Every third particle may damage.
+        let some: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        let small = TotalLagrangian::small_strain();
+        let svk = TotalLagrangian::st_venant_kirchhoff;
+        for (ratio, beta, spec, can_damage) in [
+            (0.9, 3e-4, svk(), None),
+            (1.3, 3e-4, svk(), None),
+            (0.9, 0.0, svk(), None),
+            (0.9, 3e-4, small.clone(), None),
+            (1.3, 0.0, small, Some(some)),
+        ] {
+            let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
             assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
             let mut acc = vec![DVec2::ZERO; p.len()];
             s.accelerations(&p, &mut acc);
+            // The motion damages some particles in this evaluation.
+            assert!(s.damage_changed.contains(&true));
             for i in 0..p.len() {
                 // The deformation pass, row by row, with the damage it left.
                 let (g, mut g_dot) = s.displacement_and_velocity_gradients(&p, i);
@@ -1159,7 +1357,7 @@ mod tests {
                 let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
                 assert_eq!(bits(s.f[i]), bits(f), "F of particle {i}");
                 assert_eq!(
-                    bits(s.piola_b[i]),
+                    bits(s.piola_b.get(i)),
                     bits(pk * s.b[i].transpose()),
                     "P of particle {i}"
                 );
