@@ -458,8 +458,10 @@ where
             base_acceleration: common.base_acceleration,
             absorbing: common.absorbing,
         };
+        let mut system = System::new(particles, formulation, loads);
+        system.screen_limit2 = screen_limit2(speed_limit);
         Ok(Simulation {
-            system: System::new(particles, formulation, loads),
+            system,
             integrator: self.integrator,
             dt,
             limit,
@@ -467,6 +469,13 @@ where
             speed_limit,
         })
     }
+}
+
+/// The square of the speed (m²/s²) from which the screen after each step
+/// flags a particle: a little below `speed_limit` (m/s), so that the screen
+/// never passes a particle that the exact test would stop.
+fn screen_limit2(speed_limit: f64) -> f64 {
+    speed_limit * speed_limit * (1.0 - 1e-9)
 }
 
 /// Version of the checkpoint layout.
@@ -740,6 +749,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         // parallel passes then start without handing work over from a
         // thread outside the pool and waiting to be woken, once per pass.
         rayon::scope(|_| {
+            self.system.screened = None;
             self.integrator.step(&mut self.system, self.dt)?;
             self.steps += 1;
             self.check()
@@ -777,23 +787,24 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             Some(_) => &[],
             None => formulation.stress(),
         };
-        // A branch-free screen in parallel; only when it fires is the first
-        // failing particle (in index order) looked for, serially. The
-        // screen's speed test is a little stricter than the exact one, so
-        // it never passes a particle that the exact test would stop.
-        let limit2 = self.speed_limit * self.speed_limit * (1.0 - 1e-9);
+        // A branch-free screen in parallel, folded into the step's last
+        // kick where the integrator ends with one; only when it fires is
+        // the first failing particle (in index order) looked for, serially.
+        // The screen's speed test is a little stricter than the exact one,
+        // so it never passes a particle that the exact test would stop.
+        let limit2 = screen_limit2(self.speed_limit);
         let suspect = |i: usize| {
             let (v, x, rho) = (p.velocity[i], p.position[i], p.density[i]);
-            let stress_ok = stress.get(i).is_none_or(|s| s.is_finite());
-            !(v.length_squared() <= limit2 && x.is_finite() && rho > 0.0 && rho.is_finite())
-                | !stress_ok
+            crate::integrator::suspect(v, x, rho, stress.get(i), limit2)
         };
         let any_suspect = screened == Some(false)
-            || (0..p.len())
-                .into_par_iter()
-                .with_min_len(crate::parallel::MIN_LEN)
-                .fold(|| false, |acc, i| acc | suspect(i))
-                .reduce(|| false, |a, b| a | b);
+            || self.system.screened.unwrap_or_else(|| {
+                (0..p.len())
+                    .into_par_iter()
+                    .with_min_len(crate::parallel::MIN_LEN)
+                    .fold(|| false, |acc, i| acc | suspect(i))
+                    .reduce(|| false, |a, b| a | b)
+            });
         if !any_suspect {
             return Ok(());
         }

@@ -12,10 +12,14 @@ pub use time_step::{predict_stability_limit, StabilityLimit, TimeStep};
 use crate::error::Result;
 use crate::formulation::Formulation;
 use crate::loads::PrescribedMotion;
-use crate::parallel::MIN_LEN;
 use crate::particles::{ParticleFlags, Particles};
+use crate::tensor::SymTensor2;
 use glam::DVec2;
 use rayon::prelude::*;
+
+/// Particles per task of the per-particle passes, which run as plain loops
+/// over chunks of this many.
+const PASS_CHUNK: usize = 1024;
 
 /// Loads applied to every particle on top of the internal forces.
 #[derive(Debug, Default)]
@@ -68,6 +72,14 @@ pub struct System<F> {
     pub(crate) reaction: DVec2,
     /// The fixed and driven particles, in index order.
     supported: Vec<usize>,
+    /// Square of the speed (m²/s²) from which [`suspect`] flags a
+    /// particle; infinite (no speed screen) unless the simulation sets it.
+    pub(crate) screen_limit2: f64,
+    /// What the screen folded into the last [`Self::forces_and_kick`]
+    /// found: whether any particle is [`suspect`]. Only a pass that
+    /// changes particles after it may run in the same step, and each such
+    /// pass here resets it to `None` (not screened).
+    pub(crate) screened: Option<bool>,
 }
 
 impl<F: Formulation> System<F> {
@@ -85,6 +97,8 @@ impl<F: Formulation> System<F> {
             loads,
             acc_valid: false,
             reaction: DVec2::ZERO,
+            screen_limit2: f64::INFINITY,
+            screened: None,
         }
     }
 
@@ -142,74 +156,114 @@ impl<F: Formulation> System<F> {
 
     /// Pass B plus loads: accelerations at the current state and time `t`.
     pub(crate) fn forces(&mut self, t: f64) {
+        self.screened = None;
         let (g, alpha, vg) = self.internal_forces(t);
         let p = &self.particles;
         self.acc
-            .par_iter_mut()
-            .with_min_len(MIN_LEN)
+            .par_chunks_mut(PASS_CHUNK)
             .enumerate()
-            .for_each(|(i, a)| {
-                if p.flags[i].is_free() {
-                    *a += g - (p.velocity[i] - vg) * alpha;
-                } else {
-                    *a = DVec2::ZERO;
+            .for_each(|(c, acc)| {
+                let first = c * PASS_CHUNK;
+                let (flags, vel) = (&p.flags[first..], &p.velocity[first..]);
+                for (r, a) in acc.iter_mut().enumerate() {
+                    if flags[r].is_free() {
+                        *a += g - (vel[r] - vg) * alpha;
+                    } else {
+                        *a = DVec2::ZERO;
+                    }
                 }
             });
     }
 
     /// [`Self::forces`] at `t` followed by [`Self::kick`] by `dt` to the
-    /// same time, in one pass over the particles.
+    /// same time, in one pass over the particles; the same pass screens
+    /// the new state (see [`Self::screened`]).
     pub(crate) fn forces_and_kick(&mut self, t: f64, dt: f64) {
         let (g, alpha, vg) = self.internal_forces(t);
         let p = &mut self.particles;
-        let flags = &p.flags;
-        (self.acc.par_iter_mut(), p.velocity.par_iter_mut())
+        let (flags, x, rho) = (&p.flags, &p.position, &p.density);
+        // Where the formulation screens its stresses itself, they are not
+        // read (it may compute them only on request).
+        let stress: &[SymTensor2] = match self.formulation.stress_is_finite() {
+            Some(_) => &[],
+            None => self.formulation.stress(),
+        };
+        let limit2 = self.screen_limit2;
+        let any = (
+            self.acc.par_chunks_mut(PASS_CHUNK),
+            p.velocity.par_chunks_mut(PASS_CHUNK),
+        )
             .into_par_iter()
-            .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(i, (a, v))| {
-                let f = flags[i];
-                *a = if f.is_free() {
-                    *a + (g - (*v - vg) * alpha)
-                } else {
-                    DVec2::ZERO
-                };
-                *v = kicked(f, *v, *a, dt, vg);
-            });
+            .map(|(c, (acc, vel))| {
+                let first = c * PASS_CHUNK;
+                let (flags, x, rho) = (&flags[first..], &x[first..], &rho[first..]);
+                let stress = stress.get(first..).unwrap_or(&[]);
+                let mut any = false;
+                for (r, (a, v)) in acc.iter_mut().zip(vel.iter_mut()).enumerate() {
+                    let f = flags[r];
+                    *a = if f.is_free() {
+                        *a + (g - (*v - vg) * alpha)
+                    } else {
+                        DVec2::ZERO
+                    };
+                    *v = kicked(f, *v, *a, dt, vg);
+                    any |= suspect(*v, x[r], rho[r], stress.get(r), limit2);
+                }
+                any
+            })
+            .reduce(|| false, |a, b| a | b);
+        self.screened = Some(any);
     }
 
     /// [`Self::kick`] by `kick_dt` to `t_kick`, then [`Self::drift`] of the
     /// current positions with the new velocities by `drift_dt` to
     /// `t_drift`, in one pass over the particles.
     pub(crate) fn kick_drift(&mut self, kick_dt: f64, t_kick: f64, drift_dt: f64, t_drift: f64) {
+        self.screened = None;
         let vg = self.ground_velocity(t_kick);
         let ug = self.ground_displacement(t_drift);
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, acc, reference) = (&p.flags, &self.acc, &self.reference);
-        (p.velocity.par_iter_mut(), p.position.par_iter_mut())
+        // Chunks with plain loops inside: a parallel iterator item by item
+        // costs more than the kick and drift themselves.
+        (
+            p.velocity.par_chunks_mut(PASS_CHUNK),
+            p.position.par_chunks_mut(PASS_CHUNK),
+        )
             .into_par_iter()
-            .with_min_len(MIN_LEN)
             .enumerate()
-            .for_each(|(i, (v, x))| {
-                let f = flags[i];
-                *v = kicked(f, *v, acc[i], kick_dt, vg);
-                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-                *x = drifted(f, *x, *x, *v + c, drift_dt, reference[i] + ug);
+            .for_each(|(c, (vel, pos))| {
+                let first = c * PASS_CHUNK;
+                let (flags, acc, reference) = (&flags[first..], &acc[first..], &reference[first..]);
+                let corr = corr.map(|c| &c[first..]);
+                for (r, (v, x)) in vel.iter_mut().zip(pos.iter_mut()).enumerate() {
+                    let f = flags[r];
+                    *v = kicked(f, *v, acc[r], kick_dt, vg);
+                    let c = corr.map_or(DVec2::ZERO, |c| c[r]);
+                    *x = drifted(f, *x, *x, *v + c, drift_dt, reference[r] + ug);
+                }
             });
     }
 
     /// `v += dt a` for free particles; driven ones take the prescribed
     /// velocity at `t`.
     pub(crate) fn kick(&mut self, dt: f64, t: f64) {
+        self.screened = None;
         let vg = self.ground_velocity(t);
         let p = &mut self.particles;
         let (flags, acc) = (&p.flags, &self.acc);
         p.velocity
-            .par_iter_mut()
-            .with_min_len(MIN_LEN)
+            .par_chunks_mut(PASS_CHUNK)
             .enumerate()
-            .for_each(|(i, v)| *v = kicked(flags[i], *v, acc[i], dt, vg));
+            .for_each(|(c, vel)| {
+                let first = c * PASS_CHUNK;
+                let (flags, acc) = (&flags[first..], &acc[first..]);
+                for (r, v) in vel.iter_mut().enumerate() {
+                    *v = kicked(flags[r], *v, acc[r], dt, vg);
+                }
+            });
     }
 
     /// Positions from `base` moved by `dt` times the velocities `vel` (plus
@@ -223,21 +277,48 @@ impl<F: Formulation> System<F> {
         dt: f64,
         t_new: f64,
     ) {
+        self.screened = None;
         let ug = self.ground_displacement(t_new);
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, velocity, reference) = (&p.flags, &p.velocity, &self.reference);
         p.position
-            .par_iter_mut()
-            .with_min_len(MIN_LEN)
+            .par_chunks_mut(PASS_CHUNK)
             .enumerate()
-            .for_each(|(i, x)| {
-                let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-                let x0 = base.map_or(*x, |b| b[i]);
-                let v = vel.map_or(velocity[i], |v| v[i]);
-                *x = drifted(flags[i], *x, x0, v + c, dt, reference[i] + ug);
+            .for_each(|(c, pos)| {
+                let first = c * PASS_CHUNK;
+                let (flags, velocity) = (&flags[first..], &velocity[first..]);
+                let reference = &reference[first..];
+                let (corr, base, vel) = (
+                    corr.map(|c| &c[first..]),
+                    base.map(|b| &b[first..]),
+                    vel.map(|v| &v[first..]),
+                );
+                for (r, x) in pos.iter_mut().enumerate() {
+                    let c = corr.map_or(DVec2::ZERO, |c| c[r]);
+                    let x0 = base.map_or(*x, |b| b[r]);
+                    let v = vel.map_or(velocity[r], |v| v[r]);
+                    *x = drifted(flags[r], *x, x0, v + c, dt, reference[r] + ug);
+                }
             });
     }
+}
+
+/// Whether a particle needs the exact check after a step: its speed
+/// squared is not at most `limit2` (m²/s²; NaN fails), its position `x`
+/// (m) is not finite, its density `rho` (kg/m³) is not finite and
+/// positive, or its stress (Pa), where given, is not finite. Branch-free,
+/// for the parallel screens.
+#[inline]
+pub(crate) fn suspect(
+    v: DVec2,
+    x: DVec2,
+    rho: f64,
+    stress: Option<&SymTensor2>,
+    limit2: f64,
+) -> bool {
+    let stress_ok = stress.is_none_or(|s| s.is_finite());
+    !(v.length_squared() <= limit2 && x.is_finite() && rho > 0.0 && rho.is_finite()) | !stress_ok
 }
 
 /// One particle's velocity after a kick by `dt` with acceleration `a`:
@@ -278,4 +359,32 @@ pub trait TimeIntegrator: Send + Sync + std::fmt::Debug + Clone {
 
     /// Advances the system by `dt` (s).
     fn step<F: Formulation>(&mut self, sys: &mut System<F>, dt: f64) -> Result<()>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn screen_flags_every_kind_of_bad_state_and_passes_a_good_one() {
+        let (v, x, rho, s) = (DVec2::new(3.0, 4.0), DVec2::ONE, 2000.0, SymTensor2::ZERO);
+        let limit2 = 25.0;
+        assert!(!suspect(v, x, rho, Some(&s), limit2));
+        assert!(!suspect(v, x, rho, None, limit2));
+        // Speed: exactly at the limit passes, above it or NaN does not.
+        assert!(suspect(v * 1.000001, x, rho, None, limit2));
+        assert!(suspect(DVec2::new(f64::NAN, 0.0), x, rho, None, limit2));
+        assert!(suspect(
+            v,
+            DVec2::new(0.0, f64::INFINITY),
+            rho,
+            None,
+            limit2
+        ));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(suspect(v, x, bad, None, limit2), "density {bad}");
+        }
+        let nan = SymTensor2::new(0.0, f64::NAN, 0.0, 0.0);
+        assert!(suspect(v, x, rho, Some(&nan), limit2));
+    }
 }
