@@ -481,10 +481,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             .into_par_iter()
             .enumerate()
             .for_each(|(c, ((ux, uy), (xx, xy), (vx, vy)))| {
+                let first = c * C;
+                let (pos, vel, x0) = (&p.position[first..], &p.velocity[first..], &x0[first..]);
                 for r in 0..ux.len() {
-                    let i = c * C + r;
-                    let (xi, vi) = (p.position[i], p.velocity[i]);
-                    let ui = xi - x0[i];
+                    let (xi, vi) = (pos[r], vel[r]);
+                    let ui = xi - x0[r];
                     (ux[r], uy[r]) = (ui.x, ui.y);
                     (xx[r], xy[r]) = (xi.x, xi.y);
                     (vx[r], vy[r]) = (vi.x, vi.y);
@@ -561,8 +562,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let i0 = first + r;
             #[cfg(target_arch = "x86_64")]
             if wide && i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n {
-                let (g, g_dot) = self.deformation_block::<DAMP>(i0 / lanes::LANES);
-                let (ch, ok) = self.stress_block::<DAMP>(p, i0, g, g_dot, &mut out, r);
+                let grads = self.deformation_block::<DAMP>(i0 / lanes::LANES);
+                let (ch, ok) = self.stress_block::<DAMP>(p, i0, grads, &mut out, r);
                 count += ch;
                 finite &= ok;
                 r += lanes::LANES;
@@ -707,8 +708,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         &self,
         p: &Particles,
         i0: usize,
-        g: Mat2x4,
-        g_dot: Mat2x4,
+        (g, g_dot): (Mat2x4, Mat2x4),
         out: &mut UpdateOut<'_>,
         r: usize,
     ) -> (usize, bool) {
@@ -770,8 +770,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             s = s.add(&Mat2x4::symmetric(rxx, ryy, rxy).scale(bk));
         }
         let pk = if green { f.mul(&s) } else { s };
-        let b = Mat2x4::load(&self.b[i0..]);
-        pk.mul(&b.transpose()).store_columns(&mut out.piola_b, r);
+        let bt = Mat2x4::load(&self.b[i0..]).transpose();
+        pk.mul(&bt).store_columns(&mut out.piola_b, r);
         let finite = F64x4::all_finite(&pk.entries())
             && F64x4::all_finite(&f.entries())
             && f.determinant().all_non_zero();
