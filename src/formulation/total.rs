@@ -779,21 +779,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// The material's in-plane stress `[xx, yy, xy]` (Pa) for in-plane
-    /// strains `[xx, yy, xy]` with `zz = 0`, lane by lane, each lane
-    /// exactly `Constitutive::stress` of its strain.
+    /// strains `[xx, yy, xy]` with `zz = 0`, one lane per strain, each
+    /// exactly `Constitutive::stress` of its strain
+    /// ([`Constitutive::in_plane_stress_x4`]).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn stress_lanes(&self, e: [F64x4; 3]) -> [F64x4; 3] {
-        let [xx, yy, xy] = e.map(F64x4::to_array);
-        let s: [SymTensor2; lanes::LANES] = std::array::from_fn(|l| {
-            self.material
-                .stress(&SymTensor2::new(xx[l], yy[l], xy[l], 0.0))
-        });
-        [
-            F64x4::from_fn(|l| s[l].xx),
-            F64x4::from_fn(|l| s[l].yy),
-            F64x4::from_fn(|l| s[l].xy),
-        ]
+        let s = self.material.in_plane_stress_x4(e.map(F64x4::to_array));
+        s.map(|c| F64x4::load(&c))
     }
 
     /// The strain measure of deformation gradient `f`.

@@ -131,6 +131,22 @@ impl Constitutive for LinearElastic {
         self.plane
     }
 
+    #[inline(always)]
+    fn in_plane_stress_x4(&self, strain: [[f64; 4]; 3]) -> [[f64; 4]; 3] {
+        // `stress`'s in-plane part, term for term, for the four at once.
+        let [xx, yy, xy] = strain;
+        let g2 = 2.0 * self.shear;
+        let mut s = [[0.0; 4]; 3];
+        for l in 0..4 {
+            let tr = xx[l] + yy[l];
+            let lam = self.lambda_plane * tr;
+            s[0][l] = lam + g2 * xx[l];
+            s[1][l] = lam + g2 * yy[l];
+            s[2][l] = g2 * xy[l];
+        }
+        s
+    }
+
     fn full_strain(&self, e: &SymTensor2) -> SymTensor2 {
         let zz = match self.plane {
             PlaneCondition::Strain => 0.0,
@@ -153,6 +169,63 @@ mod tests {
             young_modulus: 31.03e9,
             poisson_ratio: 0.2,
             density: 2643.0,
+        }
+    }
+
+    /// A model that keeps the trait's default `in_plane_stress_x4`.
+    #[derive(Debug, Clone, Copy)]
+    struct Plain(LinearElastic);
+
+    impl Constitutive for Plain {
+        fn stress(&self, e: &SymTensor2) -> SymTensor2 {
+            self.0.stress(e)
+        }
+        fn density(&self) -> f64 {
+            self.0.density()
+        }
+        fn shear_modulus(&self) -> f64 {
+            self.0.shear_modulus()
+        }
+        fn bulk_modulus(&self) -> f64 {
+            self.0.bulk_modulus()
+        }
+        fn p_wave_modulus(&self) -> f64 {
+            self.0.p_wave_modulus()
+        }
+        fn plane(&self) -> PlaneCondition {
+            self.0.plane()
+        }
+        fn full_strain(&self, e: &SymTensor2) -> SymTensor2 {
+            self.0.full_strain(e)
+        }
+    }
+
+    #[test]
+    fn four_stresses_at_once_are_the_single_ones_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4e-3
+        };
+        for m in [
+            LinearElastic::plane_strain(concrete()).unwrap(),
+            LinearElastic::plane_stress(concrete()).unwrap(),
+        ] {
+            for _ in 0..1000 {
+                let e: [[f64; 4]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+                let four = m.in_plane_stress_x4(e);
+                assert_eq!(four, Plain(m).in_plane_stress_x4(e));
+                for l in 0..4 {
+                    let s = m.stress(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
+                    let bits = |v: [f64; 3]| v.map(f64::to_bits);
+                    assert_eq!(
+                        bits([four[0][l], four[1][l], four[2][l]]),
+                        bits([s.xx, s.yy, s.xy])
+                    );
+                }
+            }
         }
     }
 

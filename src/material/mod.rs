@@ -63,4 +63,21 @@ pub trait Constitutive: Copy + Send + Sync + std::fmt::Debug {
     /// The strain with its out-of-plane component set by the plane
     /// condition (zero in plane strain).
     fn full_strain(&self, strain: &SymTensor2) -> SymTensor2;
+
+    /// In-plane stresses (Pa) of four strains at once, component by
+    /// component: `[xx, yy, xy]` in, each an array over the four strains
+    /// (dimensionless; `zz` taken as zero), and the in-plane stresses
+    /// `[xx, yy, xy]` out. The total-Lagrangian formulation updates four
+    /// particles at a time through it. Each of the four must be exactly
+    /// the in-plane part of [`Constitutive::stress`] of its strain, bit for
+    /// bit; the default calls `stress` four times. A model overrides it
+    /// only to compute the four together, written as plain loops over the
+    /// four entries, which the compiler turns into vector instructions.
+    #[inline(always)]
+    fn in_plane_stress_x4(&self, strain: [[f64; 4]; 3]) -> [[f64; 4]; 3] {
+        let [xx, yy, xy] = strain;
+        let s: [SymTensor2; 4] =
+            std::array::from_fn(|l| self.stress(&SymTensor2::new(xx[l], yy[l], xy[l], 0.0)));
+        [s.map(|s| s.xx), s.map(|s| s.yy), s.map(|s| s.xy)]
+    }
 }
