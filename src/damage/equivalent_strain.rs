@@ -45,6 +45,33 @@ pub fn modified_von_mises_exceeds(
     r < 0.0 || a * a + 2.0 * f_c * f_t * one_m2nu * one_m2nu * six_j2 > r * r
 }
 
+/// [`modified_von_mises_exceeds`] for four full strains at once, given
+/// component by component (`[xx, yy, xy, zz]`), with four histories
+/// `kappa`: the same operations, term for term, in branch-free loops over
+/// the four.
+#[inline(always)]
+pub fn modified_von_mises_exceeds_x4(
+    strain: [[f64; 4]; 4],
+    f_c: f64,
+    f_t: f64,
+    nu: f64,
+    kappa: [f64; 4],
+) -> [bool; 4] {
+    let [xx, yy, xy, zz] = strain;
+    let (one_m2nu, one_pnu) = (1.0 - 2.0 * nu, 1.0 + nu);
+    let mut out = [false; 4];
+    for l in 0..4 {
+        let a = one_pnu * (f_c - f_t) * (xx[l] + yy[l] + zz[l]);
+        let six_j2 = (xx[l] - yy[l]) * (xx[l] - yy[l])
+            + (yy[l] - zz[l]) * (yy[l] - zz[l])
+            + (zz[l] - xx[l]) * (zz[l] - xx[l])
+            + 6.0 * xy[l] * xy[l];
+        let r = 2.0 * f_c * kappa[l] * one_m2nu * one_pnu - a;
+        out[l] = (r < 0.0) | (a * a + 2.0 * f_c * f_t * one_m2nu * one_m2nu * six_j2 > r * r);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,14 +89,32 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
-        for _ in 0..20_000 {
+        for n in 0..20_000 {
             let s = SymTensor2::new(3e-4 * next(), 3e-4 * next(), 2e-4 * next(), 1e-4 * next());
             let eq = modified_von_mises(&s, k, nu);
-            for kappa in [1e-4, 0.5 * eq.abs(), 0.999 * eq, 1.001 * eq, 2.0 * eq.abs()] {
+            let kappas = [1e-4, 0.5 * eq.abs(), 0.999 * eq, 1.001 * eq, 2.0 * eq.abs()];
+            for kappa in kappas {
                 assert_eq!(
                     modified_von_mises_exceeds(&s, fc, ft, nu, kappa),
                     eq > kappa,
                     "{s:?} eq {eq} kappa {kappa}"
+                );
+            }
+            // Four at once: each lane answers as the single test, with the
+            // strain in a different lane each time.
+            let lane = n % 4;
+            let mut strain = [[0.0; 4]; 4];
+            for (c, v) in [s.xx, s.yy, s.xy, s.zz].into_iter().enumerate() {
+                strain[c] = [v * 0.5, -v, v * 1.5, v];
+                strain[c][lane] = v;
+            }
+            let kappa = [kappas[0], kappas[2], kappas[3], kappas[4]];
+            let four = modified_von_mises_exceeds_x4(strain, fc, ft, nu, kappa);
+            for l in 0..4 {
+                let e = SymTensor2::new(strain[0][l], strain[1][l], strain[2][l], strain[3][l]);
+                assert_eq!(
+                    four[l],
+                    modified_von_mises_exceeds(&e, fc, ft, nu, kappa[l])
                 );
             }
         }

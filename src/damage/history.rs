@@ -111,7 +111,7 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
 /// [`advance_particle`] once the strain is known to raise `kappa`.
 #[cold]
 #[inline(never)]
-fn grow_damage<D: DamageLaw, C: Constitutive>(
+pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
     law: &D,
     material: &C,
     strain: &SymTensor2,

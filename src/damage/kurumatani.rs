@@ -68,6 +68,11 @@ impl DamageLaw for Kurumatani {
         self.material.equivalent_strain_exceeds(strain, kappa)
     }
 
+    #[inline(always)]
+    fn exceeds_x4(&self, strain: [[f64; 4]; 4], kappa: [f64; 4]) -> [bool; 4] {
+        self.material.equivalent_strain_exceeds_x4(strain, kappa)
+    }
+
     #[inline]
     fn damage(&self, kappa: f64) -> f64 {
         let k0 = self.material.threshold();

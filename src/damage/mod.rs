@@ -8,7 +8,7 @@
 //! compiled away.
 
 mod equivalent_strain;
-mod history;
+pub(crate) mod history;
 mod kurumatani;
 mod no_damage;
 mod oliver;
@@ -50,6 +50,22 @@ pub trait DamageLaw: Clone + Send + Sync + std::fmt::Debug {
     #[inline]
     fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
         self.equivalent_strain(strain) > kappa
+    }
+
+    /// [`DamageLaw::exceeds`] for four full strains at once, given
+    /// component by component (`[xx, yy, xy, zz]`, each an array over the
+    /// four), with the four histories `kappa`. The total-Lagrangian
+    /// formulation tests four particles at a time through it. Each answer
+    /// must be exactly `exceeds` of its strain; the default calls `exceeds`
+    /// four times. A law overrides it only to test the four together,
+    /// written as plain branch-free loops over the four entries, which the
+    /// compiler turns into vector instructions.
+    #[inline(always)]
+    fn exceeds_x4(&self, strain: [[f64; 4]; 4], kappa: [f64; 4]) -> [bool; 4] {
+        let [xx, yy, xy, zz] = strain;
+        std::array::from_fn(|l| {
+            self.exceeds(&SymTensor2::new(xx[l], yy[l], xy[l], zz[l]), kappa[l])
+        })
     }
 
     /// Damage for history variable `kappa` (dimensionless), in `[0, D_MAX]`.
@@ -132,6 +148,23 @@ impl FractureMaterial {
     #[inline]
     pub fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
         modified_von_mises(strain, self.strength_ratio(), self.poisson_ratio)
+    }
+
+    /// [`FractureMaterial::equivalent_strain_exceeds`] for four strains at
+    /// once (see [`DamageLaw::exceeds_x4`]).
+    #[inline(always)]
+    pub fn equivalent_strain_exceeds_x4(
+        &self,
+        strain: [[f64; 4]; 4],
+        kappa: [f64; 4],
+    ) -> [bool; 4] {
+        equivalent_strain::modified_von_mises_exceeds_x4(
+            strain,
+            self.compressive_strength,
+            self.tensile_strength,
+            self.poisson_ratio,
+            kappa,
+        )
     }
 
     /// Whether [`Self::equivalent_strain`] of `strain` exceeds `kappa`,

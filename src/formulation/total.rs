@@ -11,6 +11,7 @@ use super::{
     build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
+use crate::damage::history::grow_damage;
 use crate::damage::{advance_particle, DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
@@ -729,24 +730,36 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         };
         let mut count = 0;
         let keep = if D::ACTIVE {
+            // advance_particle for the four: its test for the four at once,
+            // then the update where the test passes.
             let e = strain.map(F64x4::to_array);
-            for l in 0..L {
+            let strain_of = |l: usize| SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
+            let full: [SymTensor2; L] =
+                std::array::from_fn(|l| self.material.full_strain(&strain_of(l)));
+            let full = [
+                full.map(|s| s.xx),
+                full.map(|s| s.yy),
+                full.map(|s| s.xy),
+                full.map(|s| s.zz),
+            ];
+            let kappa: [f64; L] = std::array::from_fn(|l| out.kappa[r + l]);
+            let grows = self.law.exceeds_x4(full, kappa);
+            out.changed[r..r + L].fill(false);
+            for l in (0..L).filter(|&l| grows[l]) {
                 let (i, row) = (i0 + l, r + l);
-                let mut changed = false;
                 if self.can_damage.as_ref().is_none_or(|c| c[i]) {
-                    let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
-                    changed = advance_particle(
+                    let changed = grow_damage(
                         &self.law,
                         &self.material,
-                        &strain,
+                        &strain_of(l),
                         p.volume[i],
                         &mut out.kappa[row],
                         &mut out.damage[row],
                         &mut out.dissipated[row],
                     );
+                    out.changed[row] = changed;
+                    count += usize::from(changed);
                 }
-                out.changed[row] = changed;
-                count += usize::from(changed);
             }
             F64x4::splat(1.0) - F64x4::load(&out.damage[r..])
         } else {
@@ -1335,6 +1348,7 @@ mod tests {
         ] {
             let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
             assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
+            let before = s.history.clone();
             let mut acc = vec![DVec2::ZERO; p.len()];
             s.accelerations(&p, &mut acc);
             // The motion damages some particles in this evaluation.
@@ -1346,6 +1360,20 @@ mod tests {
                     g_dot = DMat2::ZERO;
                 }
                 let f = DMat2::IDENTITY + g;
+                // The damage update, particle by particle, from the history
+                // before the pass.
+                let (mut k, mut d, mut w) =
+                    (before.kappa[i], before.damage[i], before.dissipated[i]);
+                if s.can_damage.as_ref().is_none_or(|c| c[i]) {
+                    let (law, m) = (&s.law, &s.material);
+                    advance_particle(law, m, &s.strain_of(f), p.volume[i], &mut k, &mut d, &mut w);
+                }
+                let h = &s.history;
+                assert_eq!(
+                    [h.kappa[i], h.damage[i], h.dissipated[i]].map(f64::to_bits),
+                    [k, d, w].map(f64::to_bits),
+                    "damage of particle {i}"
+                );
                 let pk = s.piola_of(f, &s.strain_of(f), g_dot, s.history.damage[i]);
                 let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
                 assert_eq!(bits(s.f[i]), bits(f), "F of particle {i}");
