@@ -10,8 +10,9 @@
 //!
 //! A kernel implements [`Rows`]; [`run`] and [`for_each_chunk`] call it
 //! from a function compiled for AVX2 where the processor has it (checked at
-//! run time), where it may use the four-lane types of the `simd` module;
-//! elsewhere it runs row by row.
+//! run time; with AVX-512VL's 32 registers where it has those too), where
+//! it may use the four-lane types of the `simd` module; elsewhere it runs
+//! row by row.
 
 use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
@@ -187,28 +188,78 @@ pub(crate) trait Rows: Sync {
     fn rows(&self, first: usize, out: Self::Out<'_>, wide: bool) -> Self::Ret;
 }
 
-/// Whether [`run`] runs its kernels compiled for AVX2 on this processor.
+/// The builds of a [`Rows`] kernel, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Build {
+    /// Row by row, without AVX2 code.
+    RowByRow = 0,
+    /// Compiled for AVX2.
+    Avx2 = 1,
+    /// The same AVX2 code compiled with AVX-512F and AVX-512VL enabled:
+    /// the same 256-bit operations, in the same order, but with 32 vector
+    /// registers instead of 16, so that the pair loops keep their
+    /// constants in registers instead of reloading them.
+    Avx512Vl = 2,
+}
+
+/// The widest [`Build`] that [`run`] may choose (tests lower it to check
+/// every build against the others).
+static WIDEST: std::sync::atomic::AtomicU8 =
+    std::sync::atomic::AtomicU8::new(Build::Avx512Vl as u8);
+
+/// The build [`run`] uses on this processor.
+#[inline]
+pub(crate) fn build() -> Build {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        let widest = WIDEST.load(std::sync::atomic::Ordering::Relaxed);
+        if widest >= Build::Avx512Vl as u8 && has!("avx2") && has!("avx512f") && has!("avx512vl") {
+            return Build::Avx512Vl;
+        }
+        if widest >= Build::Avx2 as u8 && has!("avx2") {
+            return Build::Avx2;
+        }
+    }
+    Build::RowByRow
+}
+
+/// Limits [`build`] to `widest` and returns the previous limit. Every
+/// build gives the same results, bit for bit, so a test may change it
+/// while others run.
+#[cfg(test)]
+pub(crate) fn limit_build(widest: Build) -> Build {
+    let old = WIDEST.swap(widest as u8, std::sync::atomic::Ordering::Relaxed);
+    match old {
+        0 => Build::RowByRow,
+        1 => Build::Avx2,
+        _ => Build::Avx512Vl,
+    }
+}
+
+/// Whether [`run`] runs its kernels with AVX2 code on this processor.
 #[inline]
 pub(crate) fn wide() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        return true;
-    }
-    false
+    build() != Build::RowByRow
 }
 
 /// Runs `kernel` on rows `first..` (`out`'s rows). Where the processor has
-/// AVX2, the kernel runs inlined into a function compiled for it; it must
-/// give the same results either way (no fused multiply–add is enabled, so
-/// plain arithmetic does).
+/// AVX2, the kernel runs inlined into a function compiled for it (with
+/// AVX-512VL's registers where it has those too); it must give the same
+/// results in every build (no fused multiply–add is enabled, so plain
+/// arithmetic does).
 #[inline]
 pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    #[cfg(target_arch = "x86_64")]
-    if wide() {
-        // SAFETY: the processor has AVX2 (checked just above).
-        return unsafe { rows_avx2(kernel, first, out) };
+    match build() {
+        // SAFETY: the processor has AVX2, AVX-512F and AVX-512VL (checked
+        // by `build`).
+        #[cfg(target_arch = "x86_64")]
+        Build::Avx512Vl => unsafe { rows_avx512vl(kernel, first, out) },
+        // SAFETY: the processor has AVX2 (checked by `build`).
+        #[cfg(target_arch = "x86_64")]
+        Build::Avx2 => unsafe { rows_avx2(kernel, first, out) },
+        _ => kernel.rows(first, out, false),
     }
-    kernel.rows(first, out, false)
 }
 
 /// Runs `kernel` over consecutive chunks of [`CHUNK`] rows of `out`, in
@@ -227,6 +278,12 @@ where
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
+    kernel.rows(first, out, true)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+unsafe fn rows_avx512vl<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
     kernel.rows(first, out, true)
 }
 

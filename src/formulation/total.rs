@@ -1334,6 +1334,16 @@ mod tests {
 
     #[test]
     fn lane_passes_are_bitwise_the_row_by_row_ones() {
+        // Every build of the lane passes (where the processor has it).
+        for build in [lanes::Build::Avx512Vl, lanes::Build::Avx2] {
+            let old = lanes::limit_build(build);
+            assert!(lanes::build() <= build);
+            lane_passes_in_the_current_build();
+            lanes::limit_build(old);
+        }
+    }
+
+    fn lane_passes_in_the_current_build() {
         let n = solver(0.9, 0.0).1.len();
         // Every third particle may damage.
         let some: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();

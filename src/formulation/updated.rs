@@ -1479,6 +1479,16 @@ mod tests {
 
     #[test]
     fn lane_passes_are_bitwise_the_pair_by_pair_sums() {
+        // Every build of the lane passes (where the processor has it).
+        for build in [lanes::Build::Avx512Vl, lanes::Build::Avx2] {
+            let old = lanes::limit_build(build);
+            assert!(lanes::build() <= build);
+            lane_passes_in_the_current_build();
+            lanes::limit_build(old);
+        }
+    }
+
+    fn lane_passes_in_the_current_build() {
         // Equation of state, viscosity, artificial stress, XSPH; Verlet list.
         let gray = UpdatedLagrangian::gray();
         let (s, p, acc) = evaluated(gray.clone(), NoDamage, vec![]);
