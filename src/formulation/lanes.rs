@@ -237,6 +237,19 @@ pub(crate) fn limit_build(widest: Build) -> Build {
     }
 }
 
+/// Runs `check` once in each build of the lane kernels, widest first (a
+/// build the processor lacks falls back to the next), and restores the
+/// limit.
+#[cfg(test)]
+pub(crate) fn in_every_build(check: impl Fn()) {
+    for widest in [Build::Avx512Vl, Build::Avx2] {
+        let old = limit_build(widest);
+        assert!(build() <= widest);
+        check();
+        limit_build(old);
+    }
+}
+
 /// Whether [`run`] runs its kernels with AVX2 code on this processor.
 #[inline]
 pub(crate) fn wide() -> bool {

@@ -1480,12 +1480,7 @@ mod tests {
     #[test]
     fn lane_passes_are_bitwise_the_pair_by_pair_sums() {
         // Every build of the lane passes (where the processor has it).
-        for build in [lanes::Build::Avx512Vl, lanes::Build::Avx2] {
-            let old = lanes::limit_build(build);
-            assert!(lanes::build() <= build);
-            lane_passes_in_the_current_build();
-            lanes::limit_build(old);
-        }
+        lanes::in_every_build(lane_passes_in_the_current_build);
     }
 
     fn lane_passes_in_the_current_build() {
