@@ -250,6 +250,33 @@ pub(crate) fn in_every_build(check: impl Fn()) {
     }
 }
 
+/// A count of rows a lane path computed, kept by solvers in test builds so
+/// that tests can check the lane paths ran (a failed precondition falls
+/// back to the row-by-row path silently, with the same results).
+#[cfg(test)]
+#[derive(Debug, Default)]
+pub(crate) struct LaneCount(std::sync::atomic::AtomicUsize);
+
+#[cfg(test)]
+impl LaneCount {
+    /// Adds `rows`.
+    pub(crate) fn add(&self, rows: usize) {
+        self.0.fetch_add(rows, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    /// The count so far.
+    pub(crate) fn get(&self) -> usize {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+impl Clone for LaneCount {
+    fn clone(&self) -> Self {
+        Self(std::sync::atomic::AtomicUsize::new(self.get()))
+    }
+}
+
 /// Whether [`run`] runs its kernels with AVX2 code on this processor.
 #[inline]
 pub(crate) fn wide() -> bool {

@@ -187,6 +187,9 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     any_stale: bool,
     /// Whether each particle's damage changed in the last update.
     damage_changed: Vec<bool>,
+    /// Rows the update and force lane blocks computed (test builds only).
+    #[cfg(test)]
+    lane_rows: [lanes::LaneCount; 2],
 }
 
 impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
@@ -267,6 +270,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             stale: vec![true; n],
             any_stale: true,
             damage_changed: vec![false; n],
+            #[cfg(test)]
+            lane_rows: Default::default(),
         };
         s.update_correction(p);
         Ok(s)
@@ -715,6 +720,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     ) -> (usize, bool) {
         use super::simd::F64x4;
         const L: usize = lanes::LANES;
+        #[cfg(test)]
+        self.lane_rows[0].add(L);
         let eye = Mat2x4::identity();
         let f = eye.add(&g);
         out.f[r..r + L].copy_from_slice(&f.to_array());
@@ -948,6 +955,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         av: ArtificialViscosity,
     ) -> [DVec2; lanes::LANES] {
         use super::simd::Vec2x4;
+        #[cfg(test)]
+        self.lane_rows[1].add(lanes::LANES);
         let i0 = b * lanes::LANES;
         let h = self.h;
         let hh = F64x4::splat(0.01 * h * h);
@@ -1356,6 +1365,15 @@ mod tests {
             let before = s.history.clone();
             let mut acc = vec![DVec2::ZERO; p.len()];
             s.accelerations(&p, &mut acc);
+            // Both lane passes ran, on most rows (a failed precondition
+            // would fall back to the row path with the same results).
+            if lanes::wide() {
+                let [update, force] = [0, 1].map(|k| s.lane_rows[k].get());
+                assert!(
+                    update > p.len() / 2 && force > p.len() / 4,
+                    "{update} {force}"
+                );
+            }
             // The motion damages some particles in this evaluation.
             assert!(s.damage_changed.contains(&true));
             for i in 0..p.len() {
