@@ -847,16 +847,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn force_row(&self, p: &Particles, i: usize) -> DVec2 {
         let contact = self.opts.contact_distance.map(|c| c * self.dx);
         let viscosity = self.opts.viscosity;
-        let (c0, modulus) = (self.sound_speed, self.p_wave_modulus);
-        // Viscosity and crack closure gathered in the force's pass.
+        let c0 = self.sound_speed;
+        // Viscosity gathered in the force's pass.
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
         let mut visc = DVec2::ZERO;
-        let mut close = DVec2::ZERO;
-        let damaged_row = self.damaged_row[i];
         let pb = |j| self.piola_b.get(j);
         let mut a = self.force_of(&p.position, pb, &self.f, i, |k, j| {
-            let x_ij = xi - p.position[j];
             if let Some(av) = viscosity {
+                let x_ij = xi - p.position[j];
                 let rho_j = p.density[j];
                 let rho_bar = 0.5 * (rho_i + rho_j);
                 let pi = av.pi(vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
@@ -865,19 +863,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     visc += self.grad_v[k] * (pi * rho_j);
                 }
             }
-            if damaged_row {
-                if let Some(springs) = &self.springs {
-                    // Bonds are the reference pairs: same CSR positions.
-                    let w = self.weight(k);
-                    if w < 1.0 {
-                        close +=
-                            closure_pair(x_ij, w, springs.reference_length(k), modulus, self.dx);
-                    }
-                }
-            }
         });
         a -= visc * rho_i;
-        a += close * (0.5 / p.mass[i]) * rho_i;
+        a += self.closure_of(p, i);
         if let Some(d) = contact {
             // Penalty E (d - r) per unit thickness, along the pair.
             for &j in self.contacts.neighbours(i) {
@@ -894,10 +882,34 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         a * (1.0 / p.density[i])
     }
 
+    /// The crack closure of particle `i` as its force sum adds it
+    /// (`(0.5 / m_i) ρ_i Σ` of the penalty of its weakened bonds that are
+    /// shorter than at rest; N/m³ per unit thickness times `ρ_i`, like the
+    /// sum it joins): zero for a row without weakened bonds.
+    #[inline]
+    fn closure_of(&self, p: &Particles, i: usize) -> DVec2 {
+        let (Some(springs), true) = (&self.springs, self.damaged_row[i]) else {
+            return DVec2::ZERO;
+        };
+        let nl = &self.neighbours;
+        let xi = p.position[i];
+        let mut close = DVec2::ZERO;
+        // Bonds are the reference pairs: same CSR positions.
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let w = self.weight(k);
+            if w < 1.0 {
+                let x_ij = xi - p.position[nl.indices[k] as usize];
+                let r0 = springs.reference_length(k);
+                close += closure_pair(x_ij, w, r0, self.p_wave_modulus, self.dx);
+            }
+        }
+        close * (0.5 / p.mass[i]) * p.density[i]
+    }
+
     /// Accelerations of rows `first..first + out.len()` (`first` a multiple
-    /// of [`lanes::LANES`]): with `wide` (AVX2), blocks without damaged rows
-    /// four lanes at a time; the others, and the tail, row by row. Without
-    /// hourglass control and contact only.
+    /// of [`lanes::LANES`]): with `wide` (AVX2), full blocks four lanes at a
+    /// time (the crack closure of damaged rows added lane by lane); the
+    /// tail row by row. Without hourglass control and contact only.
     #[inline(always)]
     fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], wide: bool) {
         let wide = wide && self.lanes_fit(p) && self.piola_b.len() == self.reference.len();
@@ -907,13 +919,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let b = i0 / lanes::LANES;
             let end = (r + lanes::LANES).min(out.len());
             #[cfg(target_arch = "x86_64")]
-            if wide
-                && b < self.lanes.blocks()
-                && !self.damaged_row[i0..i0 + lanes::LANES].contains(&true)
-            {
+            if wide && b < self.lanes.blocks() {
+                let close = self.damaged_row[i0..i0 + lanes::LANES]
+                    .contains(&true)
+                    .then(|| std::array::from_fn(|l| self.closure_of(p, i0 + l)));
                 let a = match self.opts.viscosity {
-                    Some(av) => self.force_block::<true>(p, b, av),
-                    None => self.force_block::<false>(p, b, ArtificialViscosity::seed()),
+                    Some(av) => self.force_block::<true>(p, b, av, close),
+                    None => self.force_block::<false>(p, b, ArtificialViscosity::seed(), close),
                 };
                 out[r..end].copy_from_slice(&a);
                 r = end;
@@ -943,9 +955,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             && self.velocity_cols.len() == n
     }
 
-    /// [`Self::force_row`] for the rows of block `b`, none damaged, without
-    /// hourglass control and contact, with viscosity `av` if `VISC`: the
-    /// same operations in the same order, one lane per row. AVX2 only.
+    /// [`Self::force_row`] for the rows of block `b`, without hourglass
+    /// control and contact, with viscosity `av` if `VISC` and the rows'
+    /// crack closure ([`Self::closure_of`]) `close` where a row is damaged:
+    /// the same operations in the same order, one lane per row. AVX2 only.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn force_block<const VISC: bool>(
@@ -953,6 +966,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         p: &Particles,
         b: usize,
         av: ArtificialViscosity,
+        close: Option<[DVec2; lanes::LANES]>,
     ) -> [DVec2; lanes::LANES] {
         use super::simd::Vec2x4;
         #[cfg(test)]
@@ -1031,6 +1045,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         if VISC {
             a.x = a.x - c.x * rho_i;
             a.y = a.y - c.y * rho_i;
+        }
+        if let Some(close) = close {
+            a.x = a.x + F64x4::from_fn(|l| close[l].x);
+            a.y = a.y + F64x4::from_fn(|l| close[l].y);
         }
         let inv = F64x4::splat(1.0) / rho_i;
         a.x = a.x * inv;
