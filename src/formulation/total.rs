@@ -1047,8 +1047,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             a.y = a.y - c.y * rho_i;
         }
         if let Some(close) = close {
-            a.x = a.x + F64x4::from_fn(|l| close[l].x);
-            a.y = a.y + F64x4::from_fn(|l| close[l].y);
+            a.x += F64x4::from_fn(|l| close[l].x);
+            a.y += F64x4::from_fn(|l| close[l].y);
         }
         let inv = F64x4::splat(1.0) / rho_i;
         a.x = a.x * inv;
