@@ -112,46 +112,55 @@ impl PseudoSprings {
         let (rule, critical) = (self.rule, self.critical);
         let factor = crate::parallel::SharedSlice::new(&mut self.factor);
         let broken = crate::parallel::SharedSlice::new(&mut self.broken);
+        // Chunks with a plain loop inside: item by item, this pass, which
+        // runs in every step in which damage grows, cost more than its work.
+        const CHUNK: usize = 1024;
+        let update_row = |i: usize, t: &mut bool| -> usize {
+            let row = list.offsets[i]..list.offsets[i + 1];
+            *t = false;
+            if let Some(ch) = changed {
+                if !ch[i] && !list.indices[row.clone()].iter().any(|&j| ch[j as usize]) {
+                    return 0;
+                }
+            }
+            let mut n = 0;
+            for c in row {
+                // SAFETY: row `i`'s entries are read and written by
+                // this task only.
+                unsafe {
+                    if broken.read(c) {
+                        continue;
+                    }
+                    let j = list.indices[c] as usize;
+                    let d = match rule {
+                        BondDamageRule::Max => damage[i].max(damage[j]),
+                        BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
+                    };
+                    let old = factor.read(c);
+                    let new = if d >= critical {
+                        broken.write(c, true);
+                        n += 1;
+                        0.0
+                    } else {
+                        1.0 - d
+                    };
+                    if new != old {
+                        factor.write(c, new);
+                        *t = true;
+                    }
+                }
+            }
+            n
+        };
         let newly: usize = touched
-            .par_iter_mut()
-            .with_min_len(crate::parallel::MIN_LEN)
+            .par_chunks_mut(CHUNK)
             .enumerate()
-            .map(|(i, t)| {
-                let row = list.offsets[i]..list.offsets[i + 1];
-                *t = false;
-                if let Some(ch) = changed {
-                    if !ch[i] && !list.indices[row.clone()].iter().any(|&j| ch[j as usize]) {
-                        return 0;
-                    }
-                }
-                let mut n = 0;
-                for c in row {
-                    // SAFETY: row `i`'s entries are read and written by
-                    // this task only.
-                    unsafe {
-                        if broken.read(c) {
-                            continue;
-                        }
-                        let j = list.indices[c] as usize;
-                        let d = match rule {
-                            BondDamageRule::Max => damage[i].max(damage[j]),
-                            BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
-                        };
-                        let old = factor.read(c);
-                        let new = if d >= critical {
-                            broken.write(c, true);
-                            n += 1;
-                            0.0
-                        } else {
-                            1.0 - d
-                        };
-                        if new != old {
-                            factor.write(c, new);
-                            *t = true;
-                        }
-                    }
-                }
-                n
+            .map(|(c, rows)| {
+                let first = c * CHUNK;
+                rows.iter_mut()
+                    .enumerate()
+                    .map(|(r, t)| update_row(first + r, t))
+                    .sum::<usize>()
             })
             .sum();
         self.broken_count += newly;
