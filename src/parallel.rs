@@ -11,6 +11,11 @@ use rayon::prelude::*;
 /// enough to balance two to sixteen cores.
 pub(crate) const MIN_LEN: usize = 512;
 
+/// Particles per task of the `fill` helpers, which run each task as a
+/// plain loop: a parallel iterator taken item by item costs more than the
+/// light per-particle work of the integrators' passes.
+pub(crate) const CHUNK: usize = 1024;
+
 /// Sets `out[i] = f(i)` for every `i`, in parallel.
 #[inline]
 pub fn fill<T, F>(out: &mut [T], f: F)
@@ -18,10 +23,25 @@ where
     T: Send,
     F: Fn(usize) -> T + Sync + Send,
 {
-    out.par_iter_mut()
-        .with_min_len(MIN_LEN)
-        .enumerate()
-        .for_each(|(i, o)| *o = f(i));
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = f(c * CHUNK + r);
+        }
+    });
+}
+
+/// Calls `f(i, &mut out[i])` for every `i`, in parallel.
+#[inline]
+pub fn for_each_mut<T, F>(out: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(usize, &mut T) + Sync + Send,
+{
+    out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+        for (r, o) in out.iter_mut().enumerate() {
+            f(c * CHUNK + r, o);
+        }
+    });
 }
 
 /// Calls `f(i, &mut a[i], &mut b[i])` for every `i`, in parallel.
@@ -32,11 +52,14 @@ where
     B: Send,
     F: Fn(usize, &mut A, &mut B) + Sync + Send,
 {
-    a.par_iter_mut()
-        .zip(b.par_iter_mut())
-        .with_min_len(MIN_LEN)
+    (a.par_chunks_mut(CHUNK), b.par_chunks_mut(CHUNK))
+        .into_par_iter()
         .enumerate()
-        .for_each(|(i, (x, y))| f(i, x, y));
+        .for_each(|(c, (a, b))| {
+            for (r, (x, y)) in a.iter_mut().zip(b).enumerate() {
+                f(c * CHUNK + r, x, y);
+            }
+        });
 }
 
 /// Calls `f(i, &mut a[i], &mut b[i], &mut c[i])` for every `i`, in
@@ -49,12 +72,18 @@ where
     C: Send,
     F: Fn(usize, &mut A, &mut B, &mut C) + Sync + Send,
 {
-    a.par_iter_mut()
-        .zip(b.par_iter_mut())
-        .zip(c.par_iter_mut())
-        .with_min_len(MIN_LEN)
+    (
+        a.par_chunks_mut(CHUNK),
+        b.par_chunks_mut(CHUNK),
+        c.par_chunks_mut(CHUNK),
+    )
+        .into_par_iter()
         .enumerate()
-        .for_each(|(i, ((x, y), z))| f(i, x, y, z));
+        .for_each(|(k, (a, b, c))| {
+            for (r, ((x, y), z)) in a.iter_mut().zip(b).zip(c).enumerate() {
+                f(k * CHUNK + r, x, y, z);
+            }
+        });
 }
 
 /// Sum of `f(i)` in index order (serial, so independent of threads).

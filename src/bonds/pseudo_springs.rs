@@ -114,7 +114,7 @@ impl PseudoSprings {
         let broken = crate::parallel::SharedSlice::new(&mut self.broken);
         // Chunks with a plain loop inside: item by item, this pass, which
         // runs in every step in which damage grows, cost more than its work.
-        const CHUNK: usize = 1024;
+        const CHUNK: usize = crate::parallel::CHUNK;
         let update_row = |i: usize, t: &mut bool| -> usize {
             let row = list.offsets[i]..list.offsets[i + 1];
             *t = false;

@@ -17,10 +17,6 @@ use crate::tensor::SymTensor2;
 use glam::DVec2;
 use rayon::prelude::*;
 
-/// Particles per task of the per-particle passes, which run as plain loops
-/// over chunks of this many.
-const PASS_CHUNK: usize = 1024;
-
 /// Loads applied to every particle on top of the internal forces.
 #[derive(Debug, Default)]
 pub struct Loads {
@@ -159,20 +155,13 @@ impl<F: Formulation> System<F> {
         self.screened = None;
         let (g, alpha, vg) = self.internal_forces(t);
         let p = &self.particles;
-        self.acc
-            .par_chunks_mut(PASS_CHUNK)
-            .enumerate()
-            .for_each(|(c, acc)| {
-                let first = c * PASS_CHUNK;
-                let (flags, vel) = (&p.flags[first..], &p.velocity[first..]);
-                for (r, a) in acc.iter_mut().enumerate() {
-                    if flags[r].is_free() {
-                        *a += g - (vel[r] - vg) * alpha;
-                    } else {
-                        *a = DVec2::ZERO;
-                    }
-                }
-            });
+        crate::parallel::for_each_mut(&mut self.acc, |i, a| {
+            if p.flags[i].is_free() {
+                *a += g - (p.velocity[i] - vg) * alpha;
+            } else {
+                *a = DVec2::ZERO;
+            }
+        });
     }
 
     /// [`Self::forces`] at `t` followed by [`Self::kick`] by `dt` to the
@@ -189,14 +178,15 @@ impl<F: Formulation> System<F> {
             None => self.formulation.stress(),
         };
         let limit2 = self.screen_limit2;
+        const CHUNK: usize = crate::parallel::CHUNK;
         let any = (
-            self.acc.par_chunks_mut(PASS_CHUNK),
-            p.velocity.par_chunks_mut(PASS_CHUNK),
+            self.acc.par_chunks_mut(CHUNK),
+            p.velocity.par_chunks_mut(CHUNK),
         )
             .into_par_iter()
             .enumerate()
             .map(|(c, (acc, vel))| {
-                let first = c * PASS_CHUNK;
+                let first = c * CHUNK;
                 let (flags, x, rho) = (&flags[first..], &x[first..], &rho[first..]);
                 let stress = stress.get(first..).unwrap_or(&[]);
                 let mut any = false;
@@ -226,25 +216,12 @@ impl<F: Formulation> System<F> {
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, acc, reference) = (&p.flags, &self.acc, &self.reference);
-        // Chunks with plain loops inside: a parallel iterator item by item
-        // costs more than the kick and drift themselves.
-        (
-            p.velocity.par_chunks_mut(PASS_CHUNK),
-            p.position.par_chunks_mut(PASS_CHUNK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, (vel, pos))| {
-                let first = c * PASS_CHUNK;
-                let (flags, acc, reference) = (&flags[first..], &acc[first..], &reference[first..]);
-                let corr = corr.map(|c| &c[first..]);
-                for (r, (v, x)) in vel.iter_mut().zip(pos.iter_mut()).enumerate() {
-                    let f = flags[r];
-                    *v = kicked(f, *v, acc[r], kick_dt, vg);
-                    let c = corr.map_or(DVec2::ZERO, |c| c[r]);
-                    *x = drifted(f, *x, *x, *v + c, drift_dt, reference[r] + ug);
-                }
-            });
+        crate::parallel::fill2(&mut p.velocity, &mut p.position, |i, v, x| {
+            let f = flags[i];
+            *v = kicked(f, *v, acc[i], kick_dt, vg);
+            let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+            *x = drifted(f, *x, *x, *v + c, drift_dt, reference[i] + ug);
+        });
     }
 
     /// `v += dt a` for free particles; driven ones take the prescribed
@@ -254,16 +231,9 @@ impl<F: Formulation> System<F> {
         let vg = self.ground_velocity(t);
         let p = &mut self.particles;
         let (flags, acc) = (&p.flags, &self.acc);
-        p.velocity
-            .par_chunks_mut(PASS_CHUNK)
-            .enumerate()
-            .for_each(|(c, vel)| {
-                let first = c * PASS_CHUNK;
-                let (flags, acc) = (&flags[first..], &acc[first..]);
-                for (r, v) in vel.iter_mut().enumerate() {
-                    *v = kicked(flags[r], *v, acc[r], dt, vg);
-                }
-            });
+        crate::parallel::for_each_mut(&mut p.velocity, |i, v| {
+            *v = kicked(flags[i], *v, acc[i], dt, vg);
+        });
     }
 
     /// Positions from `base` moved by `dt` times the velocities `vel` (plus
@@ -282,25 +252,12 @@ impl<F: Formulation> System<F> {
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, velocity, reference) = (&p.flags, &p.velocity, &self.reference);
-        p.position
-            .par_chunks_mut(PASS_CHUNK)
-            .enumerate()
-            .for_each(|(c, pos)| {
-                let first = c * PASS_CHUNK;
-                let (flags, velocity) = (&flags[first..], &velocity[first..]);
-                let reference = &reference[first..];
-                let (corr, base, vel) = (
-                    corr.map(|c| &c[first..]),
-                    base.map(|b| &b[first..]),
-                    vel.map(|v| &v[first..]),
-                );
-                for (r, x) in pos.iter_mut().enumerate() {
-                    let c = corr.map_or(DVec2::ZERO, |c| c[r]);
-                    let x0 = base.map_or(*x, |b| b[r]);
-                    let v = vel.map_or(velocity[r], |v| v[r]);
-                    *x = drifted(flags[r], *x, x0, v + c, dt, reference[r] + ug);
-                }
-            });
+        crate::parallel::for_each_mut(&mut p.position, |i, x| {
+            let c = corr.map_or(DVec2::ZERO, |c| c[i]);
+            let x0 = base.map_or(*x, |b| b[i]);
+            let v = vel.map_or(velocity[i], |v| v[i]);
+            *x = drifted(flags[i], *x, x0, v + c, dt, reference[i] + ug);
+        });
     }
 }
 
