@@ -103,15 +103,15 @@ where
     (0..n).into_par_iter().with_min_len(MIN_LEN).for_each(f);
 }
 
-/// A slice that parallel tasks write to at disjoint indices (a CSR array
-/// filled row by row, each row by one task).
+/// A slice that parallel tasks fill in disjoint ranges (a CSR array filled
+/// row by row, each row by one task).
 pub struct SharedSlice<'a, T> {
     ptr: *mut T,
     len: usize,
     _life: std::marker::PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: writes go to disjoint indices (the caller's contract on `write`),
+// SAFETY: tasks use disjoint ranges (the caller's contract on `range_mut`),
 // and `T: Send` values may be written from any thread.
 unsafe impl<T: Send> Sync for SharedSlice<'_, T> {}
 unsafe impl<T: Send> Send for SharedSlice<'_, T> {}
@@ -124,19 +124,6 @@ impl<'a, T> SharedSlice<'a, T> {
             len: slice.len(),
             _life: std::marker::PhantomData,
         }
-    }
-
-    /// Writes `value` at `index`.
-    ///
-    /// # Safety
-    /// No two calls, from any threads, may use the same `index` while the
-    /// slice is shared.
-    #[inline]
-    pub unsafe fn write(&self, index: usize, value: T) {
-        assert!(index < self.len, "index {index} out of bounds {}", self.len);
-        // SAFETY: in bounds (checked above); disjointness is the caller's
-        // contract.
-        unsafe { self.ptr.add(index).write(value) }
     }
 
     /// The elements at `range`, for one task to fill.
@@ -155,20 +142,5 @@ impl<'a, T> SharedSlice<'a, T> {
         // SAFETY: in bounds (checked above); exclusive use of the range is
         // the caller's contract.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
-    }
-
-    /// Reads the value at `index`.
-    ///
-    /// # Safety
-    /// No other task may write `index` while the slice is shared.
-    #[inline]
-    pub unsafe fn read(&self, index: usize) -> T
-    where
-        T: Copy,
-    {
-        assert!(index < self.len, "index {index} out of bounds {}", self.len);
-        // SAFETY: in bounds (checked above); no concurrent writer by the
-        // caller's contract.
-        unsafe { self.ptr.add(index).read() }
     }
 }

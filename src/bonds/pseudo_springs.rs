@@ -123,33 +123,11 @@ impl PseudoSprings {
                     return 0;
                 }
             }
-            let mut n = 0;
-            for c in row {
-                // SAFETY: row `i`'s entries are read and written by
-                // this task only.
-                unsafe {
-                    if broken.read(c) {
-                        continue;
-                    }
-                    let j = list.indices[c] as usize;
-                    let d = match rule {
-                        BondDamageRule::Max => damage[i].max(damage[j]),
-                        BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
-                    };
-                    let old = factor.read(c);
-                    let new = if d >= critical {
-                        broken.write(c, true);
-                        n += 1;
-                        0.0
-                    } else {
-                        1.0 - d
-                    };
-                    if new != old {
-                        factor.write(c, new);
-                        *t = true;
-                    }
-                }
-            }
+            // SAFETY: row `i`'s entries are read and written by this task
+            // only.
+            let (f, b) = unsafe { (factor.range_mut(row.clone()), broken.range_mut(row.clone())) };
+            let (n, t_row) = refresh_row(rule, critical, damage, i, &list.indices[row], f, b);
+            *t = t_row;
             n
         };
         let newly: usize = touched
@@ -166,6 +144,82 @@ impl PseudoSprings {
         self.broken_count += newly;
         newly
     }
+
+    /// [`Self::update_rows`] for a few changed particles: updates the rows
+    /// of the particles in `changed` (those whose damage changed since the
+    /// last update) and of their neighbours, the only rows whose factors
+    /// can have changed, and appends each row whose factors changed to
+    /// `touched`, once. The factors are those `update_rows` computes.
+    /// Returns the number of bonds (counted from both ends) that broke.
+    pub(crate) fn update_around(
+        &mut self,
+        damage: &[f64],
+        changed: &[usize],
+        touched: &mut Vec<usize>,
+    ) -> usize {
+        let list = &self.list;
+        let mut newly = 0;
+        for &i in changed {
+            let rows = std::iter::once(i).chain(list.neighbours(i).iter().map(|&j| j as usize));
+            for r in rows {
+                let row = list.offsets[r]..list.offsets[r + 1];
+                // A row visited a second time finds its factors up to date
+                // and is not appended again.
+                let (n, t) = refresh_row(
+                    self.rule,
+                    self.critical,
+                    damage,
+                    r,
+                    &list.indices[row.clone()],
+                    &mut self.factor[row.clone()],
+                    &mut self.broken[row],
+                );
+                newly += n;
+                if t {
+                    touched.push(r);
+                }
+            }
+        }
+        self.broken_count += newly;
+        newly
+    }
+}
+
+/// Sets the factors `factor` and broken flags `broken` of the bonds of
+/// particle `i` to its neighbours `neighbours` from the damage; returns
+/// how many bonds broke and whether any factor changed.
+#[inline]
+fn refresh_row(
+    rule: BondDamageRule,
+    critical: f64,
+    damage: &[f64],
+    i: usize,
+    neighbours: &[u32],
+    factor: &mut [f64],
+    broken: &mut [bool],
+) -> (usize, bool) {
+    let (mut n, mut touched) = (0, false);
+    for ((&j, f), b) in neighbours.iter().zip(factor).zip(broken) {
+        if *b {
+            continue;
+        }
+        let d = match rule {
+            BondDamageRule::Max => damage[i].max(damage[j as usize]),
+            BondDamageRule::Mean => 0.5 * (damage[i] + damage[j as usize]),
+        };
+        let new = if d >= critical {
+            *b = true;
+            n += 1;
+            0.0
+        } else {
+            1.0 - d
+        };
+        if new != *f {
+            *f = new;
+            touched = true;
+        }
+    }
+    (n, touched)
 }
 
 fn segments_cross(p1: DVec2, p2: DVec2, q1: DVec2, q2: DVec2) -> bool {

@@ -126,7 +126,7 @@ impl LaneTable {
 /// A per-pair vector field copied into a [`LaneTable`]'s layout: for each
 /// slot, the x and y components of its four lanes, so that a slot's values
 /// load as two vectors.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct LaneVectors {
     x: Vec<[f64; LANES]>,
     y: Vec<[f64; LANES]>,
@@ -134,24 +134,37 @@ pub(crate) struct LaneVectors {
 
 impl LaneVectors {
     /// Copies `field` (indexed by pair, its padding entry included) into
-    /// the slots of every block that holds a row marked in `rows`; the
-    /// first call fills every block.
-    pub(crate) fn refresh(&mut self, table: &LaneTable, field: &[glam::DVec2], rows: &[bool]) {
-        let all = self.x.len() != table.j.len();
-        if all {
-            self.x = vec![[0.0; LANES]; table.j.len()];
-            self.y = vec![[0.0; LANES]; table.j.len()];
-        }
+    /// the slots of every block.
+    pub(crate) fn refresh_all(&mut self, table: &LaneTable, field: &[glam::DVec2]) {
+        self.x = vec![[0.0; LANES]; table.j.len()];
+        self.y = vec![[0.0; LANES]; table.j.len()];
         for b in 0..table.blocks {
-            if !all && !rows[b * LANES..(b + 1) * LANES].contains(&true) {
-                continue;
+            self.copy_block(table, field, b);
+        }
+    }
+
+    /// Copies `field` into the slots of the blocks that hold the rows
+    /// `rows` (rows past the last full block have none), after a
+    /// [`Self::refresh_all`].
+    pub(crate) fn refresh_rows(
+        &mut self,
+        table: &LaneTable,
+        field: &[glam::DVec2],
+        rows: &[usize],
+    ) {
+        for &i in rows {
+            if i / LANES < table.blocks {
+                self.copy_block(table, field, i / LANES);
             }
-            for s in table.offsets[b]..table.offsets[b + 1] {
-                for (l, &k) in table.k[s].iter().enumerate() {
-                    let v = field[k as usize];
-                    self.x[s][l] = v.x;
-                    self.y[s][l] = v.y;
-                }
+        }
+    }
+
+    fn copy_block(&mut self, table: &LaneTable, field: &[glam::DVec2], b: usize) {
+        for s in table.offsets[b]..table.offsets[b + 1] {
+            for (l, &k) in table.k[s].iter().enumerate() {
+                let v = field[k as usize];
+                self.x[s][l] = v.x;
+                self.y[s][l] = v.y;
             }
         }
     }
@@ -369,7 +382,7 @@ mod tests {
     }
 
     #[test]
-    fn lane_vectors_follow_the_rows_marked() {
+    fn lane_vectors_follow_the_rows_listed() {
         // Two blocks of rows with two pairs each, plus the padding pair.
         let list = NeighbourList {
             offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
@@ -381,7 +394,7 @@ mod tests {
             .collect();
         field[16] = glam::DVec2::ZERO;
         let mut lanes = LaneVectors::default();
-        lanes.refresh(&t, &field, &[false; 8]);
+        lanes.refresh_all(&t, &field);
         let expect = |lanes: &LaneVectors, field: &[glam::DVec2], b: usize| {
             let (x, y) = lanes.block(&t, b);
             for s in 0..x.len() {
@@ -398,10 +411,11 @@ mod tests {
         field[10] *= 3.0;
         field[11] *= 3.0;
         field[0] *= 3.0;
-        let mut rows = [false; 8];
-        rows[5] = true;
-        lanes.refresh(&t, &field, &rows);
+        lanes.refresh_rows(&t, &field, &[5]);
         expect(&lanes, &field, 1);
+        expect(&lanes, &old, 0);
+        // Rows past the last full block have no slots.
+        lanes.refresh_rows(&t, &field, &[8, 9]);
         expect(&lanes, &old, 0);
     }
 }

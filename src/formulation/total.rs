@@ -180,13 +180,16 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     /// Whether the last force evaluation's stresses were all finite.
     stress_finite: bool,
     contacts: NeighbourList,
+    /// Whether every particle's correction `B` is out of date (before the
+    /// first evaluation and after a restore).
+    stale_all: bool,
     /// Particles whose correction `B` is out of date (a bond factor of
-    /// theirs changed since it was computed).
-    stale: Vec<bool>,
-    /// Whether any entry of `stale` is set.
-    any_stale: bool,
+    /// theirs changed since it was computed), each listed once.
+    stale_rows: Vec<usize>,
     /// Whether each particle's damage changed in the last update.
     damage_changed: Vec<bool>,
+    /// The particles whose damage changed in the last update (scratch).
+    changed_rows: Vec<usize>,
     /// Rows the update and force lane blocks computed (test builds only).
     #[cfg(test)]
     lane_rows: [lanes::LaneCount; 2],
@@ -267,9 +270,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             stress: OnceLock::new(),
             stress_finite: true,
             contacts: NeighbourList::default(),
-            stale: vec![true; n],
-            any_stale: true,
+            stale_all: true,
+            stale_rows: Vec::new(),
             damage_changed: vec![false; n],
+            changed_rows: Vec::new(),
             #[cfg(test)]
             lane_rows: Default::default(),
         };
@@ -288,11 +292,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the pair weights
     /// `V0_j f_ij B_iᵀ ∇W_ij`, `V0_j f_ij ∇W_ij` of the particles marked
-    /// stale; with bonds, broken pairs drop out, so crack faces are
-    /// corrected as free surfaces.
+    /// stale (every particle in parallel, or the few listed, one by one);
+    /// with bonds, broken pairs drop out, so crack faces are corrected as
+    /// free surfaces.
     fn update_correction(&mut self, p: &Particles) {
         use rayon::prelude::*;
-        if !self.any_stale {
+        if !self.stale_all && self.stale_rows.is_empty() {
             return;
         }
         let mut b = std::mem::take(&mut self.b);
@@ -300,9 +305,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let mut grad_cv = std::mem::take(&mut self.grad_cv);
         let mut grad_v = std::mem::take(&mut self.grad_v);
         let mut pair_volume = std::mem::take(&mut self.pair_volume);
-        {
+        let nl = &self.neighbours;
+        if self.stale_all {
             let this = &*self;
-            let nl = &this.neighbours;
             let gc = parallel::SharedSlice::new(&mut grad_cv);
             let gv = parallel::SharedSlice::new(&mut grad_v);
             let pv = parallel::SharedSlice::new(&mut pair_volume);
@@ -311,43 +316,80 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 .with_min_len(parallel::MIN_LEN)
                 .enumerate()
                 .for_each(|(i, (bi, di))| {
-                    if !this.stale[i] {
-                        return;
-                    }
-                    let mut m = DMat2::ZERO;
-                    let mut damaged = false;
-                    for k in nl.offsets[i]..nl.offsets[i + 1] {
-                        let j = nl.indices[k] as usize;
-                        let w = this.weight(k);
-                        damaged |= w < 1.0;
-                        let v = p.volume[j] * w;
-                        m += outer(this.reference[j] - this.reference[i], this.grad0[k]) * v;
-                        // SAFETY: row `i` is written by this task only.
-                        unsafe {
-                            pv.write(k, v);
-                            gv.write(k, this.grad0[k] * v);
-                        }
-                    }
-                    *di = damaged;
-                    *bi = invert_or_identity(m);
-                    let bt = bi.transpose();
-                    for k in nl.offsets[i]..nl.offsets[i + 1] {
-                        // SAFETY: as above.
-                        unsafe { gc.write(k, (bt * this.grad0[k]) * pv.read(k)) };
-                    }
+                    let row = nl.offsets[i]..nl.offsets[i + 1];
+                    // SAFETY: row `i`'s pairs are written by this task only.
+                    let (pv, gv, gc) = unsafe {
+                        (
+                            pv.range_mut(row.clone()),
+                            gv.range_mut(row.clone()),
+                            gc.range_mut(row),
+                        )
+                    };
+                    (*bi, *di) = this.correction_row(p, i, pv, gv, gc);
                 });
+        } else {
+            for &i in &self.stale_rows {
+                let row = nl.offsets[i]..nl.offsets[i + 1];
+                (b[i], damaged_row[i]) = self.correction_row(
+                    p,
+                    i,
+                    &mut pair_volume[row.clone()],
+                    &mut grad_v[row.clone()],
+                    &mut grad_cv[row],
+                );
+            }
         }
         self.b = b;
         self.damaged_row = damaged_row;
         self.grad_cv = grad_cv;
         self.grad_v = grad_v;
         self.pair_volume = pair_volume;
-        self.grad_v_lanes
-            .refresh(&self.lanes, &self.grad_v, &self.stale);
-        self.grad_cv_lanes
-            .refresh(&self.lanes, &self.grad_cv, &self.stale);
-        self.stale.fill(false);
-        self.any_stale = false;
+        if self.stale_all {
+            self.grad_v_lanes.refresh_all(&self.lanes, &self.grad_v);
+            self.grad_cv_lanes.refresh_all(&self.lanes, &self.grad_cv);
+        } else {
+            let rows = &self.stale_rows;
+            self.grad_v_lanes
+                .refresh_rows(&self.lanes, &self.grad_v, rows);
+            self.grad_cv_lanes
+                .refresh_rows(&self.lanes, &self.grad_cv, rows);
+        }
+        self.stale_all = false;
+        self.stale_rows.clear();
+    }
+
+    /// Particle `i`'s correction `B_i` and whether a bond of it is damaged;
+    /// writes its pairs' `V0_j f_ij`, `V0_j f_ij ∇W_ij` and
+    /// `V0_j f_ij B_iᵀ ∇W_ij` (the row's entries of `pair_volume`, `grad_v`
+    /// and `grad_cv`).
+    #[inline]
+    fn correction_row(
+        &self,
+        p: &Particles,
+        i: usize,
+        pair_volume: &mut [f64],
+        grad_v: &mut [DVec2],
+        grad_cv: &mut [DVec2],
+    ) -> (DMat2, bool) {
+        let nl = &self.neighbours;
+        let row = nl.offsets[i]..nl.offsets[i + 1];
+        let mut m = DMat2::ZERO;
+        let mut damaged = false;
+        for ((k, pv), gv) in row.clone().zip(pair_volume.iter_mut()).zip(grad_v) {
+            let j = nl.indices[k] as usize;
+            let w = self.weight(k);
+            damaged |= w < 1.0;
+            let v = p.volume[j] * w;
+            m += outer(self.reference[j] - self.reference[i], self.grad0[k]) * v;
+            *pv = v;
+            *gv = self.grad0[k] * v;
+        }
+        let b = invert_or_identity(m);
+        let bt = b.transpose();
+        for ((k, gc), &pv) in row.zip(grad_cv).zip(pair_volume.iter()) {
+            *gc = (bt * self.grad0[k]) * pv;
+        }
+        (b, damaged)
     }
 
     /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
@@ -825,12 +867,17 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// before the next force evaluation.
     fn update_bonds(&mut self) {
         if let Some(s) = &mut self.springs {
-            s.update_rows(
-                &self.history.damage,
-                Some(&self.damage_changed),
-                &mut self.stale,
+            let changed = &mut self.changed_rows;
+            changed.clear();
+            changed.extend(
+                (self.damage_changed.iter().enumerate()).filter_map(|(i, &c)| c.then_some(i)),
             );
-            self.any_stale = self.stale.iter().any(|&t| t);
+            // Rows already stale (all of them, after a restore) are
+            // recomputed anyway; only the newly touched are listed.
+            s.update_around(&self.history.damage, changed, &mut self.stale_rows);
+            if self.stale_all {
+                self.stale_rows.clear();
+            }
         }
     }
 
@@ -1177,8 +1224,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         self.history = history;
         self.springs = springs;
         self.stress = OnceLock::new();
-        self.stale.fill(true);
-        self.any_stale = true;
+        self.stale_all = true;
+        self.stale_rows.clear();
         Ok(())
     }
 
@@ -1357,6 +1404,77 @@ mod tests {
             p.velocity[i] = DVec2::new(1e-2 * (x.x * 1.3 + x.y).sin(), 1e-2 * (x.y * 2.1).cos());
         }
         (s, p)
+    }
+
+    #[test]
+    fn bond_and_correction_updates_of_the_changed_rows_match_a_full_update() {
+        let (mut s, mut p) = solver(0.9, 3e-4);
+        let initial = s.springs.clone().unwrap();
+        let broken0 = initial.broken_fraction();
+        let shift: Vec<DVec2> = (0..p.len())
+            .map(|i| p.position[i] - s.reference[i])
+            .collect();
+        let mut acc = vec![DVec2::ZERO; p.len()];
+        let (mut sparse, mut damaged) = (0, 0);
+        // The motion grows from one evaluation to the next, and damage
+        // with it.
+        for m in 0..8 {
+            for i in 0..p.len() {
+                p.position[i] = s.reference[i] + shift[i] * (1.0 + 0.4 * m as f64);
+            }
+            s.accelerations(&p, &mut acc);
+            damaged += usize::from(s.damage_changed.contains(&true));
+            sparse += usize::from(!s.stale_all && !s.stale_rows.is_empty());
+        }
+        s.update_correction(&p);
+        assert!(damaged > 3 && sparse > 3, "{damaged} {sparse}");
+        // The bonds, updated row by row around the changed particles, are
+        // those of a full update from the final damage (damage only grows).
+        let mut full = initial;
+        full.update(&s.history.damage);
+        let springs = s.springs.as_ref().unwrap();
+        assert!(springs.factors().iter().any(|&f| f > 0.0 && f < 1.0));
+        assert!(springs.broken_fraction() > broken0);
+        assert_eq!(springs, &full);
+        // The corrections, recomputed for the listed rows, are those of a
+        // recomputation of every row.
+        let bits = |m: &[DMat2]| {
+            m.iter()
+                .map(|m| m.to_cols_array().map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        let vbits = |v: &[DVec2]| {
+            v.iter()
+                .map(|v| v.to_array().map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        let before = (
+            bits(&s.b),
+            vbits(&s.grad_v),
+            vbits(&s.grad_cv),
+            s.pair_volume
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>(),
+            s.damaged_row.clone(),
+            s.grad_v_lanes.clone(),
+            s.grad_cv_lanes.clone(),
+        );
+        s.stale_all = true;
+        s.update_correction(&p);
+        let after = (
+            bits(&s.b),
+            vbits(&s.grad_v),
+            vbits(&s.grad_cv),
+            s.pair_volume
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>(),
+            s.damaged_row.clone(),
+            s.grad_v_lanes.clone(),
+            s.grad_cv_lanes.clone(),
+        );
+        assert!(before == after);
     }
 
     #[test]
