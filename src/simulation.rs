@@ -766,11 +766,11 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         let every = every.max(1);
         while self.time() + 0.5 * self.dt < t_end {
             self.step()?;
-            if self.steps % every == 0 {
+            if self.steps.is_multiple_of(every) {
                 observe(self)?;
             }
         }
-        if self.steps % every != 0 {
+        if !self.steps.is_multiple_of(every) {
             observe(self)?;
         }
         Ok(())

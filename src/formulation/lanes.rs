@@ -10,9 +10,10 @@
 //!
 //! A kernel implements [`Rows`]; [`run`] and [`for_each_chunk`] call it
 //! from a function compiled for AVX2 where the processor has it (checked at
-//! run time; with AVX-512VL's 32 registers where it has those too), where
-//! it may use the four-lane types of the `simd` module; elsewhere it runs
-//! row by row.
+//! run time), where it may use the four-lane types of the `simd` module;
+//! where the processor has AVX-512F and AVX-512VL too, from one compiled
+//! for those, where it may also sum two blocks with as many slots as eight
+//! lanes (the `lane_width` module); elsewhere it runs row by row.
 
 use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
@@ -195,10 +196,11 @@ pub(crate) trait Rows: Sync {
     /// What a call returns besides its rows.
     type Ret;
     /// Computes rows `first..`, as many as `out` holds; `first` is a
-    /// multiple of [`LANES`]. `wide`: the call runs inside a function
-    /// compiled for AVX2, so AVX2 code may be used. Implementations mark
-    /// this `#[inline(always)]` so that it is compiled into each build.
-    fn rows(&self, first: usize, out: Self::Out<'_>, wide: bool) -> Self::Ret;
+    /// multiple of [`LANES`]. `build`: the build the call runs in, whose
+    /// instructions its code may use ([`Build::wide`], [`Build::eight`]).
+    /// Implementations mark this `#[inline(always)]` so that it is
+    /// compiled into each build, where `build` is a constant.
+    fn rows(&self, first: usize, out: Self::Out<'_>, build: Build) -> Self::Ret;
 }
 
 /// The builds of a [`Rows`] kernel, narrowest first.
@@ -208,11 +210,25 @@ pub(crate) enum Build {
     RowByRow = 0,
     /// Compiled for AVX2.
     Avx2 = 1,
-    /// The same AVX2 code compiled with AVX-512F and AVX-512VL enabled:
-    /// the same 256-bit operations, in the same order, but with 32 vector
-    /// registers instead of 16, so that the pair loops keep their
-    /// constants in registers instead of reloading them.
+    /// The same code compiled with AVX-512F and AVX-512VL enabled: with 32
+    /// vector registers instead of 16, so that the pair loops keep their
+    /// constants in registers, and with eight-lane pair loops (two blocks
+    /// at once) where a kernel has them.
     Avx512Vl = 2,
+}
+
+impl Build {
+    /// Whether the build may use AVX2 code (four lanes).
+    #[inline(always)]
+    pub(crate) fn wide(self) -> bool {
+        self != Build::RowByRow
+    }
+
+    /// Whether the build may use AVX-512F code (eight lanes).
+    #[inline(always)]
+    pub(crate) fn eight(self) -> bool {
+        self == Build::Avx512Vl
+    }
 }
 
 /// The widest [`Build`] that [`run`] may choose (tests lower it to check
@@ -311,7 +327,7 @@ pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret 
         // SAFETY: the processor has AVX2 (checked by `build`).
         #[cfg(target_arch = "x86_64")]
         Build::Avx2 => unsafe { rows_avx2(kernel, first, out) },
-        _ => kernel.rows(first, out, false),
+        _ => kernel.rows(first, out, Build::RowByRow),
     }
 }
 
@@ -331,13 +347,13 @@ where
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    kernel.rows(first, out, true)
+    kernel.rows(first, out, Build::Avx2)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512vl")]
 unsafe fn rows_avx512vl<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    kernel.rows(first, out, true)
+    kernel.rows(first, out, Build::Avx512Vl)
 }
 
 #[cfg(test)]

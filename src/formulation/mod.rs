@@ -16,6 +16,8 @@
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
 mod columns;
+#[cfg(target_arch = "x86_64")]
+mod lane_width;
 mod lanes;
 mod pair_terms;
 #[cfg(target_arch = "x86_64")]

@@ -7,7 +7,7 @@
 //! with `#[target_feature(enable = "avx2")]`, and it may only run on a
 //! processor that has AVX2.
 
-use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
+use super::columns::MatrixChunk;
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
@@ -200,45 +200,6 @@ impl Vec2x4 {
         }
     }
 
-    /// Entries `i..i + 4` of `c`, without bounds checks.
-    ///
-    /// # Safety
-    /// `i + 4 <= c.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn load_columns(c: &VectorColumns, i: usize) -> Self {
-        debug_assert!(i + 4 <= c.len());
-        unsafe {
-            Self {
-                x: F64x4::load_unchecked(&c.x, i),
-                y: F64x4::load_unchecked(&c.y, i),
-            }
-        }
-    }
-
-    /// Entries `idx[0]`, …, `idx[3]` of `c`, without bounds checks.
-    ///
-    /// # Safety
-    /// Every `idx[l] < c.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn gather_columns(c: &VectorColumns, idx: [usize; 4]) -> Self {
-        debug_assert!(idx.iter().all(|&i| i < c.len()));
-        unsafe {
-            Self {
-                x: F64x4::gather_unchecked(&c.x, idx),
-                y: F64x4::gather_unchecked(&c.y, idx),
-            }
-        }
-    }
-
-    /// Zero in every lane.
-    #[inline(always)]
-    pub(crate) fn zero() -> Self {
-        Self {
-            x: F64x4::zero(),
-            y: F64x4::zero(),
-        }
-    }
-
     /// Stores the four vectors in `out[0..4]`.
     #[inline(always)]
     pub(crate) fn store(self, out: &mut [DVec2]) {
@@ -286,6 +247,12 @@ impl Mat2x4 {
         }
     }
 
+    /// From the entries `[xx, xy, yx, yy]`.
+    #[inline(always)]
+    pub(crate) fn from_entries([xx, xy, yx, yy]: [F64x4; 4]) -> Self {
+        Self { xx, xy, yx, yy }
+    }
+
     /// `m[0..4]`, four consecutive matrices.
     #[inline(always)]
     pub(crate) fn load(m: &[DMat2]) -> Self {
@@ -293,42 +260,6 @@ impl Mat2x4 {
         unsafe {
             let p = m.as_ptr() as *const f64;
             Self::from_glam_layout(std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l))))
-        }
-    }
-
-    /// Entries `i..i + 4` of `c`, without bounds checks.
-    ///
-    /// # Safety
-    /// `i + 4 <= c.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn load_columns(c: &MatrixColumns, i: usize) -> Self {
-        debug_assert!(i + 4 <= c.len());
-        let e = &c.e;
-        unsafe {
-            Self {
-                xx: F64x4::load_unchecked(&e[0], i),
-                xy: F64x4::load_unchecked(&e[1], i),
-                yx: F64x4::load_unchecked(&e[2], i),
-                yy: F64x4::load_unchecked(&e[3], i),
-            }
-        }
-    }
-
-    /// Entries `idx[0]`, …, `idx[3]` of `c`, without bounds checks.
-    ///
-    /// # Safety
-    /// Every `idx[l] < c.len()`.
-    #[inline(always)]
-    pub(crate) unsafe fn gather_columns(c: &MatrixColumns, idx: [usize; 4]) -> Self {
-        debug_assert!(idx.iter().all(|&i| i < c.len()));
-        let e = &c.e;
-        unsafe {
-            Self {
-                xx: F64x4::gather_unchecked(&e[0], idx),
-                xy: F64x4::gather_unchecked(&e[1], idx),
-                yx: F64x4::gather_unchecked(&e[2], idx),
-                yy: F64x4::gather_unchecked(&e[3], idx),
-            }
         }
     }
 
@@ -440,20 +371,11 @@ impl Mat2x4 {
             v.store(&mut e[r..]);
         }
     }
-
-    /// `(self + o) · v`, lane by lane, rounded as glam's
-    /// `(a + b) * v` is: `x = (a+b).xx v.x + (a+b).yx v.y`.
-    #[inline(always)]
-    pub(crate) fn sum_times(&self, o: &Self, v: Vec2x4) -> Vec2x4 {
-        Vec2x4 {
-            x: (self.xx + o.xx) * v.x + (self.yx + o.yx) * v.y,
-            y: (self.xy + o.xy) * v.x + (self.yy + o.yy) * v.y,
-        }
-    }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::columns::MatrixColumns;
     use super::*;
     use crate::tensor::SymTensor2;
 
@@ -476,40 +398,10 @@ mod tests {
         let b = unsafe { Vec2x4::gather_unchecked(&v, [1, 2, 3, 4]) }.to_array();
         assert_eq!(a, [v[1], v[2], v[3], v[4]]);
         assert_eq!(a, b);
-        let vc = VectorColumns {
-            x: v.iter().map(|v| v.x).collect(),
-            y: v.iter().map(|v| v.y).collect(),
-        };
-        // SAFETY: the indices are in bounds.
-        let (c, d) = unsafe {
-            (
-                Vec2x4::load_columns(&vc, 1).to_array(),
-                Vec2x4::gather_columns(&vc, [4, 3, 2, 1]).to_array(),
-            )
-        };
-        assert_eq!(c, a);
-        assert_eq!(d, [v[4], v[3], v[2], v[1]]);
-
-        let (m, o) = (mats(0.0), mats(3.5));
-        let mc = MatrixColumns {
-            e: std::array::from_fn(|e| m.iter().map(|m| m.to_cols_array()[e]).collect()),
-        };
+        let m = mats(0.0);
         let lm = Mat2x4::load(&m[1..]);
-        // SAFETY: the indices are in bounds.
-        let (cm, gm) = unsafe {
-            (
-                Mat2x4::load_columns(&mc, 1),
-                Mat2x4::gather_columns(&mc, [4, 3, 2, 1]),
-            )
-        };
         assert_eq!(lm.to_array(), [m[1], m[2], m[3], m[4]]);
-        assert_eq!(cm.to_array(), lm.to_array());
-        assert_eq!(gm.to_array(), [m[4], m[3], m[2], m[1]]);
-        let g = DVec2::new(0.3, -0.7);
-        let s = lm.sum_times(&gm, Vec2x4::load(&[g; 4])).to_array();
-        for l in 0..4 {
-            assert_eq!(s[l], (m[1 + l] + m[4 - l]) * g);
-        }
+        let o = mats(3.5);
 
         // Matrix arithmetic rounds as glam's, bit for bit.
         let ol = Mat2x4::load(&o[1..]);

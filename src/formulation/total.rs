@@ -3,8 +3,10 @@
 //! control.
 
 use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
-use super::lanes::{self, LaneTable, LaneVectors};
 #[cfg(target_arch = "x86_64")]
+#[cfg(target_arch = "x86_64")]
+use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
+use super::lanes::{self, LaneTable, LaneVectors};
 use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
 use super::{
@@ -600,17 +602,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         p: &Particles,
         first: usize,
         mut out: UpdateOut<'_>,
-        wide: bool,
+        build: lanes::Build,
     ) -> (usize, bool) {
         let n = out.f.len();
-        let wide = wide && self.lanes_fit(p);
+        let wide = build.wide() && self.lanes_fit(p);
         let (mut count, mut finite) = (0, true);
         let mut r = 0;
         while r < n {
             let i0 = first + r;
             #[cfg(target_arch = "x86_64")]
             if wide && i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n {
-                let grads = self.deformation_block::<DAMP>(i0 / lanes::LANES);
+                // Four lanes: eight (two blocks at once) gained nothing here,
+                // where the per-row stress update outweighs the pair sums.
+                let rows = Quads::new(&self.lanes, &self.grad_cv_lanes, i0 / lanes::LANES);
+                let (m, n) = self.deformation_lanes::<_, DAMP>(i0, rows);
+                let grads = (Mat2x4::from_entries(m), Mat2x4::from_entries(n));
                 let (ch, ok) = self.stress_block::<DAMP>(p, i0, grads, &mut out, r);
                 count += ch;
                 finite &= ok;
@@ -673,73 +679,56 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// `F - I` and `Ḟ` ([`Self::displacement_and_velocity_gradients`], `Ḟ`
-    /// zero unless `DAMP`) of the four rows of block `b`, one lane per
-    /// row, term for term. AVX2 only.
+    /// zero unless `DAMP`) of the rows `i0..` of `rows` (one block of four,
+    /// or two as eight lanes), one lane per row, term for term: the
+    /// entries `[xx, xy, yx, yy]` of each. AVX2 only (AVX-512F for eight
+    /// lanes).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn deformation_block<const DAMP: bool>(&self, b: usize) -> (Mat2x4, Mat2x4) {
-        use super::simd::{F64x4, Vec2x4};
-        let i0 = b * lanes::LANES;
+    fn deformation_lanes<R: LaneRows, const DAMP: bool>(
+        &self,
+        i0: usize,
+        rows: R,
+    ) -> ([R::V; 4], [R::V; 4]) {
+        type V<R> = <R as LaneRows>::V;
         let (u, v) = (&self.displacement_cols, &self.velocity_cols);
-        // SAFETY: block `b` is a full block of rows below the particle
-        // count, the length of every column (checked by `lanes_fit`).
-        let (ui, vi) = unsafe { (Vec2x4::load_columns(u, i0), Vec2x4::load_columns(v, i0)) };
-        let z = F64x4::zero();
-        let (mut mxx, mut mxy, mut myx, mut myy) = (z, z, z, z);
-        let (mut nxx, mut nxy, mut nyx, mut nyy) = (z, z, z, z);
-        let slots = self.lanes.slots(b);
-        let (gx, gy) = self.grad_cv_lanes.block(&self.lanes, b);
-        let pairs = slots.j.iter().zip(slots.consecutive).zip(gx.iter().zip(gy));
-        for ((j, &consecutive), (gx, gy)) in pairs {
-            let j = j.map(|j| j as usize);
-            let (gx, gy) = (F64x4::load(gx), F64x4::load(gy));
+        debug_assert!(i0 + V::<R>::N <= u.len());
+        // SAFETY: rows `i0..i0 + N` are full blocks of rows below the
+        // particle count, the length of every column (checked by
+        // `lanes_fit`).
+        let (uix, uiy, vix, viy) = unsafe {
+            (
+                V::<R>::load_unchecked(&u.x, i0),
+                V::<R>::load_unchecked(&u.y, i0),
+                V::<R>::load_unchecked(&v.x, i0),
+                V::<R>::load_unchecked(&v.y, i0),
+            )
+        };
+        let z = V::<R>::zero();
+        let (mut m, mut n) = ([z; 4], [z; 4]);
+        for s in 0..rows.len() {
+            let (j, gx, gy) = rows.slot(s);
             // SAFETY: every neighbour in the lane table is below the
             // particle count, the length of every column (checked by
-            // `lanes_fit`); consecutive neighbours end at `j[0] + 3`.
-            let (uj, vj) = unsafe {
-                if consecutive {
-                    let vj = if DAMP {
-                        Vec2x4::load_columns(v, j[0])
-                    } else {
-                        Vec2x4::zero()
-                    };
-                    (Vec2x4::load_columns(u, j[0]), vj)
-                } else {
-                    let vj = if DAMP {
-                        Vec2x4::gather_columns(v, j)
-                    } else {
-                        Vec2x4::zero()
-                    };
-                    (Vec2x4::gather_columns(u, j), vj)
-                }
+            // `lanes_fit`).
+            let ((ujx, ujy), (vjx, vjy)) = unsafe {
+                let vj = if DAMP { j.load_columns(v) } else { (z, z) };
+                (j.load_columns(u), vj)
             };
             // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
-            let (ax, ay) = (uj.x - ui.x, uj.y - ui.y);
-            mxx += ax * gx;
-            mxy += ay * gx;
-            myx += ax * gy;
-            myy += ay * gy;
+            let (ax, ay) = (ujx - uix, ujy - uiy);
+            m[0] += ax * gx;
+            m[1] += ay * gx;
+            m[2] += ax * gy;
+            m[3] += ay * gy;
             if DAMP {
-                let (bx, by) = (vj.x - vi.x, vj.y - vi.y);
-                nxx += bx * gx;
-                nxy += by * gx;
-                nyx += bx * gy;
-                nyy += by * gy;
+                let (bx, by) = (vjx - vix, vjy - viy);
+                n[0] += bx * gx;
+                n[1] += by * gx;
+                n[2] += bx * gy;
+                n[3] += by * gy;
             }
         }
-        // outer(a, g) has columns a g.x and a g.y.
-        let m = Mat2x4 {
-            xx: mxx,
-            xy: mxy,
-            yx: myx,
-            yy: myy,
-        };
-        let n = Mat2x4 {
-            xx: nxx,
-            xy: nxy,
-            yx: nyx,
-            yy: nyy,
-        };
         (m, n)
     }
 
@@ -954,12 +943,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 
     /// Accelerations of rows `first..first + out.len()` (`first` a multiple
-    /// of [`lanes::LANES`]): with `wide` (AVX2), full blocks four lanes at a
-    /// time (the crack closure of damaged rows added lane by lane); the
-    /// tail row by row. Without hourglass control and contact only.
+    /// of [`lanes::LANES`]): in a wide `build`, full blocks four lanes at a
+    /// time, or two blocks with as many slots as eight lanes where the
+    /// build has AVX-512F; the tail row by row. Without hourglass control
+    /// and contact only.
     #[inline(always)]
-    fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], wide: bool) {
-        let wide = wide && self.lanes_fit(p) && self.piola_b.len() == self.reference.len();
+    fn force_rows(&self, p: &Particles, first: usize, out: &mut [DVec2], build: lanes::Build) {
+        let wide = build.wide() && self.lanes_fit(p) && self.piola_b.len() == self.reference.len();
         let mut r = 0;
         while r < out.len() {
             let i0 = first + r;
@@ -967,18 +957,31 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let end = (r + lanes::LANES).min(out.len());
             #[cfg(target_arch = "x86_64")]
             if wide && b < self.lanes.blocks() {
-                let close = self.damaged_row[i0..i0 + lanes::LANES]
-                    .contains(&true)
-                    .then(|| std::array::from_fn(|l| self.closure_of(p, i0 + l)));
-                let a = match self.opts.viscosity {
-                    Some(av) => self.force_block::<true>(p, b, av, close),
-                    None => self.force_block::<false>(p, b, ArtificialViscosity::seed(), close),
+                let (av, visc) = match self.opts.viscosity {
+                    Some(av) => (av, true),
+                    None => (ArtificialViscosity::seed(), false),
                 };
-                out[r..end].copy_from_slice(&a);
+                let table = (&self.lanes, &self.grad_v_lanes);
+                let pair = Octets::new(table.0, table.1, b);
+                if let (true, Some(rows), true) = (build.eight(), pair, r + 8 <= out.len()) {
+                    let out = &mut out[r..r + 8];
+                    match visc {
+                        true => self.force_lanes::<_, true>(p, i0, rows, av, out),
+                        false => self.force_lanes::<_, false>(p, i0, rows, av, out),
+                    }
+                    r += 8;
+                    continue;
+                }
+                let rows = Quads::new(table.0, table.1, b);
+                let out = &mut out[r..end];
+                match visc {
+                    true => self.force_lanes::<_, true>(p, i0, rows, av, out),
+                    false => self.force_lanes::<_, false>(p, i0, rows, av, out),
+                }
                 r = end;
                 continue;
             }
-            let _ = wide;
+            let _ = (wide, build);
             for (o, i) in out[r..end].iter_mut().zip(i0..) {
                 *o = self.force_row(p, i);
             }
@@ -1002,105 +1005,115 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             && self.velocity_cols.len() == n
     }
 
-    /// [`Self::force_row`] for the rows of block `b`, without hourglass
-    /// control and contact, with viscosity `av` if `VISC` and the rows'
-    /// crack closure ([`Self::closure_of`]) `close` where a row is damaged:
-    /// the same operations in the same order, one lane per row. AVX2 only.
+    /// [`Self::force_row`] for the rows `i0..` of `rows` (one block of
+    /// four, or two as eight lanes), without hourglass control and contact,
+    /// with viscosity `av` if `VISC` and the rows' crack closure
+    /// ([`Self::closure_of`]) where one of them is damaged: the same
+    /// operations in the same order, one lane per row. Writes `out[0..N]`.
+    /// AVX2 only (AVX-512F for eight lanes).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn force_block<const VISC: bool>(
+    fn force_lanes<R: LaneRows, const VISC: bool>(
         &self,
         p: &Particles,
-        b: usize,
+        i0: usize,
+        rows: R,
         av: ArtificialViscosity,
-        close: Option<[DVec2; lanes::LANES]>,
-    ) -> [DVec2; lanes::LANES] {
-        use super::simd::Vec2x4;
+        out: &mut [DVec2],
+    ) {
+        type V<R> = <R as LaneRows>::V;
+        let n = V::<R>::N;
         #[cfg(test)]
-        self.lane_rows[1].add(lanes::LANES);
-        let i0 = b * lanes::LANES;
+        self.lane_rows[1].add(n);
         let h = self.h;
-        let hh = F64x4::splat(0.01 * h * h);
+        let hh = V::<R>::splat(0.01 * h * h);
         let c0 = self.sound_speed;
-        let (alpha_c, beta) = (F64x4::splat(av.alpha * c0), F64x4::splat(av.beta));
-        let (h, half) = (F64x4::splat(h), F64x4::splat(0.5));
-        let (pb, xc, vc) = (&self.piola_b, &self.position_cols, &self.velocity_cols);
-        // SAFETY: block `b` is a full block of rows below the particle
-        // count, the length of every column (checked by `lanes_fit`).
-        let (xi, vi, pbi) = unsafe {
+        let (alpha_c, beta) = (V::<R>::splat(av.alpha * c0), V::<R>::splat(av.beta));
+        let (h, half) = (V::<R>::splat(h), V::<R>::splat(0.5));
+        let (pb, xc, vc, rho) = (
+            &self.piola_b.e,
+            &self.position_cols,
+            &self.velocity_cols,
+            &p.density[..],
+        );
+        debug_assert!(i0 + n <= rho.len());
+        // SAFETY: rows `i0..i0 + N` are full blocks of rows below the
+        // particle count, the length of every column (checked by
+        // `lanes_fit`).
+        let (xix, xiy, vix, viy, pbi, rho_i) = unsafe {
             (
-                Vec2x4::load_columns(xc, i0),
-                Vec2x4::load_columns(vc, i0),
-                Mat2x4::load_columns(pb, i0),
+                V::<R>::load_unchecked(&xc.x, i0),
+                V::<R>::load_unchecked(&xc.y, i0),
+                V::<R>::load_unchecked(&vc.x, i0),
+                V::<R>::load_unchecked(&vc.y, i0),
+                [
+                    V::<R>::load_unchecked(&pb[0], i0),
+                    V::<R>::load_unchecked(&pb[1], i0),
+                    V::<R>::load_unchecked(&pb[2], i0),
+                    V::<R>::load_unchecked(&pb[3], i0),
+                ],
+                V::<R>::load_unchecked(rho, i0),
             )
         };
-        let rho_i = F64x4::load(&p.density[i0..]);
-        let (mut a, mut c) = (Vec2x4::zero(), Vec2x4::zero());
-        let slots = self.lanes.slots(b);
-        let (gx, gy) = self.grad_v_lanes.block(&self.lanes, b);
-        let pairs = slots.j.iter().zip(slots.consecutive).zip(gx.iter().zip(gy));
-        for ((j, &consecutive), (gx, gy)) in pairs {
-            let j = j.map(|j| j as usize);
-            let g = Vec2x4 {
-                x: F64x4::load(gx),
-                y: F64x4::load(gy),
-            };
+        let z = V::<R>::zero();
+        let (mut ax, mut ay, mut cx, mut cy) = (z, z, z, z);
+        for s in 0..rows.len() {
+            let (j, gx, gy) = rows.slot(s);
             // SAFETY: every neighbour in the lane table is below the
             // particle count, the length of every column and of the
-            // particle arrays (checked by `lanes_fit`); consecutive
-            // neighbours end at `j[0] + 3`.
+            // particle arrays (checked by `lanes_fit`).
             let pbj = unsafe {
-                if consecutive {
-                    Mat2x4::load_columns(pb, j[0])
-                } else {
-                    Mat2x4::gather_columns(pb, j)
-                }
+                [
+                    j.load(&pb[0]),
+                    j.load(&pb[1]),
+                    j.load(&pb[2]),
+                    j.load(&pb[3]),
+                ]
             };
-            let f = pbi.sum_times(&pbj, g);
-            a.x += f.x;
-            a.y += f.y;
+            // (P_i B_iᵀ + P_j B_jᵀ) g, rounded as glam's `(a + b) * g`:
+            // x = (a+b).xx g.x + (a+b).yx g.y.
+            ax += (pbi[0] + pbj[0]) * gx + (pbi[2] + pbj[2]) * gy;
+            ay += (pbi[1] + pbj[1]) * gx + (pbi[3] + pbj[3]) * gy;
             if VISC {
                 // SAFETY: as above.
-                let (xj, vj, rho_j) = unsafe {
-                    if consecutive {
-                        (
-                            Vec2x4::load_columns(xc, j[0]),
-                            Vec2x4::load_columns(vc, j[0]),
-                            F64x4::load_unchecked(&p.density, j[0]),
-                        )
-                    } else {
-                        (
-                            Vec2x4::gather_columns(xc, j),
-                            Vec2x4::gather_columns(vc, j),
-                            F64x4::gather_unchecked(&p.density, j),
-                        )
-                    }
-                };
-                let (x, y) = (xi.x - xj.x, xi.y - xj.y);
-                let (u, v) = (vi.x - vj.x, vi.y - vj.y);
+                let ((xjx, xjy), (vjx, vjy), rho_j) =
+                    unsafe { (j.load_columns(xc), j.load_columns(vc), j.load(rho)) };
+                let (x, y) = (xix - xjx, xiy - xjy);
+                let (u, v) = (vix - vjx, viy - vjy);
                 let rho_bar = half * (rho_i + rho_j);
                 // ArtificialViscosity::pi, term for term.
                 let vx = u * x + v * y;
                 let q = (x * x + y * y) + hh;
                 let hv = h * vx;
                 let pi = hv * (beta * hv - alpha_c * q) / (q * q * rho_bar);
-                let s = vx.zero_where_non_negative(pi) * rho_j;
-                c.x += g.x * s;
-                c.y += g.y * s;
+                let sv = vx.zero_where_non_negative(pi) * rho_j;
+                cx += gx * sv;
+                cy += gy * sv;
             }
         }
         if VISC {
-            a.x = a.x - c.x * rho_i;
-            a.y = a.y - c.y * rho_i;
+            ax = ax - cx * rho_i;
+            ay = ay - cy * rho_i;
         }
-        if let Some(close) = close {
-            a.x += F64x4::from_fn(|l| close[l].x);
-            a.y += F64x4::from_fn(|l| close[l].y);
+        if self.damaged_row[i0..i0 + n].contains(&true) {
+            let (mut kx, mut ky) = ([0.0; 8], [0.0; 8]);
+            for l in 0..n {
+                let c = self.closure_of(p, i0 + l);
+                (kx[l], ky[l]) = (c.x, c.y);
+            }
+            // SAFETY: both arrays hold eight values.
+            unsafe {
+                ax += V::<R>::load_unchecked(&kx, 0);
+                ay += V::<R>::load_unchecked(&ky, 0);
+            }
         }
-        let inv = F64x4::splat(1.0) / rho_i;
-        a.x = a.x * inv;
-        a.y = a.y * inv;
-        a.to_array()
+        let inv = V::<R>::splat(1.0) / rho_i;
+        let (mut x, mut y) = ([0.0; 8], [0.0; 8]);
+        (ax * inv).store(&mut x);
+        (ay * inv).store(&mut y);
+        for (l, o) in out[..n].iter_mut().enumerate() {
+            *o = DVec2::new(x[l], y[l]);
+        }
     }
 }
 
@@ -1128,11 +1141,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     type Ret = (usize, bool);
 
     #[inline(always)]
-    fn rows(&self, first: usize, out: UpdateOut<'_>, wide: bool) -> (usize, bool) {
+    fn rows(&self, first: usize, out: UpdateOut<'_>, build: lanes::Build) -> (usize, bool) {
         if self.solver.beta > 0.0 {
-            self.solver.update_rows::<true>(self.p, first, out, wide)
+            self.solver.update_rows::<true>(self.p, first, out, build)
         } else {
-            self.solver.update_rows::<false>(self.p, first, out, wide)
+            self.solver.update_rows::<false>(self.p, first, out, build)
         }
     }
 }
@@ -1150,8 +1163,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     type Ret = ();
 
     #[inline(always)]
-    fn rows(&self, first: usize, out: &mut [DVec2], wide: bool) {
-        self.solver.force_rows(self.p, first, out, wide);
+    fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
+        self.solver.force_rows(self.p, first, out, build);
     }
 }
 

@@ -1251,8 +1251,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     type Ret = ();
 
     #[inline(always)]
-    fn rows(&self, first: usize, out: &mut [DVec2], wide: bool) {
-        let wide = wide && self.solver.lanes_fit(self.p);
+    fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
+        let wide = build.wide() && self.solver.lanes_fit(self.p);
         for (o, i) in out.iter_mut().zip(first..) {
             *o = self.solver.force_row(self.p, i, wide);
         }
@@ -1365,8 +1365,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     type Ret = ();
 
     #[inline(always)]
-    fn rows(&self, first: usize, mut out: RatesOut<'_>, wide: bool) {
-        let wide = wide && self.solver.lanes_fit(self.p);
+    fn rows(&self, first: usize, mut out: RatesOut<'_>, build: lanes::Build) {
+        let wide = build.wide() && self.solver.lanes_fit(self.p);
         for r in 0..out.grad.len() {
             let (s, i) = (self.solver, first + r);
             let start = s.neighbours.offsets[i];

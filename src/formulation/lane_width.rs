@@ -1,0 +1,499 @@
+//! Pair loops written once for four lanes (one block of rows, AVX2) and
+//! for eight (two blocks at once, AVX-512F).
+//!
+//! A pair loop sums, lane by lane, over the slots of the rows it computes
+//! (see the `lanes` module). [`LaneRows`] gives it those slots: one block
+//! of four rows ([`Quads`]), or two blocks with as many slots each
+//! ([`Octets`]), whose lanes are the first block's rows followed by the
+//! second's. Each lane still adds its own row's pairs, in the same order,
+//! with the same IEEE operations, so both widths give the row-by-row
+//! results bit for bit. As in the `simd` module, every method is
+//! `#[inline(always)]` and meant to be inlined into a function compiled
+//! for the instructions it uses (AVX2 for four lanes, AVX-512F for eight),
+//! which the callers check at run time; a loop over lanes must call lane
+//! methods directly, not from a closure, which would be compiled without
+//! those instructions.
+
+use super::columns::VectorColumns;
+use super::lanes::{LaneTable, LaneVectors, Slots, LANES};
+use super::simd::F64x4;
+use std::arch::x86_64::*;
+use std::ops::{Add, AddAssign, Div, Mul, Sub};
+
+/// `f64` lanes: the arithmetic and loads the pair loops share.
+pub(crate) trait Lanes:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + AddAssign
+{
+    /// Number of lanes.
+    const N: usize;
+
+    /// All lanes `x`.
+    fn splat(x: f64) -> Self;
+
+    /// Lanes `v[i..i + N]`, without a bounds check.
+    ///
+    /// # Safety
+    /// `i + N <= v.len()`.
+    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self;
+
+    /// Stores the lanes in `out[0..N]`.
+    fn store(self, out: &mut [f64]);
+
+    /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
+    /// test), `value` elsewhere.
+    fn zero_where_non_negative(self, value: Self) -> Self;
+
+    /// All lanes zero.
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+}
+
+impl Lanes for F64x4 {
+    const N: usize = 4;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        F64x4::splat(x)
+    }
+
+    #[inline(always)]
+    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+        // SAFETY: the caller's contract.
+        unsafe { F64x4::load_unchecked(v, i) }
+    }
+
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        F64x4::store(self, out)
+    }
+
+    #[inline(always)]
+    fn zero_where_non_negative(self, value: Self) -> Self {
+        F64x4::zero_where_non_negative(self, value)
+    }
+}
+
+/// Eight `f64` lanes in one AVX-512 register.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct F64x8(__m512d);
+
+// SAFETY (for every `unsafe` block below that calls intrinsics): they need
+// AVX-512F, which the callers check at run time (see the module
+// documentation); the pointers read are derived from references to at
+// least as many elements as are read.
+
+impl F64x8 {
+    /// Lanes `lo` then `hi`.
+    #[inline(always)]
+    fn join(lo: &[f64; 4], hi: &[f64; 4]) -> Self {
+        unsafe {
+            let a = _mm256_loadu_pd(lo.as_ptr());
+            let b = _mm256_loadu_pd(hi.as_ptr());
+            Self(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(a), b))
+        }
+    }
+
+    /// Lanes `v[i..i + 4]` then `v[k..k + 4]`, without bounds checks.
+    ///
+    /// # Safety
+    /// `i + 4 <= v.len()` and `k + 4 <= v.len()`.
+    #[inline(always)]
+    unsafe fn load_two_unchecked(v: &[f64], i: usize, k: usize) -> Self {
+        debug_assert!(i + 4 <= v.len() && k + 4 <= v.len());
+        unsafe {
+            let a = _mm256_loadu_pd(v.as_ptr().add(i));
+            let b = _mm256_loadu_pd(v.as_ptr().add(k));
+            Self(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(a), b))
+        }
+    }
+
+    /// Lanes `v[idx[l]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every index in `idx` is below `v.len()`.
+    #[inline(always)]
+    unsafe fn gather_unchecked(v: &[f64], idx: __m256i) -> Self {
+        unsafe { Self(_mm512_i32gather_pd::<8>(idx, v.as_ptr())) }
+    }
+}
+
+impl Lanes for F64x8 {
+    const N: usize = 8;
+
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        unsafe { Self(_mm512_set1_pd(x)) }
+    }
+
+    #[inline(always)]
+    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+        debug_assert!(i + 8 <= v.len());
+        unsafe { Self(_mm512_loadu_pd(v.as_ptr().add(i))) }
+    }
+
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        assert!(out.len() >= 8);
+        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+
+    #[inline(always)]
+    fn zero_where_non_negative(self, value: Self) -> Self {
+        unsafe {
+            // Not (x >= 0), unordered: true for negative x and for NaN.
+            let keep = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(self.0, _mm512_setzero_pd());
+            Self(_mm512_maskz_mov_pd(keep, value.0))
+        }
+    }
+}
+
+/// `impl $op for F64x8` with the lane-wise intrinsic `$f`.
+macro_rules! lane_op {
+    ($op:ident, $method:ident, $f:ident) => {
+        impl $op for F64x8 {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                unsafe { Self($f(self.0, o.0)) }
+            }
+        }
+    };
+}
+
+lane_op!(Add, add, _mm512_add_pd);
+lane_op!(Sub, sub, _mm512_sub_pd);
+lane_op!(Mul, mul, _mm512_mul_pd);
+lane_op!(Div, div, _mm512_div_pd);
+
+impl AddAssign for F64x8 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        *self = *self + o;
+    }
+}
+
+/// The neighbours of one slot's lanes, which load their values from
+/// per-particle arrays.
+pub(crate) trait Neighbours: Copy {
+    /// The lanes loaded.
+    type V: Lanes;
+
+    /// The lanes' neighbours' entries of `v`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every neighbour is below `v.len()` (consecutive neighbours end at
+    /// the first plus `N - 1`).
+    unsafe fn load(&self, v: &[f64]) -> Self::V;
+
+    /// [`Self::load`] of the x and y columns of `c`.
+    ///
+    /// # Safety
+    /// As for [`Self::load`], with `c.len()`.
+    #[inline(always)]
+    unsafe fn load_columns(&self, c: &VectorColumns) -> (Self::V, Self::V) {
+        // SAFETY: the caller's contract.
+        unsafe { (self.load(&c.x), self.load(&c.y)) }
+    }
+}
+
+/// One block's slot: four lanes' neighbours.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Quad {
+    j: [u32; LANES],
+    consecutive: bool,
+}
+
+impl Neighbours for Quad {
+    type V = F64x4;
+
+    #[inline(always)]
+    unsafe fn load(&self, v: &[f64]) -> F64x4 {
+        // SAFETY: the caller's contract.
+        unsafe {
+            if self.consecutive {
+                F64x4::load_unchecked(v, self.j[0] as usize)
+            } else {
+                F64x4::gather_unchecked(v, self.j.map(|j| j as usize))
+            }
+        }
+    }
+}
+
+/// Two blocks' slot: eight lanes' neighbours, loaded as one run of eight,
+/// two runs of four or a gather.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Octet {
+    /// The first neighbour of each block's four lanes.
+    first: [usize; 2],
+    /// 0: one run of eight; 1: two runs of four; 2: a gather.
+    how: u8,
+    /// The eight neighbours, for the gather.
+    idx: __m256i,
+}
+
+impl Neighbours for Octet {
+    type V = F64x8;
+
+    #[inline(always)]
+    unsafe fn load(&self, v: &[f64]) -> F64x8 {
+        // SAFETY: the caller's contract; a run of eight is a first run of
+        // four followed by the second.
+        unsafe {
+            match self.how {
+                0 => F64x8::load_unchecked(v, self.first[0]),
+                1 => F64x8::load_two_unchecked(v, self.first[0], self.first[1]),
+                _ => F64x8::gather_unchecked(v, self.idx),
+            }
+        }
+    }
+}
+
+/// The slots of the rows a lane pass computes at once, with one per-pair
+/// vector field in their layout.
+pub(crate) trait LaneRows: Copy {
+    /// The lanes, one per row.
+    type V: Lanes;
+    /// A slot's neighbours.
+    type Slot: Neighbours<V = Self::V>;
+
+    /// Number of slots.
+    fn len(&self) -> usize;
+
+    /// Slot `s`: its neighbours and the field's x and y lanes.
+    fn slot(&self, s: usize) -> (Self::Slot, Self::V, Self::V);
+}
+
+/// One block of four rows.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Quads<'a> {
+    slots: Slots<'a>,
+    gx: &'a [[f64; LANES]],
+    gy: &'a [[f64; LANES]],
+}
+
+impl<'a> Quads<'a> {
+    /// Block `b` of `table`, with `field` in its layout.
+    #[inline(always)]
+    pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Self {
+        let (gx, gy) = field.block(table, b);
+        Self {
+            slots: table.slots(b),
+            gx,
+            gy,
+        }
+    }
+}
+
+impl LaneRows for Quads<'_> {
+    type V = F64x4;
+    type Slot = Quad;
+
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.slots.j.len()
+    }
+
+    #[inline(always)]
+    fn slot(&self, s: usize) -> (Quad, F64x4, F64x4) {
+        let q = Quad {
+            j: self.slots.j[s],
+            consecutive: self.slots.consecutive[s],
+        };
+        (
+            q,
+            F64x4::load(&self.gx[s][..]),
+            F64x4::load(&self.gy[s][..]),
+        )
+    }
+}
+
+/// Two consecutive blocks of four rows with as many slots each, as eight
+/// lanes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Octets<'a> {
+    blocks: [Quads<'a>; 2],
+}
+
+impl<'a> Octets<'a> {
+    /// Blocks `b` and `b + 1` of `table`, with `field` in their layout;
+    /// `None` unless both are full blocks with as many slots.
+    #[inline(always)]
+    pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Option<Self> {
+        if b + 1 >= table.blocks() {
+            return None;
+        }
+        let blocks = [Quads::new(table, field, b), Quads::new(table, field, b + 1)];
+        (blocks[0].len() == blocks[1].len()).then_some(Self { blocks })
+    }
+}
+
+impl LaneRows for Octets<'_> {
+    type V = F64x8;
+    type Slot = Octet;
+
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.blocks[0].len()
+    }
+
+    #[inline(always)]
+    fn slot(&self, s: usize) -> (Octet, F64x8, F64x8) {
+        let [a, b] = &self.blocks;
+        let (ja, jb) = (a.slots.j[s], b.slots.j[s]);
+        let runs = a.slots.consecutive[s] && b.slots.consecutive[s];
+        let how = match (runs, jb[0] == ja[0] + LANES as u32) {
+            (true, true) => 0,
+            (true, false) => 1,
+            _ => 2,
+        };
+        // SAFETY: both arrays hold four u32, read unaligned.
+        let idx = unsafe {
+            _mm256_loadu2_m128i(jb.as_ptr() as *const __m128i, ja.as_ptr() as *const __m128i)
+        };
+        let o = Octet {
+            first: [ja[0] as usize, jb[0] as usize],
+            how,
+            idx,
+        };
+        let gx = F64x8::join(&a.gx[s], &b.gx[s]);
+        let gy = F64x8::join(&a.gy[s], &b.gy[s]);
+        (o, gx, gy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbour::NeighbourList;
+
+    /// Sixteen rows in four blocks: rows 0–7 have neighbours `i + 1` and
+    /// `i + 8` (block 1's slots run on from block 0's), rows 8–11 one
+    /// scattered neighbour each, rows 12–15 neighbours 0–3.
+    fn table() -> (LaneTable, LaneVectors, Vec<f64>) {
+        let mut offsets = vec![0];
+        let mut indices = Vec::new();
+        for i in 0..16u32 {
+            match i {
+                0..8 => indices.extend([i + 1, i + 8]),
+                8..12 => indices.push([3, 0, 11, 5][i as usize - 8]),
+                _ => indices.push(i - 12),
+            }
+            offsets.push(indices.len());
+        }
+        let list = NeighbourList { offsets, indices };
+        let t = LaneTable::new(&list, 16).unwrap();
+        let field: Vec<glam::DVec2> = (0..=list.indices.len())
+            .map(|k| glam::DVec2::new(k as f64, 0.5 - k as f64))
+            .collect();
+        let mut lanes = LaneVectors::default();
+        lanes.refresh_all(&t, &field);
+        let values = (0..16).map(|i| 1.5 * i as f64 - 4.0).collect();
+        (t, lanes, values)
+    }
+
+    #[target_feature(enable = "avx2,avx512f")]
+    fn check_eight_lanes() {
+        let (t, lanes, v) = table();
+        // Blocks 1 and 2 have different slot counts; block 3 is the last.
+        assert!(Octets::new(&t, &lanes, 1).is_none());
+        assert!(Octets::new(&t, &lanes, 3).is_none());
+        assert_eq!(Octets::new(&t, &lanes, 2).map(|r| r.len()), Some(1));
+        let rows = Octets::new(&t, &lanes, 0).unwrap();
+        assert_eq!(rows.len(), 2);
+        let mut out = [0.0; 8];
+        for s in 0..rows.len() {
+            let (slot, gx, gy) = rows.slot(s);
+            // SAFETY: every neighbour is below 16.
+            unsafe { slot.load(&v) }.store(&mut out);
+            let want: Vec<f64> = (0..8).map(|i| v[[i + 1, i + 8][s]]).collect();
+            assert_eq!(out.to_vec(), want, "slot {s}");
+            let (mut x, mut y) = ([0.0; 8], [0.0; 8]);
+            gx.store(&mut x);
+            gy.store(&mut y);
+            for (l, q) in [Quads::new(&t, &lanes, 0), Quads::new(&t, &lanes, 1)]
+                .iter()
+                .enumerate()
+            {
+                let (_, qx, qy) = q.slot(s);
+                assert_eq!(&x[4 * l..4 * l + 4], &qx.to_array());
+                assert_eq!(&y[4 * l..4 * l + 4], &qy.to_array());
+            }
+        }
+        // The three ways to load eight lanes.
+        let at = |first: [usize; 2], how: u8, j: [i32; 8]| {
+            // SAFETY: the indices are below 16.
+            let idx = unsafe { _mm256_loadu_si256(j.as_ptr() as *const __m256i) };
+            let o = Octet { first, how, idx };
+            let mut out = [0.0; 8];
+            // SAFETY: as above.
+            unsafe { o.load(&v) }.store(&mut out);
+            out
+        };
+        let run: [f64; 8] = std::array::from_fn(|l| v[2 + l]);
+        assert_eq!(at([2, 6], 0, [0; 8]), run);
+        let two: [f64; 8] = std::array::from_fn(|l| v[[1, 2, 3, 4, 9, 10, 11, 12][l]]);
+        assert_eq!(at([1, 9], 1, [0; 8]), two);
+        let j = [15, 0, 7, 7, 3, 12, 1, 8];
+        assert_eq!(at([0, 0], 2, j), j.map(|j| v[j as usize]));
+
+        // Arithmetic is IEEE lane by lane; the screen keeps negative and NaN.
+        let a: [f64; 8] = [-1.0, 0.0, -0.0, 2.0, f64::NAN, 1e-300, -3.5, 7.0];
+        let b: [f64; 8] = [3.0, -2.0, 5.0, 0.25, 1.0, 1e300, 0.1, -7.0];
+        // SAFETY: both hold eight values.
+        let (x, y) = unsafe { (F64x8::load_unchecked(&a, 0), F64x8::load_unchecked(&b, 0)) };
+        let lanes_of = |z: F64x8| {
+            let mut out = [0.0; 8];
+            z.store(&mut out);
+            out.map(f64::to_bits)
+        };
+        type Op = fn(f64, f64) -> f64;
+        let ops: [(F64x8, Op); 4] = [
+            (x + y, |p, q| p + q),
+            (x - y, |p, q| p - q),
+            (x * y, |p, q| p * q),
+            (x / y, |p, q| p / q),
+        ];
+        for (lanes, op) in ops {
+            let want: [u64; 8] = std::array::from_fn(|l| op(a[l], b[l]).to_bits());
+            assert_eq!(lanes_of(lanes), want);
+        }
+        let keep = lanes_of(x.zero_where_non_negative(y));
+        let want: [u64; 8] =
+            std::array::from_fn(|l| if a[l] >= 0.0 { 0.0 } else { b[l] }.to_bits());
+        assert_eq!(keep, want);
+        let mut acc = F64x8::zero();
+        acc += F64x8::splat(2.0);
+        assert_eq!(lanes_of(acc), [2.0f64.to_bits(); 8]);
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn check_four_lanes() {
+        let (t, lanes, v) = table();
+        let rows = Quads::new(&t, &lanes, 2);
+        assert_eq!(rows.len(), 1);
+        let (slot, _, _) = rows.slot(0);
+        // SAFETY: every neighbour is below 16.
+        let got = unsafe { slot.load(&v) }.to_array();
+        assert_eq!(got, [3, 0, 11, 5].map(|j| v[j]));
+        let (slot, _, _) = Quads::new(&t, &lanes, 1).slot(0);
+        // SAFETY: as above.
+        assert_eq!(
+            unsafe { slot.load(&v) }.to_array(),
+            [5, 6, 7, 8].map(|j| v[j])
+        );
+    }
+
+    #[test]
+    fn lanes_load_each_rows_neighbours_and_round_as_scalars() {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2.
+            unsafe { check_four_lanes() };
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX2 and AVX-512F.
+            unsafe { check_eight_lanes() };
+        }
+    }
+}
