@@ -43,6 +43,13 @@ pub(crate) trait Lanes:
     /// test), `value` elsewhere.
     fn zero_where_non_negative(self, value: Self) -> Self;
 
+    /// Lane-wise square root, correctly rounded as `f64::sqrt`.
+    fn sqrt(self) -> Self;
+
+    /// Lane by lane: `then` where `self < bound` (ordered, so NaN fails
+    /// the test), `otherwise` elsewhere.
+    fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self;
+
     /// All lanes zero.
     #[inline(always)]
     fn zero() -> Self {
@@ -72,6 +79,16 @@ impl Lanes for F64x4 {
     #[inline(always)]
     fn zero_where_non_negative(self, value: Self) -> Self {
         F64x4::zero_where_non_negative(self, value)
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        F64x4::sqrt(self)
+    }
+
+    #[inline(always)]
+    fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        F64x4::where_below(self, bound, then, otherwise)
     }
 }
 
@@ -145,6 +162,19 @@ impl Lanes for F64x8 {
             // Not (x >= 0), unordered: true for negative x and for NaN.
             let keep = _mm512_cmp_pd_mask::<_CMP_NGE_UQ>(self.0, _mm512_setzero_pd());
             Self(_mm512_maskz_mov_pd(keep, value.0))
+        }
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        unsafe { Self(_mm512_sqrt_pd(self.0)) }
+    }
+
+    #[inline(always)]
+    fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        unsafe {
+            let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, bound.0);
+            Self(_mm512_mask_blend_pd(lt, otherwise.0, then.0))
         }
     }
 }
@@ -459,6 +489,13 @@ mod tests {
             let want: [u64; 8] = std::array::from_fn(|l| op(a[l], b[l]).to_bits());
             assert_eq!(lanes_of(lanes), want);
         }
+        let root = lanes_of(y.sqrt());
+        assert_eq!(root, b.map(|b| b.sqrt().to_bits()));
+        let below = lanes_of(x.where_below(y, F64x8::splat(1.0), F64x8::splat(2.0)));
+        assert_eq!(
+            below,
+            std::array::from_fn(|l| if a[l] < b[l] { 1.0f64 } else { 2.0 }.to_bits())
+        );
         let keep = lanes_of(x.zero_where_non_negative(y));
         let want: [u64; 8] =
             std::array::from_fn(|l| if a[l] >= 0.0 { 0.0 } else { b[l] }.to_bits());

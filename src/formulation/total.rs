@@ -173,6 +173,12 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     velocity_cols: VectorColumns,
     /// Whether a bond of the particle is damaged (factor below 1).
     damaged_row: Vec<bool>,
+    /// Per reference pair, for the crack closure: `(1 - f_ij) M dx`
+    /// (N/m per unit thickness) and the rest length (m) where the bond is
+    /// weakened (`f_ij < 1`), zero elsewhere and at the padding pair.
+    closure_pairs: Vec<DVec2>,
+    /// `closure_pairs` in the layout of `lanes`.
+    closure_lanes: LaneVectors,
     /// `V0_j f_ij` per reference pair (m²).
     pair_volume: Vec<f64>,
     /// Cauchy stress of each particle, computed from `f` and the damage
@@ -258,6 +264,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             grad_v_lanes: LaneVectors::default(),
             grad_cv_lanes: LaneVectors::default(),
             grad_cv: vec![DVec2::ZERO; grad0.len() + 1],
+            closure_pairs: vec![DVec2::ZERO; grad0.len() + 1],
             grad_v: vec![DVec2::ZERO; grad0.len() + 1],
             pair_volume: vec![0.0; grad0.len() + 1],
             grad0,
@@ -265,6 +272,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
             damaged_row: vec![false; n],
+            closure_lanes: LaneVectors::default(),
             piola_b: MatrixColumns::filled(n, DMat2::ZERO),
             displacement_cols: VectorColumns::default(),
             position_cols: VectorColumns::default(),
@@ -292,11 +300,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
     }
 
-    /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹` and the pair weights
-    /// `V0_j f_ij B_iᵀ ∇W_ij`, `V0_j f_ij ∇W_ij` of the particles marked
-    /// stale (every particle in parallel, or the few listed, one by one);
-    /// with bonds, broken pairs drop out, so crack faces are corrected as
-    /// free surfaces.
+    /// `B_i = (Σ_j f_ij V0_j (X_j - X_i) ⊗ ∇W_ij)⁻¹`, the pair weights
+    /// `V0_j f_ij B_iᵀ ∇W_ij`, `V0_j f_ij ∇W_ij` and the closure terms of the
+    /// particles marked stale (every particle in parallel, or the few
+    /// listed, one by one); with bonds, broken pairs drop out, so crack
+    /// faces are corrected as free surfaces.
     fn update_correction(&mut self, p: &Particles) {
         use rayon::prelude::*;
         if !self.stale_all && self.stale_rows.is_empty() {
@@ -304,15 +312,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
         let mut b = std::mem::take(&mut self.b);
         let mut damaged_row = std::mem::take(&mut self.damaged_row);
-        let mut grad_cv = std::mem::take(&mut self.grad_cv);
-        let mut grad_v = std::mem::take(&mut self.grad_v);
-        let mut pair_volume = std::mem::take(&mut self.pair_volume);
+        let mut pairs: PairWeights<Vec<f64>, Vec<DVec2>> = PairWeights {
+            pair_volume: std::mem::take(&mut self.pair_volume),
+            grad_v: std::mem::take(&mut self.grad_v),
+            grad_cv: std::mem::take(&mut self.grad_cv),
+            closure: std::mem::take(&mut self.closure_pairs),
+        };
         let nl = &self.neighbours;
         if self.stale_all {
             let this = &*self;
-            let gc = parallel::SharedSlice::new(&mut grad_cv);
-            let gv = parallel::SharedSlice::new(&mut grad_v);
-            let pv = parallel::SharedSlice::new(&mut pair_volume);
+            let pv = parallel::SharedSlice::new(&mut pairs.pair_volume);
+            let gv = parallel::SharedSlice::new(&mut pairs.grad_v);
+            let gc = parallel::SharedSlice::new(&mut pairs.grad_cv);
+            let cl = parallel::SharedSlice::new(&mut pairs.closure);
             (b.par_iter_mut(), damaged_row.par_iter_mut())
                 .into_par_iter()
                 .with_min_len(parallel::MIN_LEN)
@@ -320,64 +332,72 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 .for_each(|(i, (bi, di))| {
                     let row = nl.offsets[i]..nl.offsets[i + 1];
                     // SAFETY: row `i`'s pairs are written by this task only.
-                    let (pv, gv, gc) = unsafe {
-                        (
-                            pv.range_mut(row.clone()),
-                            gv.range_mut(row.clone()),
-                            gc.range_mut(row),
-                        )
+                    let out = unsafe {
+                        PairWeights {
+                            pair_volume: pv.range_mut(row.clone()),
+                            grad_v: gv.range_mut(row.clone()),
+                            grad_cv: gc.range_mut(row.clone()),
+                            closure: cl.range_mut(row),
+                        }
                     };
-                    (*bi, *di) = this.correction_row(p, i, pv, gv, gc);
+                    (*bi, *di) = this.correction_row(p, i, out);
                 });
         } else {
             for &i in &self.stale_rows {
                 let row = nl.offsets[i]..nl.offsets[i + 1];
-                (b[i], damaged_row[i]) = self.correction_row(
-                    p,
-                    i,
-                    &mut pair_volume[row.clone()],
-                    &mut grad_v[row.clone()],
-                    &mut grad_cv[row],
-                );
+                let out = PairWeights {
+                    pair_volume: &mut pairs.pair_volume[row.clone()],
+                    grad_v: &mut pairs.grad_v[row.clone()],
+                    grad_cv: &mut pairs.grad_cv[row.clone()],
+                    closure: &mut pairs.closure[row],
+                };
+                (b[i], damaged_row[i]) = self.correction_row(p, i, out);
             }
         }
         self.b = b;
         self.damaged_row = damaged_row;
-        self.grad_cv = grad_cv;
-        self.grad_v = grad_v;
-        self.pair_volume = pair_volume;
-        if self.stale_all {
-            self.grad_v_lanes.refresh_all(&self.lanes, &self.grad_v);
-            self.grad_cv_lanes.refresh_all(&self.lanes, &self.grad_cv);
-        } else {
-            let rows = &self.stale_rows;
-            self.grad_v_lanes
-                .refresh_rows(&self.lanes, &self.grad_v, rows);
-            self.grad_cv_lanes
-                .refresh_rows(&self.lanes, &self.grad_cv, rows);
+        self.pair_volume = pairs.pair_volume;
+        self.grad_v = pairs.grad_v;
+        self.grad_cv = pairs.grad_cv;
+        self.closure_pairs = pairs.closure;
+        let table = &self.lanes;
+        let copies = [
+            (&mut self.grad_v_lanes, &self.grad_v),
+            (&mut self.grad_cv_lanes, &self.grad_cv),
+            (&mut self.closure_lanes, &self.closure_pairs),
+        ];
+        for (lanes, field) in copies {
+            if self.stale_all {
+                lanes.refresh_all(table, field);
+            } else {
+                lanes.refresh_rows(table, field, &self.stale_rows);
+            }
         }
         self.stale_all = false;
         self.stale_rows.clear();
     }
 
     /// Particle `i`'s correction `B_i` and whether a bond of it is damaged;
-    /// writes its pairs' `V0_j f_ij`, `V0_j f_ij ∇W_ij` and
-    /// `V0_j f_ij B_iᵀ ∇W_ij` (the row's entries of `pair_volume`, `grad_v`
-    /// and `grad_cv`).
+    /// writes its pairs' `V0_j f_ij`, `V0_j f_ij ∇W_ij`,
+    /// `V0_j f_ij B_iᵀ ∇W_ij` and closure terms (the row's entries of the
+    /// solver's `pair_volume`, `grad_v`, `grad_cv` and `closure_pairs`).
     #[inline]
     fn correction_row(
         &self,
         p: &Particles,
         i: usize,
-        pair_volume: &mut [f64],
-        grad_v: &mut [DVec2],
-        grad_cv: &mut [DVec2],
+        out: PairWeights<&mut [f64], &mut [DVec2]>,
     ) -> (DMat2, bool) {
         let nl = &self.neighbours;
         let row = nl.offsets[i]..nl.offsets[i + 1];
         let mut m = DMat2::ZERO;
         let mut damaged = false;
-        for ((k, pv), gv) in row.clone().zip(pair_volume.iter_mut()).zip(grad_v) {
+        let pairs = row
+            .clone()
+            .zip(out.pair_volume.iter_mut())
+            .zip(out.grad_v)
+            .zip(out.closure);
+        for (((k, pv), gv), cl) in pairs {
             let j = nl.indices[k] as usize;
             let w = self.weight(k);
             damaged |= w < 1.0;
@@ -385,13 +405,28 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             m += outer(self.reference[j] - self.reference[i], self.grad0[k]) * v;
             *pv = v;
             *gv = self.grad0[k] * v;
+            *cl = self.closure_terms(k);
         }
         let b = invert_or_identity(m);
         let bt = b.transpose();
-        for ((k, gc), &pv) in row.zip(grad_cv).zip(pair_volume.iter()) {
+        for ((k, gc), &pv) in row.zip(out.grad_cv).zip(out.pair_volume.iter()) {
             *gc = (bt * self.grad0[k]) * pv;
         }
         (b, damaged)
+    }
+
+    /// The closure terms of reference pair `k` (see `closure_pairs`) with
+    /// the current bond factors.
+    #[inline]
+    fn closure_terms(&self, k: usize) -> DVec2 {
+        match &self.springs {
+            // `closure_pair`'s factor `(1 - f) M dx`, as it rounds it.
+            Some(s) if s.factor(k) < 1.0 => DVec2::new(
+                (1.0 - s.factor(k)) * self.p_wave_modulus * self.dx,
+                s.reference_length(k),
+            ),
+            _ => DVec2::ZERO,
+        }
     }
 
     /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
@@ -867,6 +902,15 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             if self.stale_all {
                 self.stale_rows.clear();
             }
+            // The closure of this evaluation's forces sees the new factors
+            // already (the correction, from the next evaluation on).
+            let nl = &self.neighbours;
+            for &i in &self.stale_rows {
+                for k in nl.offsets[i]..nl.offsets[i + 1] {
+                    self.closure_pairs[k] = self.closure_terms(k);
+                }
+            }
+            (self.closure_lanes).refresh_rows(&self.lanes, &self.closure_pairs, &self.stale_rows);
         }
     }
 
@@ -961,8 +1005,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     Some(av) => (av, true),
                     None => (ArtificialViscosity::seed(), false),
                 };
-                let table = (&self.lanes, &self.grad_v_lanes);
-                let pair = Octets::new(table.0, table.1, b);
+                let (t, grads, close) = (&self.lanes, &self.grad_v_lanes, &self.closure_lanes);
+                let pair = Octets::new(t, grads, b).zip(Octets::new(t, close, b));
                 if let (true, Some(rows), true) = (build.eight(), pair, r + 8 <= out.len()) {
                     let out = &mut out[r..r + 8];
                     match visc {
@@ -972,7 +1016,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     r += 8;
                     continue;
                 }
-                let rows = Quads::new(table.0, table.1, b);
+                let rows = (Quads::new(t, grads, b), Quads::new(t, close, b));
                 let out = &mut out[r..end];
                 match visc {
                     true => self.force_lanes::<_, true>(p, i0, rows, av, out),
@@ -1007,17 +1051,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     /// [`Self::force_row`] for the rows `i0..` of `rows` (one block of
     /// four, or two as eight lanes), without hourglass control and contact,
-    /// with viscosity `av` if `VISC` and the rows' crack closure
-    /// ([`Self::closure_of`]) where one of them is damaged: the same
-    /// operations in the same order, one lane per row. Writes `out[0..N]`.
-    /// AVX2 only (AVX-512F for eight lanes).
+    /// with viscosity `av` if `VISC` and, where one of the rows is damaged,
+    /// their crack closure ([`Self::closure_of`], summed over `close`, the
+    /// same rows over the closure terms): the same operations in the same
+    /// order, one lane per row. Writes `out[0..N]`. AVX2 only (AVX-512F for
+    /// eight lanes).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn force_lanes<R: LaneRows, const VISC: bool>(
         &self,
         p: &Particles,
         i0: usize,
-        rows: R,
+        (rows, close): (R, R),
         av: ArtificialViscosity,
         out: &mut [DVec2],
     ) {
@@ -1096,16 +1141,37 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             ay = ay - cy * rho_i;
         }
         if self.damaged_row[i0..i0 + n].contains(&true) {
-            let (mut kx, mut ky) = ([0.0; 8], [0.0; 8]);
-            for l in 0..n {
-                let c = self.closure_of(p, i0 + l);
-                (kx[l], ky[l]) = (c.x, c.y);
+            // closure_of, lane by lane: `closure_pair` of every weakened
+            // bond (the others, and the padding, have rest length zero and
+            // add exact zeros), then `· (0.5 / m) · ρ`.
+            let (mut kx, mut ky) = (z, z);
+            for s in 0..close.len() {
+                let (j, c, r0) = close.slot(s);
+                // SAFETY: as in the loop above.
+                let (xjx, xjy) = unsafe { j.load_columns(xc) };
+                let (x, y) = (xix - xjx, xiy - xjy);
+                let r = (x * x + y * y).sqrt();
+                let f = c * (r0 - r) / (r0 * r);
+                let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
+                kx += z.where_below(r, fx, z);
+                ky += z.where_below(r, fy, z);
             }
-            // SAFETY: both arrays hold eight values.
-            unsafe {
-                ax += V::<R>::load_unchecked(&kx, 0);
-                ay += V::<R>::load_unchecked(&ky, 0);
+            // Only rows marked damaged at the last correction have a
+            // closure (as in closure_of).
+            let mut marked = [0.0; 8];
+            for (m, &d) in marked.iter_mut().zip(&self.damaged_row[i0..i0 + n]) {
+                *m = if d { 1.0 } else { 0.0 };
             }
+            // SAFETY: as for the density; `marked` holds eight values.
+            let (m, marked) = unsafe {
+                (
+                    V::<R>::load_unchecked(&p.mass, i0),
+                    V::<R>::load_unchecked(&marked, 0),
+                )
+            };
+            let scale = half / m;
+            ax += z.where_below(marked, kx * scale * rho_i, z);
+            ay += z.where_below(marked, ky * scale * rho_i, z);
         }
         let inv = V::<R>::splat(1.0) / rho_i;
         let (mut x, mut y) = ([0.0; 8], [0.0; 8]);
@@ -1148,6 +1214,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
             self.solver.update_rows::<false>(self.p, first, out, build)
         }
     }
+}
+
+/// The per-pair arrays the correction update writes (or one row's part of
+/// them).
+struct PairWeights<S, V> {
+    /// `V0_j f_ij` (m²).
+    pair_volume: S,
+    /// `V0_j f_ij ∇_i W` (m).
+    grad_v: V,
+    /// `V0_j f_ij B_iᵀ ∇_i W` (m).
+    grad_cv: V,
+    /// The closure terms (see `TotalLagrangianSolver::closure_pairs`).
+    closure: V,
 }
 
 /// The force pass as a [`lanes::Rows`] kernel.
@@ -1472,6 +1551,8 @@ mod tests {
             s.damaged_row.clone(),
             s.grad_v_lanes.clone(),
             s.grad_cv_lanes.clone(),
+            vbits(&s.closure_pairs),
+            s.closure_lanes.clone(),
         );
         s.stale_all = true;
         s.update_correction(&p);
@@ -1486,6 +1567,8 @@ mod tests {
             s.damaged_row.clone(),
             s.grad_v_lanes.clone(),
             s.grad_cv_lanes.clone(),
+            vbits(&s.closure_pairs),
+            s.closure_lanes.clone(),
         );
         assert!(before == after);
     }
