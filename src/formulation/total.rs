@@ -1540,36 +1540,21 @@ mod tests {
                 .map(|v| v.to_array().map(f64::to_bits))
                 .collect::<Vec<_>>()
         };
-        let before = (
-            bits(&s.b),
-            vbits(&s.grad_v),
-            vbits(&s.grad_cv),
-            s.pair_volume
-                .iter()
-                .map(|v| v.to_bits())
-                .collect::<Vec<_>>(),
-            s.damaged_row.clone(),
-            s.grad_v_lanes.clone(),
-            s.grad_cv_lanes.clone(),
-            vbits(&s.closure_pairs),
-            s.closure_lanes.clone(),
-        );
+        type Solver = TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>;
+        let state = |s: &Solver| {
+            let volumes: Vec<u64> = s.pair_volume.iter().map(|v| v.to_bits()).collect();
+            let pairs = (vbits(&s.grad_v), vbits(&s.grad_cv), vbits(&s.closure_pairs));
+            let lanes = (
+                s.grad_v_lanes.clone(),
+                s.grad_cv_lanes.clone(),
+                s.closure_lanes.clone(),
+            );
+            (bits(&s.b), volumes, s.damaged_row.clone(), pairs, lanes)
+        };
+        let before = state(&s);
         s.stale_all = true;
         s.update_correction(&p);
-        let after = (
-            bits(&s.b),
-            vbits(&s.grad_v),
-            vbits(&s.grad_cv),
-            s.pair_volume
-                .iter()
-                .map(|v| v.to_bits())
-                .collect::<Vec<_>>(),
-            s.damaged_row.clone(),
-            s.grad_v_lanes.clone(),
-            s.grad_cv_lanes.clone(),
-            vbits(&s.closure_pairs),
-            s.closure_lanes.clone(),
-        );
+        let after = state(&s);
         assert!(before == after);
     }
 
