@@ -4,9 +4,9 @@
 
 use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
 #[cfg(target_arch = "x86_64")]
-#[cfg(target_arch = "x86_64")]
 use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
 use super::lanes::{self, LaneTable, LaneVectors};
+#[cfg(target_arch = "x86_64")]
 use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
 use super::{
