@@ -16,7 +16,7 @@
 
 use super::columns::VectorColumns;
 use super::lanes::{LaneTable, LaneVectors, Slots, LANES};
-use super::simd::F64x4;
+use super::simd::{lane_arithmetic, F64x4};
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
 
@@ -179,30 +179,7 @@ impl Lanes for F64x8 {
     }
 }
 
-/// `impl $op for F64x8` with the lane-wise intrinsic `$f`.
-macro_rules! lane_op {
-    ($op:ident, $method:ident, $f:ident) => {
-        impl $op for F64x8 {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, o: Self) -> Self {
-                unsafe { Self($f(self.0, o.0)) }
-            }
-        }
-    };
-}
-
-lane_op!(Add, add, _mm512_add_pd);
-lane_op!(Sub, sub, _mm512_sub_pd);
-lane_op!(Mul, mul, _mm512_mul_pd);
-lane_op!(Div, div, _mm512_div_pd);
-
-impl AddAssign for F64x8 {
-    #[inline(always)]
-    fn add_assign(&mut self, o: Self) {
-        *self = *self + o;
-    }
-}
+lane_arithmetic!(F64x8: _mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd);
 
 /// The neighbours of one slot's lanes, which load their values from
 /// per-particle arrays.

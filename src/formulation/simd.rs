@@ -10,7 +10,6 @@
 use super::columns::MatrixChunk;
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
-use std::ops::{Add, AddAssign, Div, Mul, Sub};
 
 /// Four `f64` lanes.
 #[derive(Clone, Copy, Debug)]
@@ -131,10 +130,25 @@ impl F64x4 {
     }
 }
 
-/// `impl $op for F64x4` with the lane-wise intrinsic `$f`.
-macro_rules! lane_op {
-    ($op:ident, $method:ident, $f:ident) => {
-        impl $op for F64x4 {
+/// IEEE `+ - * /` and `+=` for a lane type `$t` wrapping one register,
+/// from the lane-wise intrinsics `$add`, `$sub`, `$mul` and `$div` (the
+/// four- and eight-lane types share it).
+macro_rules! lane_arithmetic {
+    ($t:ty: $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        lane_arithmetic!(@op $t, Add, add, $add);
+        lane_arithmetic!(@op $t, Sub, sub, $sub);
+        lane_arithmetic!(@op $t, Mul, mul, $mul);
+        lane_arithmetic!(@op $t, Div, div, $div);
+
+        impl std::ops::AddAssign for $t {
+            #[inline(always)]
+            fn add_assign(&mut self, o: Self) {
+                *self = *self + o;
+            }
+        }
+    };
+    (@op $t:ty, $op:ident, $method:ident, $f:ident) => {
+        impl std::ops::$op for $t {
             type Output = Self;
             #[inline(always)]
             fn $method(self, o: Self) -> Self {
@@ -143,18 +157,9 @@ macro_rules! lane_op {
         }
     };
 }
+pub(crate) use lane_arithmetic;
 
-lane_op!(Add, add, _mm256_add_pd);
-lane_op!(Sub, sub, _mm256_sub_pd);
-lane_op!(Mul, mul, _mm256_mul_pd);
-lane_op!(Div, div, _mm256_div_pd);
-
-impl AddAssign for F64x4 {
-    #[inline(always)]
-    fn add_assign(&mut self, o: Self) {
-        *self = *self + o;
-    }
-}
+lane_arithmetic!(F64x4: _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd);
 
 /// The x and y components of four vectors, one per lane.
 #[derive(Clone, Copy, Debug)]
