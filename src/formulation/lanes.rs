@@ -178,6 +178,60 @@ impl LaneVectors {
     }
 }
 
+/// Which slots of each block of a [`LaneVectors`] hold a non-zero value in
+/// some lane: one bit per slot, in words of 64, so that a sparse field's
+/// sum can skip the slots that add only zeros.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct SlotMask {
+    /// `offsets[b]..offsets[b + 1]` are block `b`'s words; bit `s % 64` of
+    /// its word `s / 64` is slot `s`.
+    offsets: Vec<usize>,
+    words: Vec<u64>,
+}
+
+impl SlotMask {
+    /// The mask of every block of `field` (in `table`'s layout).
+    pub(crate) fn refresh_all(&mut self, table: &LaneTable, field: &LaneVectors) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        for b in 0..table.blocks {
+            let len = table.offsets[b + 1] - table.offsets[b];
+            self.offsets.push(self.offsets[b] + len.div_ceil(64));
+        }
+        self.words = vec![0; self.offsets[table.blocks]];
+        for b in 0..table.blocks {
+            self.mark_block(table, field, b);
+        }
+    }
+
+    /// The mask of the blocks that hold the rows `rows` (rows past the last
+    /// full block have none), after a [`Self::refresh_all`].
+    pub(crate) fn refresh_rows(&mut self, table: &LaneTable, field: &LaneVectors, rows: &[usize]) {
+        for &i in rows {
+            if i / LANES < table.blocks {
+                self.mark_block(table, field, i / LANES);
+            }
+        }
+    }
+
+    fn mark_block(&mut self, table: &LaneTable, field: &LaneVectors, b: usize) {
+        let (x, y) = field.block(table, b);
+        let words = &mut self.words[self.offsets[b]..self.offsets[b + 1]];
+        words.fill(0);
+        for (s, (x, y)) in x.iter().zip(y).enumerate() {
+            if x.iter().chain(y).any(|&v| v != 0.0) {
+                words[s / 64] |= 1 << (s % 64);
+            }
+        }
+    }
+
+    /// Block `b`'s words.
+    #[inline(always)]
+    pub(crate) fn block(&self, b: usize) -> &[u64] {
+        &self.words[self.offsets[b]..self.offsets[b + 1]]
+    }
+}
+
 /// One block's slots (see [`LaneTable::slots`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slots<'a> {
@@ -433,5 +487,41 @@ mod tests {
         // Rows past the last full block have no slots.
         lanes.refresh_rows(&t, &field, &[8, 9]);
         expect(&lanes, &old, 0);
+    }
+
+    #[test]
+    fn slot_mask_marks_the_slots_with_a_non_zero_lane() {
+        // Block 0: rows of 70 pairs (two words of mask); block 1: rows of
+        // two pairs.
+        let mut offsets = vec![0];
+        let mut indices = Vec::new();
+        for i in 0..8u32 {
+            let len = if i < 4 { 70 } else { 2 };
+            indices.extend((0..len).map(|s| (i + 1 + s) % 8));
+            offsets.push(indices.len());
+        }
+        let list = NeighbourList { offsets, indices };
+        let t = LaneTable::new(&list, 8).unwrap();
+        let pad = list.indices.len();
+        let mut field = vec![glam::DVec2::ZERO; pad + 1];
+        // Row 1's pair 3 (x only), row 2's pair 65 (y only), row 5's pair 1.
+        field[list.offsets[1] + 3].x = 2.0;
+        field[list.offsets[2] + 65].y = -1.0;
+        field[list.offsets[5] + 1] = glam::DVec2::new(0.5, 0.25);
+        let mut lanes = LaneVectors::default();
+        lanes.refresh_all(&t, &field);
+        let mut mask = SlotMask::default();
+        mask.refresh_all(&t, &lanes);
+        assert_eq!(mask.block(0), &[1 << 3, 1 << 1]);
+        assert_eq!(mask.block(1), &[1 << 1]);
+        // Row 5's pair zeroes again and row 4's pair 0 turns non-zero:
+        // only block 1 is marked again.
+        field[list.offsets[5] + 1] = glam::DVec2::ZERO;
+        field[list.offsets[4]].x = 1.0;
+        field[list.offsets[1] + 3].x = 0.0;
+        lanes.refresh_all(&t, &field);
+        mask.refresh_rows(&t, &lanes, &[5, 9]);
+        assert_eq!(mask.block(0), &[1 << 3, 1 << 1]);
+        assert_eq!(mask.block(1), &[1]);
     }
 }

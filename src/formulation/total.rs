@@ -5,7 +5,7 @@
 use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
 #[cfg(target_arch = "x86_64")]
 use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
-use super::lanes::{self, LaneTable, LaneVectors};
+use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
 #[cfg(target_arch = "x86_64")]
 use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
@@ -179,6 +179,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     closure_pairs: Vec<DVec2>,
     /// `closure_pairs` in the layout of `lanes`.
     closure_lanes: LaneVectors,
+    /// The slots of `closure_lanes` with a weakened bond in some lane.
+    closure_mask: SlotMask,
     /// `V0_j f_ij` per reference pair (m²).
     pair_volume: Vec<f64>,
     /// Cauchy stress of each particle, computed from `f` and the damage
@@ -273,6 +275,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             f: vec![DMat2::IDENTITY; n],
             damaged_row: vec![false; n],
             closure_lanes: LaneVectors::default(),
+            closure_mask: SlotMask::default(),
             piola_b: MatrixColumns::filled(n, DMat2::ZERO),
             displacement_cols: VectorColumns::default(),
             position_cols: VectorColumns::default(),
@@ -372,6 +375,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             } else {
                 lanes.refresh_rows(table, field, &self.stale_rows);
             }
+        }
+        if self.stale_all {
+            self.closure_mask.refresh_all(table, &self.closure_lanes);
+        } else {
+            (self.closure_mask).refresh_rows(table, &self.closure_lanes, &self.stale_rows);
         }
         self.stale_all = false;
         self.stale_rows.clear();
@@ -911,6 +919,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 }
             }
             (self.closure_lanes).refresh_rows(&self.lanes, &self.closure_pairs, &self.stale_rows);
+            (self.closure_mask).refresh_rows(&self.lanes, &self.closure_lanes, &self.stale_rows);
         }
     }
 
@@ -1008,19 +1017,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (t, grads, close) = (&self.lanes, &self.grad_v_lanes, &self.closure_lanes);
                 let pair = Octets::new(t, grads, b).zip(Octets::new(t, close, b));
                 if let (true, Some(rows), true) = (build.eight(), pair, r + 8 <= out.len()) {
+                    let weak = [self.closure_mask.block(b), self.closure_mask.block(b + 1)];
                     let out = &mut out[r..r + 8];
                     match visc {
-                        true => self.force_lanes::<_, true>(p, i0, rows, av, out),
-                        false => self.force_lanes::<_, false>(p, i0, rows, av, out),
+                        true => self.force_lanes::<_, true>(p, i0, rows, weak, av, out),
+                        false => self.force_lanes::<_, false>(p, i0, rows, weak, av, out),
                     }
                     r += 8;
                     continue;
                 }
                 let rows = (Quads::new(t, grads, b), Quads::new(t, close, b));
+                let weak = [self.closure_mask.block(b); 2];
                 let out = &mut out[r..end];
                 match visc {
-                    true => self.force_lanes::<_, true>(p, i0, rows, av, out),
-                    false => self.force_lanes::<_, false>(p, i0, rows, av, out),
+                    true => self.force_lanes::<_, true>(p, i0, rows, weak, av, out),
+                    false => self.force_lanes::<_, false>(p, i0, rows, weak, av, out),
                 }
                 r = end;
                 continue;
@@ -1053,9 +1064,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// four, or two as eight lanes), without hourglass control and contact,
     /// with viscosity `av` if `VISC` and, where one of the rows is damaged,
     /// their crack closure ([`Self::closure_of`], summed over `close`, the
-    /// same rows over the closure terms): the same operations in the same
-    /// order, one lane per row. Writes `out[0..N]`. AVX2 only (AVX-512F for
-    /// eight lanes).
+    /// same rows over the closure terms, in the slots that `weak`, the
+    /// closure mask's words of the rows' blocks, marks in either block;
+    /// the others add only zeros): the same operations in the same order,
+    /// one lane per row. Writes `out[0..N]`. AVX2 only (AVX-512F for eight
+    /// lanes).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn force_lanes<R: LaneRows, const VISC: bool>(
@@ -1063,6 +1076,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         p: &Particles,
         i0: usize,
         (rows, close): (R, R),
+        weak: [&[u64]; 2],
         av: ArtificialViscosity,
         out: &mut [DVec2],
     ) {
@@ -1143,18 +1157,25 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         if self.damaged_row[i0..i0 + n].contains(&true) {
             // closure_of, lane by lane: `closure_pair` of every weakened
             // bond (the others, and the padding, have rest length zero and
-            // add exact zeros), then `· (0.5 / m) · ρ`.
+            // add exact zeros: +0, to sums that start at +0 and so are
+            // never -0; a slot where no lane has a weakened bond is
+            // skipped), then `· (0.5 / m) · ρ`.
             let (mut kx, mut ky) = (z, z);
-            for s in 0..close.len() {
-                let (j, c, r0) = close.slot(s);
-                // SAFETY: as in the loop above.
-                let (xjx, xjy) = unsafe { j.load_columns(xc) };
-                let (x, y) = (xix - xjx, xiy - xjy);
-                let r = (x * x + y * y).sqrt();
-                let f = c * (r0 - r) / (r0 * r);
-                let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
-                kx += z.where_below(r, fx, z);
-                ky += z.where_below(r, fy, z);
+            for (w, (&a, &b)) in weak[0].iter().zip(weak[1]).enumerate() {
+                let mut bits = a | b;
+                while bits != 0 {
+                    let s = w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let (j, c, r0) = close.slot(s);
+                    // SAFETY: as in the loop above.
+                    let (xjx, xjy) = unsafe { j.load_columns(xc) };
+                    let (x, y) = (xix - xjx, xiy - xjy);
+                    let r = (x * x + y * y).sqrt();
+                    let f = c * (r0 - r) / (r0 * r);
+                    let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
+                    kx += z.where_below(r, fx, z);
+                    ky += z.where_below(r, fy, z);
+                }
             }
             // Only rows marked damaged at the last correction have a
             // closure (as in closure_of).
@@ -1548,6 +1569,7 @@ mod tests {
                 s.grad_v_lanes.clone(),
                 s.grad_cv_lanes.clone(),
                 s.closure_lanes.clone(),
+                s.closure_mask.clone(),
             );
             (bits(&s.b), volumes, s.damaged_row.clone(), pairs, lanes)
         };
