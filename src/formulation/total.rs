@@ -574,14 +574,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             .into_par_iter()
             .enumerate()
             .for_each(|(c, ((ux, uy), (xx, xy), (vx, vy)))| {
-                let first = c * C;
-                let (pos, vel, x0) = (&p.position[first..], &p.velocity[first..], &x0[first..]);
-                for r in 0..ux.len() {
-                    let (xi, vi) = (pos[r], vel[r]);
-                    let ui = xi - x0[r];
-                    (ux[r], uy[r]) = (ui.x, ui.y);
-                    (xx[r], xy[r]) = (xi.x, xi.y);
-                    (vx[r], vy[r]) = (vi.x, vi.y);
+                // Plain zipped loops over the chunk: no bounds checks.
+                let at = c * C..c * C + ux.len();
+                let (pos, vel, x0) = (&p.position[at.clone()], &p.velocity[at.clone()], &x0[at]);
+                let u = ux.iter_mut().zip(uy.iter_mut());
+                for ((ux, uy), (&xi, &x0)) in u.zip(pos.iter().zip(x0)) {
+                    let ui = xi - x0;
+                    (*ux, *uy) = (ui.x, ui.y);
+                }
+                let x = xx.iter_mut().zip(xy.iter_mut()).zip(pos);
+                let v = vx.iter_mut().zip(vy.iter_mut()).zip(vel);
+                for (((xx, xy), &xi), ((vx, vy), &vi)) in x.zip(v) {
+                    (*xx, *xy) = (xi.x, xi.y);
+                    (*vx, *vy) = (vi.x, vi.y);
                 }
             });
     }

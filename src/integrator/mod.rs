@@ -216,12 +216,30 @@ impl<F: Formulation> System<F> {
         let corr = self.formulation.drift_correction();
         let p = &mut self.particles;
         let (flags, acc, reference) = (&p.flags, &self.acc, &self.reference);
-        crate::parallel::fill2(&mut p.velocity, &mut p.position, |i, v, x| {
-            let f = flags[i];
-            *v = kicked(f, *v, acc[i], kick_dt, vg);
-            let c = corr.map_or(DVec2::ZERO, |c| c[i]);
-            *x = drifted(f, *x, *x, *v + c, drift_dt, reference[i] + ug);
-        });
+        const CHUNK: usize = crate::parallel::CHUNK;
+        (
+            p.velocity.par_chunks_mut(CHUNK),
+            p.position.par_chunks_mut(CHUNK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(c, (vel, pos))| {
+                let at = c * CHUNK..c * CHUNK + vel.len();
+                let (flags, acc, x0) =
+                    (&flags[at.clone()], &acc[at.clone()], &reference[at.clone()]);
+                let pass = KickDrift {
+                    kick_dt,
+                    drift_dt,
+                    vg,
+                    ug,
+                };
+                // Without a correction, the drift adds a zero one all the
+                // same (`+ 0` turns -0 into +0).
+                match corr {
+                    Some(c) => pass.rows(vel, pos, flags, acc, x0, c[at].iter().copied()),
+                    None => pass.rows(vel, pos, flags, acc, x0, std::iter::repeat(DVec2::ZERO)),
+                }
+            });
     }
 
     /// `v += dt a` for free particles; driven ones take the prescribed
@@ -258,6 +276,41 @@ impl<F: Formulation> System<F> {
             let v = vel.map_or(velocity[i], |v| v[i]);
             *x = drifted(flags[i], *x, x0, v + c, dt, reference[i] + ug);
         });
+    }
+}
+
+/// The per-particle work of [`System::kick_drift`].
+#[derive(Debug, Clone, Copy)]
+struct KickDrift {
+    /// Kick (s).
+    kick_dt: f64,
+    /// Drift (s).
+    drift_dt: f64,
+    /// Ground velocity at the kick's time (m/s).
+    vg: DVec2,
+    /// Ground displacement at the drift's time (m).
+    ug: DVec2,
+}
+
+impl KickDrift {
+    /// Kicks the velocities `vel` of one chunk of particles with their
+    /// accelerations `acc`, then drifts their positions `pos` with the new
+    /// velocities plus the corrections `corr` (reference positions `x0`).
+    #[inline(always)]
+    fn rows(
+        self,
+        vel: &mut [DVec2],
+        pos: &mut [DVec2],
+        flags: &[ParticleFlags],
+        acc: &[DVec2],
+        x0: &[DVec2],
+        corr: impl Iterator<Item = DVec2>,
+    ) {
+        let rows = vel.iter_mut().zip(pos.iter_mut()).zip(flags).zip(acc);
+        for ((((v, x), &f), &a), (&x0, c)) in rows.zip(x0.iter().zip(corr)) {
+            *v = kicked(f, *v, a, self.kick_dt, self.vg);
+            *x = drifted(f, *x, *x, *v + c, self.drift_dt, x0 + self.ug);
+        }
     }
 }
 
