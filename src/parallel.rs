@@ -103,6 +103,43 @@ where
     (0..n).into_par_iter().with_min_len(MIN_LEN).for_each(f);
 }
 
+/// Runs `f` with one other worker of rayon's pool kept awake until it
+/// returns: that worker waits for `f` by taking pending work from the pool
+/// and spinning in between (yielding to the operating system now and then),
+/// instead of going to sleep. `f` should be a short burst of parallel passes
+/// with serial work in between, such as a time step: otherwise a worker
+/// idle for a few tens of microseconds sleeps, and waking it again for the
+/// next pass costs about as long. With one thread, `f` simply runs.
+pub(crate) fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let done = AtomicBool::new(false);
+    let (r, ()) = rayon::join(
+        || {
+            let r = f();
+            done.store(true, Ordering::Release);
+            r
+        },
+        || {
+            // Run by another worker if one takes it while `f` runs; else
+            // by this one after `f`, when there is nothing left to wait for.
+            let mut idle = 0u32;
+            while !done.load(Ordering::Acquire) {
+                if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                    idle = 0;
+                } else {
+                    idle = idle.wrapping_add(1);
+                    if idle.is_multiple_of(64) {
+                        std::thread::yield_now();
+                    } else {
+                        std::hint::spin_loop();
+                    }
+                }
+            }
+        },
+    );
+    r
+}
+
 /// A slice that parallel tasks fill in disjoint ranges (a CSR array filled
 /// row by row, each row by one task).
 pub struct SharedSlice<'a, T> {
@@ -142,5 +179,38 @@ impl<'a, T> SharedSlice<'a, T> {
         // SAFETY: in bounds (checked above); exclusive use of the range is
         // the caller's contract.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pool_kept_awake_runs_the_work_and_returns_its_result() {
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = vec![0usize; 10_000];
+            let sum = pool.install(|| {
+                with_pool_awake(|| {
+                    // Parallel passes with serial work between them.
+                    let mut total = 0;
+                    for pass in 1..=3 {
+                        fill(&mut out, |i| i * pass);
+                        total += out.iter().sum::<usize>();
+                        std::thread::sleep(std::time::Duration::from_micros(200));
+                    }
+                    total
+                })
+            });
+            let n = out.len();
+            assert_eq!(sum, 6 * n * (n - 1) / 2, "{threads} threads");
+            assert!(out.iter().enumerate().all(|(i, &v)| v == 3 * i));
+            // Nested, and from outside the pool.
+            assert_eq!(with_pool_awake(|| with_pool_awake(|| 7)), 7);
+        }
     }
 }

@@ -748,11 +748,16 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         // The whole step runs on one of rayon's worker threads: its
         // parallel passes then start without handing work over from a
         // thread outside the pool and waiting to be woken, once per pass.
+        // Another worker stays awake for the step, so that the serial
+        // work between passes (damage bookkeeping, loads, the check) does
+        // not send it to sleep.
         rayon::scope(|_| {
-            self.system.screened = None;
-            self.integrator.step(&mut self.system, self.dt)?;
-            self.steps += 1;
-            self.check()
+            crate::parallel::with_pool_awake(|| {
+                self.system.screened = None;
+                self.integrator.step(&mut self.system, self.dt)?;
+                self.steps += 1;
+                self.check()
+            })
         })
     }
 
