@@ -751,12 +751,25 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         // Another worker stays awake for the step, so that the serial
         // work between passes (damage bookkeeping, loads, the check) does
         // not send it to sleep.
+        self.steps_in_pool(1, f64::INFINITY)
+    }
+
+    /// Up to `max` steps, while the time is short of `t_end` (s) by more
+    /// than half a step, all on rayon's workers with another worker kept
+    /// awake (see [`Self::step`]); stops at the first error.
+    fn steps_in_pool(&mut self, max: u64, t_end: f64) -> Result<()> {
         rayon::scope(|_| {
             crate::parallel::with_pool_awake(|| {
-                self.system.screened = None;
-                self.integrator.step(&mut self.system, self.dt)?;
-                self.steps += 1;
-                self.check()
+                for _ in 0..max {
+                    if self.time() + 0.5 * self.dt >= t_end {
+                        break;
+                    }
+                    self.system.screened = None;
+                    self.integrator.step(&mut self.system, self.dt)?;
+                    self.steps += 1;
+                    self.check()?;
+                }
+                Ok(())
             })
         })
     }
@@ -770,7 +783,9 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     {
         let every = every.max(1);
         while self.time() + 0.5 * self.dt < t_end {
-            self.step()?;
+            // The steps up to the next observation run in one go, so that
+            // rayon's workers are not handed over and woken at every step.
+            self.steps_in_pool(every - self.steps % every, t_end)?;
             if self.steps.is_multiple_of(every) {
                 observe(self)?;
             }
