@@ -109,15 +109,23 @@ where
 /// instead of going to sleep. `f` should be a short burst of parallel passes
 /// with serial work in between, such as a time step: otherwise a worker
 /// idle for a few tens of microseconds sleeps, and waking it again for the
-/// next pass costs about as long. With one thread, `f` simply runs.
+/// next pass costs about as long. With one thread, `f` simply runs. A
+/// panic in `f` ends the wait too, and is passed on.
 pub(crate) fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
+    /// Tells the waiting worker that `f` has ended, also by unwinding
+    /// (`rayon::join` waits for both halves before it passes a panic on).
+    struct Done<'a>(&'a AtomicBool);
+    impl Drop for Done<'_> {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::Release);
+        }
+    }
     let done = AtomicBool::new(false);
     let (r, ()) = rayon::join(
         || {
-            let r = f();
-            done.store(true, Ordering::Release);
-            r
+            let _done = Done(&done);
+            f()
         },
         || {
             // Run by another worker if one takes it while `f` runs; else
@@ -211,6 +219,11 @@ mod tests {
             assert!(out.iter().enumerate().all(|(i, &v)| v == 3 * i));
             // Nested, and from outside the pool.
             assert_eq!(with_pool_awake(|| with_pool_awake(|| 7)), 7);
+            // A panic is passed on instead of leaving the other worker
+            // waiting for ever.
+            let caught = pool
+                .install(|| std::panic::catch_unwind(|| with_pool_awake(|| panic!("in the step"))));
+            assert!(caught.is_err(), "{threads} threads");
         }
     }
 }
