@@ -268,8 +268,13 @@ pub(crate) trait LaneRows: Copy {
     /// Number of slots.
     fn len(&self) -> usize;
 
-    /// Slot `s`: its neighbours and the field's x and y lanes.
-    fn slot(&self, s: usize) -> (Self::Slot, Self::V, Self::V);
+    /// Slot `s`: its neighbours and the field's x and y lanes, without
+    /// bounds checks (which cost as much as the pair arithmetic they
+    /// guard).
+    ///
+    /// # Safety
+    /// `s < self.len()`.
+    unsafe fn slot(&self, s: usize) -> (Self::Slot, Self::V, Self::V);
 }
 
 /// One block of four rows.
@@ -285,10 +290,17 @@ impl<'a> Quads<'a> {
     #[inline(always)]
     pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Self {
         let (gx, gy) = field.block(table, b);
+        let slots = table.slots(b);
+        // Every slice cut to the slot count, which `slot` relies on (the
+        // field is in the table's layout, so none is shorter).
+        let n = slots.j.len();
         Self {
-            slots: table.slots(b),
-            gx,
-            gy,
+            slots: Slots {
+                j: slots.j,
+                consecutive: &slots.consecutive[..n],
+            },
+            gx: &gx[..n],
+            gy: &gy[..n],
         }
     }
 }
@@ -303,16 +315,20 @@ impl LaneRows for Quads<'_> {
     }
 
     #[inline(always)]
-    fn slot(&self, s: usize) -> (Quad, F64x4, F64x4) {
-        let q = Quad {
-            j: self.slots.j[s],
-            consecutive: self.slots.consecutive[s],
-        };
-        (
-            q,
-            F64x4::load(&self.gx[s][..]),
-            F64x4::load(&self.gy[s][..]),
-        )
+    unsafe fn slot(&self, s: usize) -> (Quad, F64x4, F64x4) {
+        debug_assert!(s < self.len());
+        // SAFETY: `s < len()`, the length of every slice (`Quads::new`).
+        unsafe {
+            let q = Quad {
+                j: *self.slots.j.get_unchecked(s),
+                consecutive: *self.slots.consecutive.get_unchecked(s),
+            };
+            (
+                q,
+                F64x4::load(self.gx.get_unchecked(s)),
+                F64x4::load(self.gy.get_unchecked(s)),
+            )
+        }
     }
 }
 
@@ -346,10 +362,24 @@ impl LaneRows for Octets<'_> {
     }
 
     #[inline(always)]
-    fn slot(&self, s: usize) -> (Octet, F64x8, F64x8) {
+    unsafe fn slot(&self, s: usize) -> (Octet, F64x8, F64x8) {
+        debug_assert!(s < self.len());
         let [a, b] = &self.blocks;
-        let (ja, jb) = (a.slots.j[s], b.slots.j[s]);
-        let runs = a.slots.consecutive[s] && b.slots.consecutive[s];
+        // SAFETY: `s < len()`, the length of every slice of both blocks
+        // (`Octets::new`).
+        let (ja, jb, ca, cb, gxa, gxb, gya, gyb) = unsafe {
+            (
+                *a.slots.j.get_unchecked(s),
+                *b.slots.j.get_unchecked(s),
+                *a.slots.consecutive.get_unchecked(s),
+                *b.slots.consecutive.get_unchecked(s),
+                a.gx.get_unchecked(s),
+                b.gx.get_unchecked(s),
+                a.gy.get_unchecked(s),
+                b.gy.get_unchecked(s),
+            )
+        };
+        let runs = ca && cb;
         let how = match (runs, jb[0] == ja[0] + LANES as u32) {
             (true, true) => 0,
             (true, false) => 1,
@@ -364,8 +394,8 @@ impl LaneRows for Octets<'_> {
             how,
             idx,
         };
-        let gx = F64x8::join(&a.gx[s], &b.gx[s]);
-        let gy = F64x8::join(&a.gy[s], &b.gy[s]);
+        let gx = F64x8::join(gxa, gxb);
+        let gy = F64x8::join(gya, gyb);
         (o, gx, gy)
     }
 }
@@ -411,7 +441,8 @@ mod tests {
         assert_eq!(rows.len(), 2);
         let mut out = [0.0; 8];
         for s in 0..rows.len() {
-            let (slot, gx, gy) = rows.slot(s);
+            // SAFETY: `s < len()`.
+            let (slot, gx, gy) = unsafe { rows.slot(s) };
             // SAFETY: every neighbour is below 16.
             unsafe { slot.load(&v) }.store(&mut out);
             let want: Vec<f64> = (0..8).map(|i| v[[i + 1, i + 8][s]]).collect();
@@ -423,7 +454,8 @@ mod tests {
                 .iter()
                 .enumerate()
             {
-                let (_, qx, qy) = q.slot(s);
+                // SAFETY: both blocks have as many slots as `rows`.
+                let (_, qx, qy) = unsafe { q.slot(s) };
                 assert_eq!(&x[4 * l..4 * l + 4], &qx.to_array());
                 assert_eq!(&y[4 * l..4 * l + 4], &qy.to_array());
             }
@@ -487,11 +519,13 @@ mod tests {
         let (t, lanes, v) = table();
         let rows = Quads::new(&t, &lanes, 2);
         assert_eq!(rows.len(), 1);
-        let (slot, _, _) = rows.slot(0);
+        // SAFETY: the block has a slot.
+        let (slot, _, _) = unsafe { rows.slot(0) };
         // SAFETY: every neighbour is below 16.
         let got = unsafe { slot.load(&v) }.to_array();
         assert_eq!(got, [3, 0, 11, 5].map(|j| v[j]));
-        let (slot, _, _) = Quads::new(&t, &lanes, 1).slot(0);
+        // SAFETY: as above, for block 1 (two slots).
+        let (slot, _, _) = unsafe { Quads::new(&t, &lanes, 1).slot(0) };
         // SAFETY: as above.
         assert_eq!(
             unsafe { slot.load(&v) }.to_array(),

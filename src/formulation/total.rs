@@ -755,7 +755,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let z = V::<R>::zero();
         let (mut m, mut n) = ([z; 4], [z; 4]);
         for s in 0..rows.len() {
-            let (j, gx, gy) = rows.slot(s);
+            // SAFETY: `s < len()`.
+            let (j, gx, gy) = unsafe { rows.slot(s) };
             // SAFETY: every neighbour in the lane table is below the
             // particle count, the length of every column (checked by
             // `lanes_fit`).
@@ -1122,7 +1123,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let z = V::<R>::zero();
         let (mut ax, mut ay, mut cx, mut cy) = (z, z, z, z);
         for s in 0..rows.len() {
-            let (j, gx, gy) = rows.slot(s);
+            // SAFETY: `s < len()`.
+            let (j, gx, gy) = unsafe { rows.slot(s) };
             // SAFETY: every neighbour in the lane table is below the
             // particle count, the length of every column and of the
             // particle arrays (checked by `lanes_fit`).
@@ -1171,7 +1173,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 while bits != 0 {
                     let s = w * 64 + bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    let (j, c, r0) = close.slot(s);
+                    // The mask marks slots of these blocks only.
+                    if s >= close.len() {
+                        break;
+                    }
+                    // SAFETY: `s < len()`.
+                    let (j, c, r0) = unsafe { close.slot(s) };
                     // SAFETY: as in the loop above.
                     let (xjx, xjy) = unsafe { j.load_columns(xc) };
                     let (x, y) = (xix - xjx, xiy - xjy);
