@@ -112,6 +112,15 @@ impl LaneTable {
         self.blocks
     }
 
+    /// The full blocks that hold the rows `rows` (rows past the last full
+    /// block have none), each once, in order, into `out`.
+    pub(crate) fn blocks_of(&self, rows: &[usize], out: &mut Vec<usize>) {
+        out.clear();
+        out.extend(rows.iter().map(|&i| i / LANES).filter(|&b| b < self.blocks));
+        out.sort_unstable();
+        out.dedup();
+    }
+
     /// Block `b`'s slots: the neighbours of its lanes, and whether they
     /// are consecutive particles.
     #[inline]
@@ -144,18 +153,17 @@ impl LaneVectors {
         }
     }
 
-    /// Copies `field` into the slots of the blocks that hold the rows
-    /// `rows` (rows past the last full block have none), after a
-    /// [`Self::refresh_all`].
-    pub(crate) fn refresh_rows(
+    /// Copies `field` into the slots of the full blocks `blocks` (see
+    /// [`LaneTable::blocks_of`]), after a [`Self::refresh_all`].
+    pub(crate) fn refresh_blocks(
         &mut self,
         table: &LaneTable,
         field: &[glam::DVec2],
-        rows: &[usize],
+        blocks: &[usize],
     ) {
-        for &i in rows {
-            if i / LANES < table.blocks {
-                self.copy_block(table, field, i / LANES);
+        for &b in blocks {
+            if b < table.blocks {
+                self.copy_block(table, field, b);
             }
         }
     }
@@ -204,12 +212,17 @@ impl SlotMask {
         }
     }
 
-    /// The mask of the blocks that hold the rows `rows` (rows past the last
-    /// full block have none), after a [`Self::refresh_all`].
-    pub(crate) fn refresh_rows(&mut self, table: &LaneTable, field: &LaneVectors, rows: &[usize]) {
-        for &i in rows {
-            if i / LANES < table.blocks {
-                self.mark_block(table, field, i / LANES);
+    /// The mask of the full blocks `blocks` (see [`LaneTable::blocks_of`]),
+    /// after a [`Self::refresh_all`].
+    pub(crate) fn refresh_blocks(
+        &mut self,
+        table: &LaneTable,
+        field: &LaneVectors,
+        blocks: &[usize],
+    ) {
+        for &b in blocks {
+            if b < table.blocks {
+                self.mark_block(table, field, b);
             }
         }
     }
@@ -481,11 +494,16 @@ mod tests {
         field[10] *= 3.0;
         field[11] *= 3.0;
         field[0] *= 3.0;
-        lanes.refresh_rows(&t, &field, &[5]);
+        let mut blocks = Vec::new();
+        t.blocks_of(&[5, 4, 5], &mut blocks);
+        assert_eq!(blocks, [1]);
+        lanes.refresh_blocks(&t, &field, &blocks);
         expect(&lanes, &field, 1);
         expect(&lanes, &old, 0);
         // Rows past the last full block have no slots.
-        lanes.refresh_rows(&t, &field, &[8, 9]);
+        t.blocks_of(&[8, 9], &mut blocks);
+        assert!(blocks.is_empty());
+        lanes.refresh_blocks(&t, &field, &[2]);
         expect(&lanes, &old, 0);
     }
 
@@ -520,7 +538,9 @@ mod tests {
         field[list.offsets[4]].x = 1.0;
         field[list.offsets[1] + 3].x = 0.0;
         lanes.refresh_all(&t, &field);
-        mask.refresh_rows(&t, &lanes, &[5, 9]);
+        let mut blocks = Vec::new();
+        t.blocks_of(&[5, 9], &mut blocks);
+        mask.refresh_blocks(&t, &lanes, &blocks);
         assert_eq!(mask.block(0), &[1 << 3, 1 << 1]);
         assert_eq!(mask.block(1), &[1]);
     }

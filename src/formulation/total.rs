@@ -200,6 +200,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     damage_changed: Vec<bool>,
     /// The particles whose damage changed in the last update (scratch).
     changed_rows: Vec<usize>,
+    /// The lane blocks of the stale rows (scratch).
+    stale_blocks: Vec<usize>,
     /// Rows the update and force lane blocks computed (test builds only).
     #[cfg(test)]
     lane_rows: [lanes::LaneCount; 2],
@@ -287,6 +289,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             stale_rows: Vec::new(),
             damage_changed: vec![false; n],
             changed_rows: Vec::new(),
+            stale_blocks: Vec::new(),
             #[cfg(test)]
             lane_rows: Default::default(),
         };
@@ -364,22 +367,23 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         self.grad_cv = pairs.grad_cv;
         self.closure_pairs = pairs.closure;
         let table = &self.lanes;
-        let copies = [
-            (&mut self.grad_v_lanes, &self.grad_v),
-            (&mut self.grad_cv_lanes, &self.grad_cv),
-            (&mut self.closure_lanes, &self.closure_pairs),
-        ];
-        for (lanes, field) in copies {
-            if self.stale_all {
-                lanes.refresh_all(table, field);
-            } else {
-                lanes.refresh_rows(table, field, &self.stale_rows);
-            }
-        }
         if self.stale_all {
+            let copies = [
+                (&mut self.grad_v_lanes, &self.grad_v),
+                (&mut self.grad_cv_lanes, &self.grad_cv),
+                (&mut self.closure_lanes, &self.closure_pairs),
+            ];
+            for (lanes, field) in copies {
+                lanes.refresh_all(table, field);
+            }
             self.closure_mask.refresh_all(table, &self.closure_lanes);
         } else {
-            (self.closure_mask).refresh_rows(table, &self.closure_lanes, &self.stale_rows);
+            // Rows turn stale only in `update_bonds`, which has copied their
+            // closure terms (the same as recomputed here) already.
+            let blocks = &mut self.stale_blocks;
+            table.blocks_of(&self.stale_rows, blocks);
+            (self.grad_v_lanes).refresh_blocks(table, &self.grad_v, blocks);
+            (self.grad_cv_lanes).refresh_blocks(table, &self.grad_cv, blocks);
         }
         self.stale_all = false;
         self.stale_rows.clear();
@@ -906,10 +910,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn update_bonds(&mut self) {
         if let Some(s) = &mut self.springs {
             let changed = &mut self.changed_rows;
-            changed.clear();
-            changed.extend(
-                (self.damage_changed.iter().enumerate()).filter_map(|(i, &c)| c.then_some(i)),
-            );
+            set_indices(&self.damage_changed, changed);
             // Rows already stale (all of them, after a restore) are
             // recomputed anyway; only the newly touched are listed.
             s.update_around(&self.history.damage, changed, &mut self.stale_rows);
@@ -924,8 +925,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     self.closure_pairs[k] = self.closure_terms(k);
                 }
             }
-            (self.closure_lanes).refresh_rows(&self.lanes, &self.closure_pairs, &self.stale_rows);
-            (self.closure_mask).refresh_rows(&self.lanes, &self.closure_lanes, &self.stale_rows);
+            let blocks = &mut self.stale_blocks;
+            self.lanes.blocks_of(&self.stale_rows, blocks);
+            (self.closure_lanes).refresh_blocks(&self.lanes, &self.closure_pairs, blocks);
+            (self.closure_mask).refresh_blocks(&self.lanes, &self.closure_lanes, blocks);
         }
     }
 
@@ -1212,6 +1215,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         (ay * inv).store(&mut y);
         for (l, o) in out[..n].iter_mut().enumerate() {
             *o = DVec2::new(x[l], y[l]);
+        }
+    }
+}
+
+/// The indices of the `true` entries of `flags`, in order, into `out`: a
+/// block of 64 flags is OR-ed first (a loop the compiler vectorises) and
+/// searched only where one is set, as few are.
+fn set_indices(flags: &[bool], out: &mut Vec<usize>) {
+    out.clear();
+    for (c, block) in flags.chunks(64).enumerate() {
+        if block.iter().fold(false, |any, &f| any | f) {
+            let set = block.iter().enumerate().filter(|&(_, &f)| f);
+            out.extend(set.map(|(r, _)| c * 64 + r));
         }
     }
 }
@@ -1529,6 +1545,21 @@ mod tests {
             p.velocity[i] = DVec2::new(1e-2 * (x.x * 1.3 + x.y).sin(), 1e-2 * (x.y * 2.1).cos());
         }
         (s, p)
+    }
+
+    #[test]
+    fn set_indices_lists_the_set_flags_in_order() {
+        let mut flags = vec![false; 200];
+        for i in [0, 63, 64, 130, 199] {
+            flags[i] = true;
+        }
+        let mut out = vec![7];
+        set_indices(&flags, &mut out);
+        assert_eq!(out, [0, 63, 64, 130, 199]);
+        set_indices(&[false; 5], &mut out);
+        assert!(out.is_empty());
+        set_indices(&[], &mut out);
+        assert!(out.is_empty());
     }
 
     #[test]
