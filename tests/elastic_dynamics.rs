@@ -17,7 +17,7 @@ use sph_fracture::material::{Constitutive, ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::{count_clusters, CollidingRings, OscillatingPlate, PlateLattice};
 use sph_fracture::tensor::SymTensor2;
-use sph_fracture::{Error, ParticleFlags, Particles, Simulation, SimulationBuilder};
+use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, Simulation, SimulationBuilder};
 
 const ROCK: ElasticMaterial = ElasticMaterial {
     young_modulus: 1.0e9,
@@ -510,6 +510,42 @@ fn unstable_run_reports_step_particle_and_quantity() {
     }
     let msg = e.to_string();
     assert!(msg.contains("step") && msg.contains("particle"), "{msg}");
+}
+
+#[test]
+fn a_position_run_past_the_largest_float_is_reported() {
+    // A block at rest (no load, so it stays exactly at rest), and one
+    // free particle far from it moving at half the wave speed: only
+    // its position goes wrong, in a step so long that the drift
+    // overflows. The screen must still stop the run there.
+    let dx = 0.05;
+    let mut p = block(4, 4, dx);
+    let material = LinearElastic::plane_strain(ROCK).unwrap();
+    let far = p.push(ParticleInit {
+        position: DVec2::new(100.0, 0.0),
+        velocity: DVec2::new(0.5 * material.p_wave_speed(), 0.0),
+        volume: dx * dx,
+        density: ROCK.density,
+        region: 0,
+        flags: ParticleFlags::NONE,
+    });
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(material)
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .time_step(TimeStep::Fixed(1e307))
+        .allow_unstable_time_step()
+        .build()
+        .unwrap();
+    match sim.step().unwrap_err() {
+        Error::Unstable {
+            particle, quantity, ..
+        } => assert_eq!((particle, quantity), (far, "position")),
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
