@@ -757,13 +757,21 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// Up to `max` steps, while the time is short of `t_end` (s) by more
     /// than half a step, all on rayon's workers with another worker kept
     /// awake (see [`Self::step`]); stops at the first error.
+    ///
+    /// Where another step follows at once, the integrator may open it in
+    /// the pass that closes the step before (the leapfrog does: its
+    /// closing kick, the check's screen and the next opening kick and
+    /// drift are one pass). The results are bitwise those of single steps.
     fn steps_in_pool(&mut self, max: u64, t_end: f64) -> Result<()> {
-        rayon::scope(|_| {
+        let done = rayon::scope(|_| {
             crate::parallel::with_pool_awake(|| {
-                for _ in 0..max {
+                for k in 0..max {
                     if self.time() + 0.5 * self.dt >= t_end {
                         break;
                     }
+                    // The time after this step, as the integrator sets it.
+                    let next = self.time() + self.dt;
+                    self.system.open_next = k + 1 < max && next + 0.5 * self.dt < t_end;
                     self.system.screened = None;
                     self.integrator.step(&mut self.system, self.dt)?;
                     self.steps += 1;
@@ -771,7 +779,12 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
                 }
                 Ok(())
             })
-        })
+        });
+        // A step that stopped with an error after its opening leaves the
+        // state a single step would have left; the next call opens anew.
+        self.system.open_next = false;
+        self.system.opened = false;
+        done
     }
 
     /// Steps until the time reaches `t_end` (s), calling `observe` after

@@ -1,4 +1,5 @@
-//! A resumed run ends bitwise equal to an uninterrupted one.
+//! A resumed run ends bitwise equal to an uninterrupted one, and steps run
+//! in batches between observations equal single steps.
 
 use glam::DVec2;
 use sph_fracture::damage::Kurumatani;
@@ -99,4 +100,85 @@ fn resume_equals_uninterrupted_total_lagrangian() {
 #[test]
 fn resume_equals_uninterrupted_updated_lagrangian() {
     resume_equals_uninterrupted(UpdatedLagrangian::seed(), "updated-lagrangian");
+}
+
+/// `run_until` with observations `every` steps against single steps: the
+/// same state, bitwise, at every observation (the batched leapfrog opens
+/// each step in the pass that closes the one before).
+fn batches_equal_single_steps<Fs: FormulationSpec>(spec: Fs, name: &str) {
+    let (steps, every) = (600_u64, 97);
+    let mut single = builder(spec.clone(), TimeStep::StableFraction(0.5))
+        .build()
+        .unwrap();
+    let mut batched = builder(spec, TimeStep::StableFraction(0.5))
+        .build()
+        .unwrap();
+    let t_end = steps as f64 * batched.dt();
+    let mut seen = Vec::new();
+    batched
+        .run_until(t_end, every, |s| {
+            seen.push((
+                s.steps(),
+                s.particles().clone(),
+                s.formulation().damage().cloned(),
+            ));
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(batched.steps(), steps, "{name}");
+    assert_eq!(seen.len() as u64, steps.div_ceil(every), "{name}");
+    for (at, p, d) in &seen {
+        while single.steps() < *at {
+            single.step().unwrap();
+        }
+        let q = single.particles();
+        assert_eq!(
+            p.position, q.position,
+            "{name}: positions differ at step {at}"
+        );
+        assert_eq!(
+            p.velocity, q.velocity,
+            "{name}: velocities differ at step {at}"
+        );
+        assert_eq!(
+            p.density, q.density,
+            "{name}: densities differ at step {at}"
+        );
+        assert_eq!(
+            d.as_ref(),
+            single.formulation().damage(),
+            "{name}: damage at {at}"
+        );
+    }
+    assert_eq!(single.time(), batched.time());
+    assert_eq!(single.base_reaction(), batched.base_reaction());
+    let max_d = single
+        .formulation()
+        .damage()
+        .unwrap()
+        .damage
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(max_d > 0.0, "{name}: the window should include cracking");
+    // And the run goes on from there as single steps would.
+    batched.step().unwrap();
+    single.step().unwrap();
+    assert_eq!(
+        batched.particles().velocity,
+        single.particles().velocity,
+        "{name}"
+    );
+}
+
+#[test]
+fn batched_steps_equal_single_steps_total_lagrangian() {
+    batches_equal_single_steps(TotalLagrangian::st_venant_kirchhoff(), "total-lagrangian");
+}
+
+#[test]
+fn batched_steps_equal_single_steps_updated_lagrangian_with_drift_correction() {
+    let mut spec = UpdatedLagrangian::seed();
+    spec.xsph = Some(0.5);
+    batches_equal_single_steps(spec, "updated-lagrangian (seed, XSPH)");
 }

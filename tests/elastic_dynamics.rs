@@ -513,6 +513,44 @@ fn unstable_run_reports_step_particle_and_quantity() {
 }
 
 #[test]
+fn an_unstable_run_stops_at_the_same_step_in_batches_as_in_single_steps() {
+    // 1.6 times the predicted limit: it grows slowly from round-off.
+    let build = |step: TimeStep| {
+        let dx = 0.05;
+        SimulationBuilder::new()
+            .particles(block(10, 10, dx))
+            .spacing(dx)
+            .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+            .neighbour_search(CellGrid::new())
+            .material(LinearElastic::plane_strain(ROCK).unwrap())
+            .formulation(TotalLagrangian::st_venant_kirchhoff())
+            .time_step(step)
+            .allow_unstable_time_step()
+            .gravity(DVec2::new(0.0, -9.81))
+            .build()
+            .unwrap()
+    };
+    let limit = build(TimeStep::StableFraction(1.0)).stability_limit().limit;
+    let build = || build(TimeStep::Fixed(1.6 * limit));
+    let mut single = build();
+    let e_single = loop {
+        if let Err(e) = single.step() {
+            break e;
+        }
+        assert!(single.steps() < 100_000, "never went unstable");
+    };
+    let mut batched = build();
+    let e_batched = batched.run_until(1e3, 1000, |_| Ok(())).unwrap_err();
+    assert_eq!(e_single.to_string(), e_batched.to_string());
+    let Error::Unstable { step, .. } = e_single else {
+        panic!("{e_single:?}")
+    };
+    assert!(step > 20, "should fail after some steps, at {step}");
+    assert_eq!(single.particles().velocity, batched.particles().velocity);
+    assert_eq!(single.particles().position, batched.particles().position);
+}
+
+#[test]
 fn a_position_run_past_the_largest_float_is_reported() {
     // A block at rest (no load, so it stays exactly at rest), and one
     // free particle far from it moving at half the wave speed: only

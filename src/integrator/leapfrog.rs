@@ -30,10 +30,19 @@ impl TimeIntegrator for Leapfrog {
             sys.formulation.compute_rates(&sys.particles)?;
             sys.forces(t0);
         }
-        sys.kick_drift(0.5 * dt, t0 + 0.5 * dt, dt, t0 + dt);
+        if sys.opened {
+            // The previous step's last pass kicked and drifted already.
+            sys.opened = false;
+        } else {
+            sys.kick_drift(0.5 * dt, t0 + 0.5 * dt, dt, t0 + dt);
+        }
         sys.formulation.compute_rates(&sys.particles)?;
         sys.formulation.advance(dt, &mut sys.particles);
-        sys.forces_and_kick(t0 + dt, 0.5 * dt);
+        if sys.open_next {
+            sys.forces_kick_and_open(t0 + dt, dt);
+        } else {
+            sys.forces_and_kick(t0 + dt, 0.5 * dt);
+        }
         sys.time = t0 + dt;
         Ok(())
     }

@@ -76,6 +76,21 @@ pub struct System<F> {
     /// changes particles after it may run in the same step, and each such
     /// pass here resets it to `None` (not screened).
     pub(crate) screened: Option<bool>,
+    /// Set by the caller before a step: another step of the same `dt`
+    /// follows at once, with nothing in between that reads the state, so
+    /// the integrator may open it in the pass that closes this one (see
+    /// [`Self::forces_kick_and_open`]).
+    pub(crate) open_next: bool,
+    /// Whether the opening kick and drift of the step that starts at
+    /// [`Self::time`] have been applied already: the particles then hold
+    /// the state after them, not the one at `time`. Only ever set by
+    /// [`Self::forces_kick_and_open`], and consumed by the next step.
+    pub(crate) opened: bool,
+    /// Buffers the opened step's velocities and positions are written to
+    /// before they are swapped in (so that the screen can still refuse
+    /// them).
+    spare_velocity: Vec<DVec2>,
+    spare_position: Vec<DVec2>,
 }
 
 impl<F: Formulation> System<F> {
@@ -95,6 +110,10 @@ impl<F: Formulation> System<F> {
             reaction: DVec2::ZERO,
             screen_limit2: f64::INFINITY,
             screened: None,
+            open_next: false,
+            opened: false,
+            spare_velocity: Vec::new(),
+            spare_position: Vec::new(),
         }
     }
 
@@ -206,6 +225,95 @@ impl<F: Formulation> System<F> {
         self.screened = Some(any);
     }
 
+    /// [`Self::forces_and_kick`] at `t` by `dt / 2`, and in the same pass
+    /// the opening of the next step of `dt`, which starts at `t`:
+    /// [`Self::kick_drift`] by `dt / 2` to `t + dt / 2` and by `dt` to
+    /// `t + dt`, bitwise as those passes would do it. The opened velocities
+    /// and positions go to spare buffers and are swapped in only if the
+    /// screen of the closed state finds nothing; otherwise (and where the
+    /// formulation found a stress not finite) the state is left closed, as
+    /// [`Self::forces_and_kick`] leaves it, for the exact check.
+    pub(crate) fn forces_kick_and_open(&mut self, t: f64, dt: f64) {
+        let half = 0.5 * dt;
+        if self.formulation.stress_is_finite() == Some(false) {
+            self.forces_and_kick(t, half);
+            return;
+        }
+        let (g, alpha, vg) = self.internal_forces(t);
+        let next = KickDrift {
+            kick_dt: half,
+            drift_dt: dt,
+            vg: self.ground_velocity(t + half),
+            ug: self.ground_displacement(t + dt),
+        };
+        let n = self.particles.len();
+        self.spare_velocity.resize(n, DVec2::ZERO);
+        self.spare_position.resize(n, DVec2::ZERO);
+        let p = &self.particles;
+        let (flags, x, rho, vel) = (&p.flags, &p.position, &p.density, &p.velocity);
+        let stress: &[SymTensor2] = match self.formulation.stress_is_finite() {
+            Some(_) => &[],
+            None => self.formulation.stress(),
+        };
+        let corr = self.formulation.drift_correction();
+        let reference = &self.reference;
+        let limit2 = self.screen_limit2;
+        const CHUNK: usize = crate::parallel::CHUNK;
+        let any = (
+            self.acc.par_chunks_mut(CHUNK),
+            self.spare_velocity.par_chunks_mut(CHUNK),
+            self.spare_position.par_chunks_mut(CHUNK),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, (acc, new_v, new_x))| {
+                let at = c * CHUNK..c * CHUNK + acc.len();
+                let (flags, x, rho, vel, x0) = (
+                    &flags[at.clone()],
+                    &x[at.clone()],
+                    &rho[at.clone()],
+                    &vel[at.clone()],
+                    &reference[at.clone()],
+                );
+                let stress = stress.get(at.clone()).unwrap_or(&[]);
+                let close = CloseOpen {
+                    half,
+                    g,
+                    alpha,
+                    vg,
+                    limit2,
+                    next,
+                };
+                let state = (flags, x, rho, vel, x0);
+                // Without a correction, the drift adds a zero one, as in
+                // `kick_drift`.
+                match corr {
+                    Some(c) => close.rows(acc, new_v, new_x, state, stress, c[at].iter().copied()),
+                    None => close.rows(
+                        acc,
+                        new_v,
+                        new_x,
+                        state,
+                        stress,
+                        std::iter::repeat(DVec2::ZERO),
+                    ),
+                }
+            })
+            .reduce(|| false, |a, b| a | b);
+        if any {
+            // The closed state, for the exact check: the accelerations
+            // already hold the loads.
+            self.kick(half, t);
+            self.screened = Some(true);
+        } else {
+            let p = &mut self.particles;
+            std::mem::swap(&mut p.velocity, &mut self.spare_velocity);
+            std::mem::swap(&mut p.position, &mut self.spare_position);
+            self.screened = Some(false);
+            self.opened = true;
+        }
+    }
+
     /// [`Self::kick`] by `kick_dt` to `t_kick`, then [`Self::drift`] of the
     /// current positions with the new velocities by `drift_dt` to
     /// `t_drift`, in one pass over the particles.
@@ -311,6 +419,65 @@ impl KickDrift {
             *v = kicked(f, *v, a, self.kick_dt, self.vg);
             *x = drifted(f, *x, *x, *v + c, self.drift_dt, x0 + self.ug);
         }
+    }
+}
+
+/// The per-particle work of [`System::forces_kick_and_open`].
+#[derive(Debug, Clone, Copy)]
+struct CloseOpen {
+    /// The closing kick (s).
+    half: f64,
+    /// Body acceleration (m/s²).
+    g: DVec2,
+    /// Mass-damping coefficient (1/s).
+    alpha: f64,
+    /// Ground velocity at the closing kick's time (m/s).
+    vg: DVec2,
+    /// The screen's squared speed (m²/s²).
+    limit2: f64,
+    /// The next step's opening kick and drift.
+    next: KickDrift,
+}
+
+impl CloseOpen {
+    /// One chunk: the loads added to `acc`, the closing kick screened, and
+    /// the opened velocities and positions written to `new_v` and `new_x`
+    /// from the particles' `(flags, position, density, velocity, reference
+    /// position)`, their stresses (empty: not screened) and drift
+    /// corrections. Returns whether any particle is
+    /// [`suspect`] after the closing kick.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn rows(
+        self,
+        acc: &mut [DVec2],
+        new_v: &mut [DVec2],
+        new_x: &mut [DVec2],
+        (flags, x, rho, vel, x0): (&[ParticleFlags], &[DVec2], &[f64], &[DVec2], &[DVec2]),
+        stress: &[SymTensor2],
+        corr: impl Iterator<Item = DVec2>,
+    ) -> bool {
+        let mut any = false;
+        let rows = acc.iter_mut().zip(new_v.iter_mut()).zip(new_x.iter_mut());
+        let state = flags
+            .iter()
+            .zip(x)
+            .zip(rho.iter().zip(vel))
+            .zip(x0.iter().zip(corr));
+        for (r, (((a, nv), nx), (((&f, &x), (&rho, &v)), (&x0, c)))) in rows.zip(state).enumerate()
+        {
+            *a = if f.is_free() {
+                *a + (self.g - (v - self.vg) * self.alpha)
+            } else {
+                DVec2::ZERO
+            };
+            let closed = kicked(f, v, *a, self.half, self.vg);
+            any |= suspect(closed, x, rho, stress.get(r), self.limit2);
+            let k = self.next;
+            *nv = kicked(f, closed, *a, k.kick_dt, k.vg);
+            *nx = drifted(f, x, x, *nv + c, k.drift_dt, x0 + k.ug);
+        }
+        any
     }
 }
 
