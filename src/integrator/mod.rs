@@ -71,8 +71,9 @@ pub struct System<F> {
     /// Square of the speed (m²/s²) from which [`suspect`] flags a
     /// particle; infinite (no speed screen) unless the simulation sets it.
     pub(crate) screen_limit2: f64,
-    /// What the screen folded into the last [`Self::forces_and_kick`]
-    /// found: whether any particle is [`suspect`]. Only a pass that
+    /// What the screen folded into the last [`Self::forces_and_kick`] or
+    /// [`Self::forces_kick_and_open`] found: whether any particle is
+    /// [`suspect`] (in the closed state). Only a pass that
     /// changes particles after it may run in the same step, and each such
     /// pass here resets it to `None` (not screened).
     pub(crate) screened: Option<bool>,
@@ -175,11 +176,7 @@ impl<F: Formulation> System<F> {
         let (g, alpha, vg) = self.internal_forces(t);
         let p = &self.particles;
         crate::parallel::for_each_mut(&mut self.acc, |i, a| {
-            if p.flags[i].is_free() {
-                *a += g - (p.velocity[i] - vg) * alpha;
-            } else {
-                *a = DVec2::ZERO;
-            }
+            *a = loaded(p.flags[i], *a, p.velocity[i], (g, alpha, vg));
         });
     }
 
@@ -211,11 +208,7 @@ impl<F: Formulation> System<F> {
                 let mut any = false;
                 for (r, (a, v)) in acc.iter_mut().zip(vel.iter_mut()).enumerate() {
                     let f = flags[r];
-                    *a = if f.is_free() {
-                        *a + (g - (*v - vg) * alpha)
-                    } else {
-                        DVec2::ZERO
-                    };
+                    *a = loaded(f, *a, *v, (g, alpha, vg));
                     *v = kicked(f, *v, *a, dt, vg);
                     any |= suspect(*v, x[r], rho[r], stress.get(r), limit2);
                 }
@@ -466,11 +459,7 @@ impl CloseOpen {
             .zip(x0.iter().zip(corr));
         for (r, (((a, nv), nx), (((&f, &x), (&rho, &v)), (&x0, c)))) in rows.zip(state).enumerate()
         {
-            *a = if f.is_free() {
-                *a + (self.g - (v - self.vg) * self.alpha)
-            } else {
-                DVec2::ZERO
-            };
+            *a = loaded(f, *a, v, (self.g, self.alpha, self.vg));
             let closed = kicked(f, v, *a, self.half, self.vg);
             any |= suspect(closed, x, rho, stress.get(r), self.limit2);
             let k = self.next;
@@ -496,6 +485,19 @@ pub(crate) fn suspect(
 ) -> bool {
     let stress_ok = stress.is_none_or(|s| s.is_finite());
     !(v.length_squared() <= limit2 && x.is_finite() && rho > 0.0 && rho.is_finite()) | !stress_ok
+}
+
+/// One particle's acceleration `a` (m/s²) with the loads added, as
+/// [`System::internal_forces`] returns them: `a + g - α (v - vg)` if free
+/// (body acceleration `g`, mass damping `α` on the velocity `v` relative to
+/// the ground's `vg`), zero otherwise.
+#[inline]
+fn loaded(f: ParticleFlags, a: DVec2, v: DVec2, (g, alpha, vg): (DVec2, f64, DVec2)) -> DVec2 {
+    if f.is_free() {
+        a + (g - (v - vg) * alpha)
+    } else {
+        DVec2::ZERO
+    }
 }
 
 /// One particle's velocity after a kick by `dt` with acceleration `a`:
