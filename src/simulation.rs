@@ -816,10 +816,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         // Where the formulation screened its stresses itself, they are
         // not read here (it may compute them only on request).
         let screened = formulation.stress_is_finite();
-        let stress: &[SymTensor2] = match screened {
-            Some(_) => &[],
-            None => formulation.stress(),
-        };
+        let stress = crate::integrator::stress_to_screen(formulation);
         // A branch-free screen in parallel, folded into the step's last
         // kick where the integrator ends with one; only when it fires is
         // the first failing particle (in index order) looked for, serially.

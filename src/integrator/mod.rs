@@ -187,12 +187,7 @@ impl<F: Formulation> System<F> {
         let (g, alpha, vg) = self.internal_forces(t);
         let p = &mut self.particles;
         let (flags, x, rho) = (&p.flags, &p.position, &p.density);
-        // Where the formulation screens its stresses itself, they are not
-        // read (it may compute them only on request).
-        let stress: &[SymTensor2] = match self.formulation.stress_is_finite() {
-            Some(_) => &[],
-            None => self.formulation.stress(),
-        };
+        let stress = stress_to_screen(&self.formulation);
         let limit2 = self.screen_limit2;
         const CHUNK: usize = crate::parallel::CHUNK;
         let any = (
@@ -244,10 +239,7 @@ impl<F: Formulation> System<F> {
         self.spare_position.resize(n, DVec2::ZERO);
         let p = &self.particles;
         let (flags, x, rho, vel) = (&p.flags, &p.position, &p.density, &p.velocity);
-        let stress: &[SymTensor2] = match self.formulation.stress_is_finite() {
-            Some(_) => &[],
-            None => self.formulation.stress(),
-        };
+        let stress = stress_to_screen(&self.formulation);
         let corr = self.formulation.drift_correction();
         let reference = &self.reference;
         let limit2 = self.screen_limit2;
@@ -467,6 +459,15 @@ impl CloseOpen {
             *nx = drifted(f, x, x, *nv + c, k.drift_dt, x0 + k.ug);
         }
         any
+    }
+}
+
+/// The stresses (Pa) the screens read: none where the formulation screens
+/// its stresses itself (it may compute them only on request), else all.
+pub(crate) fn stress_to_screen<F: Formulation>(formulation: &F) -> &[SymTensor2] {
+    match formulation.stress_is_finite() {
+        Some(_) => &[],
+        None => formulation.stress(),
     }
 }
 
