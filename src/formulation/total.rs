@@ -1019,18 +1019,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let end = (r + lanes::LANES).min(out.len());
             #[cfg(target_arch = "x86_64")]
             if wide && b < self.lanes.blocks() {
-                let (av, visc) = match self.opts.viscosity {
+                let (av, with_viscosity) = match self.opts.viscosity {
                     Some(av) => (av, true),
                     None => (ArtificialViscosity::seed(), false),
                 };
+                // The viscosity in a loop of its own where there are 16
+                // vector registers (AVX2); with AVX-512's 32, one loop.
+                let visc = (av, !build.eight());
                 let (t, grads, close) = (&self.lanes, &self.grad_v_lanes, &self.closure_lanes);
                 let pair = Octets::new(t, grads, b).zip(Octets::new(t, close, b));
                 if let (true, Some(rows), true) = (build.eight(), pair, r + 8 <= out.len()) {
                     let weak = [self.closure_mask.block(b), self.closure_mask.block(b + 1)];
                     let out = &mut out[r..r + 8];
-                    match visc {
-                        true => self.force_lanes::<_, true>(p, i0, rows, weak, av, out),
-                        false => self.force_lanes::<_, false>(p, i0, rows, weak, av, out),
+                    match with_viscosity {
+                        true => self.force_lanes::<_, true>(p, i0, rows, weak, visc, out),
+                        false => self.force_lanes::<_, false>(p, i0, rows, weak, visc, out),
                     }
                     r += 8;
                     continue;
@@ -1038,9 +1041,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let rows = (Quads::new(t, grads, b), Quads::new(t, close, b));
                 let weak = [self.closure_mask.block(b); 2];
                 let out = &mut out[r..end];
-                match visc {
-                    true => self.force_lanes::<_, true>(p, i0, rows, weak, av, out),
-                    false => self.force_lanes::<_, false>(p, i0, rows, weak, av, out),
+                match with_viscosity {
+                    true => self.force_lanes::<_, true>(p, i0, rows, weak, visc, out),
+                    false => self.force_lanes::<_, false>(p, i0, rows, weak, visc, out),
                 }
                 r = end;
                 continue;
@@ -1076,8 +1079,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// same rows over the closure terms, in the slots that `weak`, the
     /// closure mask's words of the rows' blocks, marks in either block;
     /// the others add only zeros): the same operations in the same order,
-    /// one lane per row. Writes `out[0..N]`. AVX2 only (AVX-512F for eight
-    /// lanes).
+    /// one lane per row. With `split`, the viscosity is summed in a second
+    /// loop over the slots, after the stress (its own sum, so the same
+    /// results). Writes `out[0..N]`. AVX2 only (AVX-512F for eight lanes).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn force_lanes<R: LaneRows, const VISC: bool>(
@@ -1086,7 +1090,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         i0: usize,
         (rows, close): (R, R),
         weak: [&[u64]; 2],
-        av: ArtificialViscosity,
+        (av, split): (ArtificialViscosity, bool),
         out: &mut [DVec2],
     ) {
         type V<R> = <R as LaneRows>::V;
@@ -1125,25 +1129,37 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         };
         let z = V::<R>::zero();
         let (mut ax, mut ay, mut cx, mut cy) = (z, z, z, z);
-        for s in 0..rows.len() {
-            // SAFETY: `s < len()`.
-            let (j, gx, gy) = unsafe { rows.slot(s) };
-            // SAFETY: every neighbour in the lane table is below the
-            // particle count, the length of every column and of the
-            // particle arrays (checked by `lanes_fit`).
-            let pbj = unsafe {
-                [
-                    j.load(&pb[0]),
-                    j.load(&pb[1]),
-                    j.load(&pb[2]),
-                    j.load(&pb[3]),
-                ]
-            };
-            // (P_i B_iᵀ + P_j B_jᵀ) g, rounded as glam's `(a + b) * g`:
-            // x = (a+b).xx g.x + (a+b).yx g.y.
-            ax += (pbi[0] + pbj[0]) * gx + (pbi[2] + pbj[2]) * gy;
-            ay += (pbi[1] + pbj[1]) * gx + (pbi[3] + pbj[3]) * gy;
-            if VISC {
+        // Slot `s`'s stress term, added to `ax, ay`. Macros, not closures:
+        // the closures were not inlined into the AVX2 build, whose lane
+        // arithmetic they then called out of line (13 times slower).
+        macro_rules! stress {
+            ($s:expr) => {{
+                let s = $s;
+                // SAFETY: `s < len()`.
+                let (j, gx, gy) = unsafe { rows.slot(s) };
+                // SAFETY: every neighbour in the lane table is below the
+                // particle count, the length of every column and of the
+                // particle arrays (checked by `lanes_fit`).
+                let pbj = unsafe {
+                    [
+                        j.load(&pb[0]),
+                        j.load(&pb[1]),
+                        j.load(&pb[2]),
+                        j.load(&pb[3]),
+                    ]
+                };
+                // (P_i B_iᵀ + P_j B_jᵀ) g, rounded as glam's `(a + b) * g`:
+                // x = (a+b).xx g.x + (a+b).yx g.y.
+                ax += (pbi[0] + pbj[0]) * gx + (pbi[2] + pbj[2]) * gy;
+                ay += (pbi[1] + pbj[1]) * gx + (pbi[3] + pbj[3]) * gy;
+            }};
+        }
+        // Slot `s`'s viscosity term, added to `cx, cy`.
+        macro_rules! viscosity {
+            ($s:expr) => {{
+                let s = $s;
+                // SAFETY: `s < len()`.
+                let (j, gx, gy) = unsafe { rows.slot(s) };
                 // SAFETY: as above.
                 let ((xjx, xjy), (vjx, vjy), rho_j) =
                     unsafe { (j.load_columns(xc), j.load_columns(vc), j.load(rho)) };
@@ -1158,6 +1174,25 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let sv = vx.zero_where_non_negative(pi) * rho_j;
                 cx += gx * sv;
                 cy += gy * sv;
+            }};
+        }
+        if VISC && split {
+            // Two loops, each sum in its own: with both in one, AVX2's 16
+            // registers do not hold their operands, and the spills cost
+            // more than reading the slots twice. The sums are separate, so
+            // the results are the same.
+            for s in 0..rows.len() {
+                stress!(s);
+            }
+            for s in 0..rows.len() {
+                viscosity!(s);
+            }
+        } else {
+            for s in 0..rows.len() {
+                stress!(s);
+                if VISC {
+                    viscosity!(s);
+                }
             }
         }
         if VISC {
