@@ -59,17 +59,24 @@ pub fn modified_von_mises_exceeds_x4(
 ) -> [bool; 4] {
     let [xx, yy, xy, zz] = strain;
     let (one_m2nu, one_pnu) = (1.0 - 2.0 * nu, 1.0 + nu);
-    let mut out = [false; 4];
-    for l in 0..4 {
-        let a = one_pnu * (f_c - f_t) * (xx[l] + yy[l] + zz[l]);
-        let six_j2 = (xx[l] - yy[l]) * (xx[l] - yy[l])
+    // The factors, as the single test rounds them (left to right).
+    let (ca, cr, cj) = (
+        one_pnu * (f_c - f_t),
+        2.0 * f_c,
+        2.0 * f_c * f_t * one_m2nu * one_m2nu,
+    );
+    // Each quantity in a loop of its own over the four, which the
+    // compiler keeps in vector registers.
+    let a: [f64; 4] = std::array::from_fn(|l| ca * (xx[l] + yy[l] + zz[l]));
+    let six_j2: [f64; 4] = std::array::from_fn(|l| {
+        (xx[l] - yy[l]) * (xx[l] - yy[l])
             + (yy[l] - zz[l]) * (yy[l] - zz[l])
             + (zz[l] - xx[l]) * (zz[l] - xx[l])
-            + 6.0 * xy[l] * xy[l];
-        let r = 2.0 * f_c * kappa[l] * one_m2nu * one_pnu - a;
-        out[l] = (r < 0.0) | (a * a + 2.0 * f_c * f_t * one_m2nu * one_m2nu * six_j2 > r * r);
-    }
-    out
+            + 6.0 * xy[l] * xy[l]
+    });
+    let r: [f64; 4] = std::array::from_fn(|l| cr * kappa[l] * one_m2nu * one_pnu - a[l]);
+    let lhs: [f64; 4] = std::array::from_fn(|l| a[l] * a[l] + cj * six_j2[l]);
+    std::array::from_fn(|l| (r[l] < 0.0) | (lhs[l] > r[l] * r[l]))
 }
 
 #[cfg(test)]

@@ -825,14 +825,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // then the update where the test passes.
             let e = strain.map(F64x4::to_array);
             let strain_of = |l: usize| SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
-            let full: [SymTensor2; L] =
-                std::array::from_fn(|l| self.material.full_strain(&strain_of(l)));
-            let full = [
-                full.map(|s| s.xx),
-                full.map(|s| s.yy),
-                full.map(|s| s.xy),
-                full.map(|s| s.zz),
-            ];
+            let full = self.material.full_strain_x4(e);
             let kappa: [f64; L] = std::array::from_fn(|l| out.kappa[r + l]);
             let grows = self.law.exceeds_x4(full, kappa);
             out.changed[r..r + L].fill(false);

@@ -157,6 +157,21 @@ impl Constitutive for LinearElastic {
         };
         SymTensor2::new(e.xx, e.yy, e.xy, zz)
     }
+
+    #[inline(always)]
+    fn full_strain_x4(&self, strain: [[f64; 4]; 3]) -> [[f64; 4]; 4] {
+        // `full_strain`, term for term, for the four at once.
+        let [xx, yy, xy] = strain;
+        let zz = match self.plane {
+            PlaneCondition::Strain => [0.0; 4],
+            PlaneCondition::Stress => {
+                let nu = self.material.poisson_ratio;
+                let c = -nu / (1.0 - nu);
+                std::array::from_fn(|l| c * (xx[l] + yy[l]))
+            }
+        };
+        [xx, yy, xy, zz]
+    }
 }
 
 #[cfg(test)]
@@ -227,6 +242,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn four_full_strains_at_once_are_the_single_ones_bit_for_bit() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4e-3
+        };
+        for m in [
+            LinearElastic::plane_strain(concrete()).unwrap(),
+            LinearElastic::plane_stress(concrete()).unwrap(),
+        ] {
+            for _ in 0..1000 {
+                let e: [[f64; 4]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+                let four = m.full_strain_x4(e);
+                assert_eq!(four, Plain(m).full_strain_x4(e));
+                for l in 0..4 {
+                    let f = m.full_strain(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
+                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
+                    assert_eq!(
+                        bits([four[0][l], four[1][l], four[2][l], four[3][l]]),
+                        bits([f.xx, f.yy, f.xy, f.zz])
+                    );
+                }
+            }
+        }
+        // Plane stress has a strain out of the plane; plane strain none.
+        let e = [[1e-4; 4], [-3e-5; 4], [2e-5; 4]];
+        let stress = LinearElastic::plane_stress(concrete()).unwrap();
+        assert_relative_eq!(
+            stress.full_strain_x4(e)[3][2],
+            -0.25 * 7e-5,
+            max_relative = 1e-12
+        );
+        let strain = LinearElastic::plane_strain(concrete()).unwrap();
+        assert_eq!(strain.full_strain_x4(e)[3], [0.0; 4]);
     }
 
     #[test]

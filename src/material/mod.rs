@@ -80,4 +80,23 @@ pub trait Constitutive: Copy + Send + Sync + std::fmt::Debug {
             std::array::from_fn(|l| self.stress(&SymTensor2::new(xx[l], yy[l], xy[l], 0.0)));
         [s.map(|s| s.xx), s.map(|s| s.yy), s.map(|s| s.xy)]
     }
+
+    /// [`Constitutive::full_strain`] of four in-plane strains at once,
+    /// component by component: `[xx, yy, xy]` in (each an array over the
+    /// four; `zz` taken as zero), `[xx, yy, xy, zz]` out. Each of the four
+    /// must be exactly `full_strain` of its strain, bit for bit; the
+    /// default calls it four times. A model overrides it only to compute
+    /// the four together, as plain loops over the four entries.
+    #[inline(always)]
+    fn full_strain_x4(&self, strain: [[f64; 4]; 3]) -> [[f64; 4]; 4] {
+        let [xx, yy, xy] = strain;
+        let e: [SymTensor2; 4] =
+            std::array::from_fn(|l| self.full_strain(&SymTensor2::new(xx[l], yy[l], xy[l], 0.0)));
+        [
+            e.map(|e| e.xx),
+            e.map(|e| e.yy),
+            e.map(|e| e.xy),
+            e.map(|e| e.zz),
+        ]
+    }
 }
