@@ -103,6 +103,88 @@ where
     (0..n).into_par_iter().with_min_len(MIN_LEN).for_each(f);
 }
 
+/// Calls `f(c)` for every chunk index `c < n` and returns the `reduce` of
+/// the results with `identity` (`reduce` must be associative and
+/// commutative). With two threads in rayon's pool, the calling thread
+/// claims chunks from the front and the other worker from the back until
+/// they meet, so that each keeps to its end of the rows from one pass to
+/// the next (and the data the last pass left in its cache); once no chunk
+/// is left, the calling thread waits for the other's last one by
+/// spinning. A worker that waits inside a `rayon::join` for longer than a
+/// few tens of microseconds goes to sleep, and waking it costs as long, on
+/// the critical path of the pass. With any other thread count, a plain
+/// parallel loop.
+pub(crate) fn claim_chunks<R, F, G>(n: usize, identity: R, f: F, reduce: G) -> R
+where
+    R: Copy + Send + Sync,
+    F: Fn(usize) -> R + Sync,
+    G: Fn(R, R) -> R + Sync,
+{
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    if rayon::current_num_threads() != 2 || n < 2 {
+        return (0..n).into_par_iter().map(&f).reduce(|| identity, &reduce);
+    }
+    // Front in the low 32 bits, back (one past the last unclaimed chunk)
+    // in the high ones.
+    let ends = AtomicU64::new((n as u64) << 32);
+    let claim = |front: bool| -> Option<usize> {
+        let mut cur = ends.load(Ordering::Relaxed);
+        loop {
+            let (lo, hi) = (cur & 0xffff_ffff, cur >> 32);
+            if lo >= hi {
+                return None;
+            }
+            let (next, c) = if front {
+                (cur + 1, lo)
+            } else {
+                (cur - (1 << 32), hi - 1)
+            };
+            match ends.compare_exchange_weak(cur, next, Ordering::Relaxed, Ordering::Relaxed) {
+                Ok(_) => return Some(c as usize),
+                Err(now) => cur = now,
+            }
+        }
+    };
+    let (started, finished) = (AtomicBool::new(false), AtomicBool::new(false));
+    let mut other = identity;
+    let mine = rayon::scope(|scope| {
+        let other = &mut other;
+        let (claim, f, reduce) = (&claim, &f, &reduce);
+        let (started, finished) = (&started, &finished);
+        scope.spawn(move |_| {
+            /// Tells the calling thread that this job has ended, also by
+            /// unwinding (the scope passes the panic on).
+            struct Finished<'a>(&'a AtomicBool);
+            impl Drop for Finished<'_> {
+                fn drop(&mut self) {
+                    self.0.store(true, Ordering::Release);
+                }
+            }
+            started.store(true, Ordering::Relaxed);
+            let _finished = Finished(finished);
+            let mut acc = identity;
+            while let Some(c) = claim(false) {
+                acc = reduce(acc, f(c));
+            }
+            *other = acc;
+        });
+        let mut acc = identity;
+        while let Some(c) = claim(true) {
+            acc = reduce(acc, f(c));
+        }
+        // Every chunk is claimed. If the other worker took the job, its
+        // last chunk is being computed: wait for it here. If not, the
+        // scope runs the job itself, which finds nothing left.
+        if started.load(Ordering::Relaxed) {
+            while !finished.load(Ordering::Acquire) {
+                std::hint::spin_loop();
+            }
+        }
+        acc
+    });
+    reduce(mine, other)
+}
+
 /// Runs `f` with one other worker of rayon's pool kept awake until it
 /// returns: that worker waits for `f` by taking pending work from the pool
 /// and spinning in between (yielding to the operating system now and then),
@@ -192,6 +274,84 @@ impl<'a, T> SharedSlice<'a, T> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn claimed_chunks_run_once_each_for_any_thread_count() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for n in [0, 1, 2, 7, 64] {
+                let calls: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                let (sum, count) = pool.install(|| {
+                    super::claim_chunks(
+                        n,
+                        (0usize, 0usize),
+                        |c| {
+                            calls[c].fetch_add(1, Ordering::Relaxed);
+                            (c, 1)
+                        },
+                        |a, b| (a.0 + b.0, a.1 + b.1),
+                    )
+                });
+                assert_eq!(
+                    (sum, count),
+                    (n * n.saturating_sub(1) / 2, n),
+                    "{threads} threads, {n} chunks"
+                );
+                assert!(calls.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+            }
+        }
+    }
+
+    #[test]
+    fn claimed_chunks_finish_while_the_other_worker_is_busy() {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let release = AtomicBool::new(false);
+        let total = pool.install(|| {
+            let (total, ()) = rayon::join(
+                || {
+                    // The other worker is held here, so the calling
+                    // thread computes every chunk itself.
+                    let t = super::claim_chunks(40, 0usize, |c| c, |a, b| a + b);
+                    release.store(true, Ordering::Release);
+                    t
+                },
+                || {
+                    while !release.load(Ordering::Acquire) {
+                        std::hint::spin_loop();
+                    }
+                },
+            );
+            total
+        });
+        assert_eq!(total, 40 * 39 / 2);
+    }
+
+    #[test]
+    #[should_panic(expected = "chunk 5")]
+    fn a_panic_in_a_claimed_chunk_is_passed_on() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            super::claim_chunks(
+                16,
+                (),
+                |c| {
+                    assert_ne!(c, 5, "chunk 5");
+                },
+                |(), ()| (),
+            )
+        });
+    }
+
     use super::*;
 
     #[test]

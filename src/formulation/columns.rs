@@ -57,7 +57,8 @@ impl MatrixColumns {
     }
 
     /// The four arrays split into consecutive chunks of `size` entries,
-    /// for parallel writing.
+    /// for parallel writing (the tests' way to fill the columns).
+    #[cfg(test)]
     pub(crate) fn par_chunks_mut(
         &mut self,
         size: usize,

@@ -399,16 +399,25 @@ pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret 
 }
 
 /// Runs `kernel` over consecutive chunks of [`CHUNK`] rows of `out`, in
-/// parallel, through [`run`].
+/// parallel ([`crate::parallel::claim_chunks`]), through [`run`].
 pub(crate) fn for_each_chunk<T, R>(out: &mut [T], kernel: &R)
 where
     T: Send,
     R: for<'a> Rows<Out<'a> = &'a mut [T], Ret = ()>,
 {
-    use rayon::prelude::*;
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, rows)| run(kernel, c * CHUNK, rows));
+    let n = out.len();
+    let shared = crate::parallel::SharedSlice::new(out);
+    crate::parallel::claim_chunks(
+        n.div_ceil(CHUNK),
+        (),
+        |c| {
+            let rows = c * CHUNK..((c + 1) * CHUNK).min(n);
+            // SAFETY: each chunk index is claimed once, and the chunks'
+            // ranges are disjoint.
+            run(kernel, rows.start, unsafe { shared.range_mut(rows) })
+        },
+        |(), ()| (),
+    );
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
-use crate::parallel;
+use crate::parallel::{self, SharedSlice};
 use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
@@ -550,7 +550,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// their columns for the lane passes, in one parallel pass; leaves
     /// them empty if `p` does not have the particle count of the solver.
     fn copy_state_columns(&mut self, p: &Particles) {
-        use rayon::prelude::*;
         const C: usize = lanes::CHUNK;
         let n = self.reference.len();
         let fits = p.position.len() == n && p.velocity.len() == n;
@@ -570,16 +569,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             &mut self.position_cols,
             &mut self.velocity_cols,
         );
-        (
-            (u.x.par_chunks_mut(C), u.y.par_chunks_mut(C)),
-            (x.x.par_chunks_mut(C), x.y.par_chunks_mut(C)),
-            (v.x.par_chunks_mut(C), v.y.par_chunks_mut(C)),
-        )
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(c, ((ux, uy), (xx, xy), (vx, vy)))| {
+        let [ux_s, uy_s, xx_s, xy_s, vx_s, vy_s] =
+            [&mut u.x, &mut u.y, &mut x.x, &mut x.y, &mut v.x, &mut v.y]
+                .map(|c| SharedSlice::new(c));
+        parallel::claim_chunks(
+            n.div_ceil(C),
+            (),
+            |c| {
+                let at = c * C..((c + 1) * C).min(n);
+                // SAFETY: each chunk index is claimed once, and the
+                // chunks' ranges are disjoint.
+                let (ux, uy, xx, xy, vx, vy) = unsafe {
+                    (
+                        ux_s.range_mut(at.clone()),
+                        uy_s.range_mut(at.clone()),
+                        xx_s.range_mut(at.clone()),
+                        xy_s.range_mut(at.clone()),
+                        vx_s.range_mut(at.clone()),
+                        vy_s.range_mut(at.clone()),
+                    )
+                };
                 // Plain zipped loops over the chunk: no bounds checks.
-                let at = c * C..c * C + ux.len();
                 let (pos, vel, x0) = (&p.position[at.clone()], &p.velocity[at.clone()], &x0[at]);
                 let u = ux.iter_mut().zip(uy.iter_mut());
                 for ((ux, uy), (&xi, &x0)) in u.zip(pos.iter().zip(x0)) {
@@ -592,7 +602,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     (*xx, *xy) = (xi.x, xi.y);
                     (*vx, *vy) = (vi.x, vi.y);
                 }
-            });
+            },
+            |(), ()| (),
+        );
     }
 
     /// Deformation gradient, its rate, damage (when active), Piola and
@@ -601,7 +613,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// finite (the Cauchy stress is then finite too, unless `det F = 0`,
     /// which is tested as well).
     fn update_particles(&mut self, p: &Particles) -> usize {
-        use rayon::prelude::*;
         const C: usize = lanes::CHUNK;
         let mut f = std::mem::take(&mut self.f);
         let mut piola_b = std::mem::take(&mut self.piola_b);
@@ -610,28 +621,44 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let mut dissipated = std::mem::take(&mut self.history.dissipated);
         let mut changed = std::mem::take(&mut self.damage_changed);
         let kernel = UpdateRows { solver: &*self, p };
-        let (count, finite) = (
-            f.par_chunks_mut(C),
-            piola_b.par_chunks_mut(C),
-            kappa.par_chunks_mut(C),
-            damage.par_chunks_mut(C),
-            dissipated.par_chunks_mut(C),
-            changed.par_chunks_mut(C),
-        )
-            .into_par_iter()
-            .enumerate()
-            .map(|(c, (f, piola_b, kappa, damage, dissipated, changed))| {
-                let out = UpdateOut {
-                    f,
-                    piola_b,
-                    kappa,
-                    damage,
-                    dissipated,
-                    changed,
+        let n = f.len();
+        let [pa, pb, pc, pd] = &mut piola_b.e;
+        let (f_s, kappa_s, damage_s, dissipated_s, changed_s) = (
+            SharedSlice::new(&mut f),
+            SharedSlice::new(&mut kappa),
+            SharedSlice::new(&mut damage),
+            SharedSlice::new(&mut dissipated),
+            SharedSlice::new(&mut changed),
+        );
+        let pb_s = [pa, pb, pc, pd].map(|e| SharedSlice::new(e));
+        let (count, finite) = parallel::claim_chunks(
+            n.div_ceil(C),
+            (0, true),
+            |c| {
+                let rows = c * C..((c + 1) * C).min(n);
+                // SAFETY: each chunk index is claimed once, and the
+                // chunks' ranges are disjoint.
+                let out = unsafe {
+                    UpdateOut {
+                        f: f_s.range_mut(rows.clone()),
+                        piola_b: MatrixChunk {
+                            e: [
+                                pb_s[0].range_mut(rows.clone()),
+                                pb_s[1].range_mut(rows.clone()),
+                                pb_s[2].range_mut(rows.clone()),
+                                pb_s[3].range_mut(rows.clone()),
+                            ],
+                        },
+                        kappa: kappa_s.range_mut(rows.clone()),
+                        damage: damage_s.range_mut(rows.clone()),
+                        dissipated: dissipated_s.range_mut(rows.clone()),
+                        changed: changed_s.range_mut(rows.clone()),
+                    }
                 };
-                lanes::run(&kernel, c * C, out)
-            })
-            .reduce(|| (0, true), |a, b| (a.0 + b.0, a.1 & b.1));
+                lanes::run(&kernel, rows.start, out)
+            },
+            |a, b| (a.0 + b.0, a.1 & b.1),
+        );
         self.f = f;
         self.piola_b = piola_b;
         self.stress = OnceLock::new();

@@ -244,15 +244,25 @@ impl<F: Formulation> System<F> {
         let reference = &self.reference;
         let limit2 = self.screen_limit2;
         const CHUNK: usize = crate::parallel::CHUNK;
-        let any = (
-            self.acc.par_chunks_mut(CHUNK),
-            self.spare_velocity.par_chunks_mut(CHUNK),
-            self.spare_position.par_chunks_mut(CHUNK),
-        )
-            .into_par_iter()
-            .enumerate()
-            .map(|(c, (acc, new_v, new_x))| {
-                let at = c * CHUNK..c * CHUNK + acc.len();
+        let (acc_s, new_v_s, new_x_s) = (
+            crate::parallel::SharedSlice::new(&mut self.acc),
+            crate::parallel::SharedSlice::new(&mut self.spare_velocity),
+            crate::parallel::SharedSlice::new(&mut self.spare_position),
+        );
+        let any = crate::parallel::claim_chunks(
+            n.div_ceil(CHUNK),
+            false,
+            |c| {
+                let at = c * CHUNK..((c + 1) * CHUNK).min(n);
+                // SAFETY: each chunk index is claimed once, and the
+                // chunks' ranges are disjoint.
+                let (acc, new_v, new_x) = unsafe {
+                    (
+                        acc_s.range_mut(at.clone()),
+                        new_v_s.range_mut(at.clone()),
+                        new_x_s.range_mut(at.clone()),
+                    )
+                };
                 let (flags, x, rho, vel, x0) = (
                     &flags[at.clone()],
                     &x[at.clone()],
@@ -283,8 +293,9 @@ impl<F: Formulation> System<F> {
                         std::iter::repeat(DVec2::ZERO),
                     ),
                 }
-            })
-            .reduce(|| false, |a, b| a | b);
+            },
+            |a, b| a | b,
+        );
         if any {
             // The closed state, for the exact check: the accelerations
             // already hold the loads.
