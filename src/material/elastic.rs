@@ -215,9 +215,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn four_stresses_at_once_are_the_single_ones_bit_for_bit() {
-        let mut seed = 7u64;
+    /// Calls `check` with both plane conditions' models and 1 000 sets of
+    /// four random in-plane strains (`[xx, yy, xy]`, each over the four;
+    /// up to ±2e-3) from `seed`.
+    fn for_random_strains(seed: u64, mut check: impl FnMut(LinearElastic, [[f64; 4]; 3])) {
+        let mut seed = seed;
         let mut next = || {
             seed = seed
                 .wrapping_mul(6364136223846793005)
@@ -229,48 +231,41 @@ mod tests {
             LinearElastic::plane_stress(concrete()).unwrap(),
         ] {
             for _ in 0..1000 {
-                let e: [[f64; 4]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
-                let four = m.in_plane_stress_x4(e);
-                assert_eq!(four, Plain(m).in_plane_stress_x4(e));
-                for l in 0..4 {
-                    let s = m.stress(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
-                    let bits = |v: [f64; 3]| v.map(f64::to_bits);
-                    assert_eq!(
-                        bits([four[0][l], four[1][l], four[2][l]]),
-                        bits([s.xx, s.yy, s.xy])
-                    );
-                }
+                check(m, std::array::from_fn(|_| std::array::from_fn(|_| next())));
             }
         }
     }
 
     #[test]
-    fn four_full_strains_at_once_are_the_single_ones_bit_for_bit() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4e-3
-        };
-        for m in [
-            LinearElastic::plane_strain(concrete()).unwrap(),
-            LinearElastic::plane_stress(concrete()).unwrap(),
-        ] {
-            for _ in 0..1000 {
-                let e: [[f64; 4]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
-                let four = m.full_strain_x4(e);
-                assert_eq!(four, Plain(m).full_strain_x4(e));
-                for l in 0..4 {
-                    let f = m.full_strain(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
-                    let bits = |v: [f64; 4]| v.map(f64::to_bits);
-                    assert_eq!(
-                        bits([four[0][l], four[1][l], four[2][l], four[3][l]]),
-                        bits([f.xx, f.yy, f.xy, f.zz])
-                    );
-                }
+    fn four_stresses_at_once_are_the_single_ones_bit_for_bit() {
+        for_random_strains(7, |m, e| {
+            let four = m.in_plane_stress_x4(e);
+            assert_eq!(four, Plain(m).in_plane_stress_x4(e));
+            for l in 0..4 {
+                let s = m.stress(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
+                let bits = |v: [f64; 3]| v.map(f64::to_bits);
+                assert_eq!(
+                    bits([four[0][l], four[1][l], four[2][l]]),
+                    bits([s.xx, s.yy, s.xy])
+                );
             }
-        }
+        });
+    }
+
+    #[test]
+    fn four_full_strains_at_once_are_the_single_ones_bit_for_bit() {
+        for_random_strains(11, |m, e| {
+            let four = m.full_strain_x4(e);
+            assert_eq!(four, Plain(m).full_strain_x4(e));
+            for l in 0..4 {
+                let f = m.full_strain(&SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
+                let bits = |v: [f64; 4]| v.map(f64::to_bits);
+                assert_eq!(
+                    bits([four[0][l], four[1][l], four[2][l], four[3][l]]),
+                    bits([f.xx, f.yy, f.xy, f.zz])
+                );
+            }
+        });
         // Plane stress has a strain out of the plane; plane strain none.
         let e = [[1e-4; 4], [-3e-5; 4], [2e-5; 4]];
         let stress = LinearElastic::plane_stress(concrete()).unwrap();
