@@ -121,7 +121,7 @@ where
     G: Fn(R, R) -> R + Sync,
 {
     use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-    if rayon::current_num_threads() != 2 || n < 2 {
+    if rayon::current_num_threads() != 2 || n < 2 || n > u32::MAX as usize {
         return (0..n).into_par_iter().map(&f).reduce(|| identity, &reduce);
     }
     // Front in the low 32 bits, back (one past the last unclaimed chunk)
@@ -183,6 +183,23 @@ where
         acc
     });
     reduce(mine, other)
+}
+
+/// [`claim_chunks`] over the items `0..len` in chunks of `chunk` items
+/// (the last may be shorter): calls `f` with each chunk's range of items.
+pub(crate) fn claim_ranges<R, F, G>(len: usize, chunk: usize, identity: R, f: F, reduce: G) -> R
+where
+    R: Copy + Send + Sync,
+    F: Fn(std::ops::Range<usize>) -> R + Sync,
+    G: Fn(R, R) -> R + Sync,
+{
+    let chunk = chunk.max(1);
+    claim_chunks(
+        len.div_ceil(chunk),
+        identity,
+        |c| f(c * chunk..((c + 1) * chunk).min(len)),
+        reduce,
+    )
 }
 
 /// Runs `f` with one other worker of rayon's pool kept awake until it
@@ -302,6 +319,35 @@ mod tests {
                 );
                 assert!(calls.iter().all(|c| c.load(Ordering::Relaxed) == 1));
             }
+        }
+    }
+
+    #[test]
+    fn claimed_ranges_cover_the_items_once_in_chunks() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        for (len, chunk) in [(0, 4), (3, 4), (8, 4), (1001, 64)] {
+            let hits: Vec<AtomicUsize> = (0..len).map(|_| AtomicUsize::new(0)).collect();
+            let longest = pool.install(|| {
+                super::claim_ranges(
+                    len,
+                    chunk,
+                    0,
+                    |r| {
+                        assert_eq!(r.start % chunk, 0);
+                        for h in &hits[r.clone()] {
+                            h.fetch_add(1, Ordering::Relaxed);
+                        }
+                        r.len()
+                    },
+                    usize::max,
+                )
+            });
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1));
+            assert_eq!(longest, len.min(chunk));
         }
     }
 

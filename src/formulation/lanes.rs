@@ -407,11 +407,11 @@ where
 {
     let n = out.len();
     let shared = crate::parallel::SharedSlice::new(out);
-    crate::parallel::claim_chunks(
-        n.div_ceil(CHUNK),
+    crate::parallel::claim_ranges(
+        n,
+        CHUNK,
         (),
-        |c| {
-            let rows = c * CHUNK..((c + 1) * CHUNK).min(n);
+        |rows| {
             // SAFETY: each chunk index is claimed once, and the chunks'
             // ranges are disjoint.
             run(kernel, rows.start, unsafe { shared.range_mut(rows) })

@@ -572,11 +572,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let [ux_s, uy_s, xx_s, xy_s, vx_s, vy_s] =
             [&mut u.x, &mut u.y, &mut x.x, &mut x.y, &mut v.x, &mut v.y]
                 .map(|c| SharedSlice::new(c));
-        parallel::claim_chunks(
-            n.div_ceil(C),
+        parallel::claim_ranges(
+            n,
+            C,
             (),
-            |c| {
-                let at = c * C..((c + 1) * C).min(n);
+            |at| {
                 // SAFETY: each chunk index is claimed once, and the
                 // chunks' ranges are disjoint.
                 let (ux, uy, xx, xy, vx, vy) = unsafe {
@@ -631,11 +631,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             SharedSlice::new(&mut changed),
         );
         let pb_s = [pa, pb, pc, pd].map(|e| SharedSlice::new(e));
-        let (count, finite) = parallel::claim_chunks(
-            n.div_ceil(C),
+        let (count, finite) = parallel::claim_ranges(
+            n,
+            C,
             (0, true),
-            |c| {
-                let rows = c * C..((c + 1) * C).min(n);
+            |rows| {
                 // SAFETY: each chunk index is claimed once, and the
                 // chunks' ranges are disjoint.
                 let out = unsafe {

@@ -249,11 +249,11 @@ impl<F: Formulation> System<F> {
             crate::parallel::SharedSlice::new(&mut self.spare_velocity),
             crate::parallel::SharedSlice::new(&mut self.spare_position),
         );
-        let any = crate::parallel::claim_chunks(
-            n.div_ceil(CHUNK),
+        let any = crate::parallel::claim_ranges(
+            n,
+            CHUNK,
             false,
-            |c| {
-                let at = c * CHUNK..((c + 1) * CHUNK).min(n);
+            |at| {
                 // SAFETY: each chunk index is claimed once, and the
                 // chunks' ranges are disjoint.
                 let (acc, new_v, new_x) = unsafe {
