@@ -103,6 +103,16 @@ where
     (0..n).into_par_iter().with_min_len(MIN_LEN).for_each(f);
 }
 
+/// Sets its flag (with release ordering) when dropped, also by unwinding:
+/// how a job tells a spinning thread that it has ended.
+struct SetOnDrop<'a>(&'a std::sync::atomic::AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, std::sync::atomic::Ordering::Release);
+    }
+}
+
 /// Calls `f(c)` for every chunk index `c < n` and returns the `reduce` of
 /// the results with `identity` (`reduce` must be associative and
 /// commutative). With two threads in rayon's pool, the calling thread
@@ -152,16 +162,10 @@ where
         let (claim, f, reduce) = (&claim, &f, &reduce);
         let (started, finished) = (&started, &finished);
         scope.spawn(move |_| {
-            /// Tells the calling thread that this job has ended, also by
-            /// unwinding (the scope passes the panic on).
-            struct Finished<'a>(&'a AtomicBool);
-            impl Drop for Finished<'_> {
-                fn drop(&mut self) {
-                    self.0.store(true, Ordering::Release);
-                }
-            }
             started.store(true, Ordering::Relaxed);
-            let _finished = Finished(finished);
+            // Tells the calling thread that this job has ended, also by
+            // unwinding (the scope passes the panic on).
+            let _finished = SetOnDrop(finished);
             let mut acc = identity;
             while let Some(c) = claim(false) {
                 acc = reduce(acc, f(c));
@@ -212,18 +216,13 @@ where
 /// panic in `f` ends the wait too, and is passed on.
 pub(crate) fn with_pool_awake<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
-    /// Tells the waiting worker that `f` has ended, also by unwinding
-    /// (`rayon::join` waits for both halves before it passes a panic on).
-    struct Done<'a>(&'a AtomicBool);
-    impl Drop for Done<'_> {
-        fn drop(&mut self) {
-            self.0.store(true, Ordering::Release);
-        }
-    }
     let done = AtomicBool::new(false);
     let (r, ()) = rayon::join(
         || {
-            let _done = Done(&done);
+            // Tells the waiting worker that `f` has ended, also by
+            // unwinding (`rayon::join` waits for both halves before it
+            // passes a panic on).
+            let _done = SetOnDrop(&done);
             f()
         },
         || {
