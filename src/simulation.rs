@@ -784,6 +784,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         // state a single step would have left; the next call opens anew.
         self.system.open_next = false;
         self.system.opened = false;
+        self.system.discard_lent_columns();
         done
     }
 

@@ -3,10 +3,12 @@
 
 use glam::DVec2;
 use sph_fracture::damage::Kurumatani;
-use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::formulation::{
+    ArtificialViscosity, Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian,
+};
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension};
-use sph_fracture::loads::ConstantVelocity;
+use sph_fracture::loads::{ConstantVelocity, RayleighDamping};
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::NotchedPlate;
@@ -105,12 +107,14 @@ fn resume_equals_uninterrupted_updated_lagrangian() {
 /// `run_until` with observations `every` steps against single steps: the
 /// same state, bitwise, at every observation (the batched leapfrog opens
 /// each step in the pass that closes the one before).
-fn batches_equal_single_steps<Fs: FormulationSpec>(spec: Fs, name: &str) {
+fn batches_equal_single_steps<Fs: FormulationSpec>(spec: Fs, damping: RayleighDamping, name: &str) {
     let (steps, every) = (600_u64, 97);
     let mut single = builder(spec.clone(), TimeStep::StableFraction(0.5))
+        .damping(damping)
         .build()
         .unwrap();
     let mut batched = builder(spec, TimeStep::StableFraction(0.5))
+        .damping(damping)
         .build()
         .unwrap();
     let t_end = steps as f64 * batched.dt();
@@ -173,12 +177,38 @@ fn batches_equal_single_steps<Fs: FormulationSpec>(spec: Fs, name: &str) {
 
 #[test]
 fn batched_steps_equal_single_steps_total_lagrangian() {
-    batches_equal_single_steps(TotalLagrangian::st_venant_kirchhoff(), "total-lagrangian");
+    batches_equal_single_steps(
+        TotalLagrangian::st_venant_kirchhoff(),
+        RayleighDamping::default(),
+        "total-lagrangian",
+    );
+}
+
+/// With viscosity and stiffness damping the passes read the velocities
+/// too (the batched leapfrog hands them over in columns).
+#[test]
+fn batched_steps_equal_single_steps_total_lagrangian_with_viscosity_and_damping() {
+    let mut spec = TotalLagrangian::st_venant_kirchhoff();
+    spec.viscosity = Some(ArtificialViscosity::seed());
+    batches_equal_single_steps(
+        spec,
+        // A β that leaves the step (and the cracking window) near the
+        // undamped one.
+        RayleighDamping {
+            alpha: 1.616,
+            beta: 1e-7,
+        },
+        "total-lagrangian (viscosity, Rayleigh damping)",
+    );
 }
 
 #[test]
 fn batched_steps_equal_single_steps_updated_lagrangian_with_drift_correction() {
     let mut spec = UpdatedLagrangian::seed();
     spec.xsph = Some(0.5);
-    batches_equal_single_steps(spec, "updated-lagrangian (seed, XSPH)");
+    batches_equal_single_steps(
+        spec,
+        RayleighDamping::default(),
+        "updated-lagrangian (seed, XSPH)",
+    );
 }

@@ -16,7 +16,8 @@
 
 use super::columns::VectorColumns;
 use super::lanes::{LaneTable, LaneVectors, Slots, LANES};
-use super::simd::{lane_arithmetic, F64x4};
+use super::simd::{lane_arithmetic, F64x4, Vec2x4};
+use glam::DVec2;
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
 
@@ -35,6 +36,13 @@ pub(crate) trait Lanes:
     /// # Safety
     /// `i + N <= v.len()`.
     unsafe fn load_unchecked(v: &[f64], i: usize) -> Self;
+
+    /// The x and y components of `v[i..i + N]`, as two sets of lanes,
+    /// without a bounds check.
+    ///
+    /// # Safety
+    /// `i + N <= v.len()`.
+    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self);
 
     /// Stores the lanes in `out[0..N]`.
     fn store(self, out: &mut [f64]);
@@ -69,6 +77,14 @@ impl Lanes for F64x4 {
     unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
         // SAFETY: the caller's contract.
         unsafe { F64x4::load_unchecked(v, i) }
+    }
+
+    #[inline(always)]
+    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+        debug_assert!(i + 4 <= v.len());
+        // SAFETY: the caller's contract.
+        let p = Vec2x4::load(unsafe { v.get_unchecked(i..i + 4) });
+        (p.x, p.y)
     }
 
     #[inline(always)]
@@ -134,6 +150,52 @@ impl F64x8 {
     unsafe fn gather_unchecked(v: &[f64], idx: __m256i) -> Self {
         unsafe { Self(_mm512_i32gather_pd::<8>(idx, v.as_ptr())) }
     }
+
+    /// The x components (even entries) and the y components (odd
+    /// entries) of eight vectors stored `a` (the first four) then `b`.
+    #[inline(always)]
+    fn deinterleave(a: __m512d, b: __m512d) -> (Self, Self) {
+        unsafe {
+            let even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+            let odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+            (
+                Self(_mm512_permutex2var_pd(a, even, b)),
+                Self(_mm512_permutex2var_pd(a, odd, b)),
+            )
+        }
+    }
+
+    /// The x and y components of `v[i..i + 4]` then `v[k..k + 4]`,
+    /// without bounds checks.
+    ///
+    /// # Safety
+    /// `i + 4 <= v.len()` and `k + 4 <= v.len()`.
+    #[inline(always)]
+    unsafe fn load_two_pairs_unchecked(v: &[DVec2], i: usize, k: usize) -> (Self, Self) {
+        debug_assert!(i + 4 <= v.len() && k + 4 <= v.len());
+        unsafe {
+            let a = _mm512_loadu_pd(v.as_ptr().add(i) as *const f64);
+            let b = _mm512_loadu_pd(v.as_ptr().add(k) as *const f64);
+            Self::deinterleave(a, b)
+        }
+    }
+
+    /// The x and y components of `v[idx[l]]`, without bounds checks.
+    ///
+    /// # Safety
+    /// Every index in `idx` is below `v.len()`, and below 2³⁰ (it is
+    /// doubled as an `i32`).
+    #[inline(always)]
+    unsafe fn gather_pairs_unchecked(v: &[DVec2], idx: __m256i) -> (Self, Self) {
+        unsafe {
+            let at = _mm256_slli_epi32::<1>(idx);
+            let p = v.as_ptr() as *const f64;
+            (
+                Self(_mm512_i32gather_pd::<8>(at, p)),
+                Self(_mm512_i32gather_pd::<8>(at, p.add(1))),
+            )
+        }
+    }
 }
 
 impl Lanes for F64x8 {
@@ -148,6 +210,13 @@ impl Lanes for F64x8 {
     unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
         debug_assert!(i + 8 <= v.len());
         unsafe { Self(_mm512_loadu_pd(v.as_ptr().add(i))) }
+    }
+
+    #[inline(always)]
+    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+        // SAFETY: the caller's contract: `v[i..i + 4]` and `v[i + 4..i +
+        // 8]`.
+        unsafe { Self::load_two_pairs_unchecked(v, i, i + 4) }
     }
 
     #[inline(always)]
@@ -203,6 +272,14 @@ pub(crate) trait Neighbours: Copy {
         // SAFETY: the caller's contract.
         unsafe { (self.load(&c.x), self.load(&c.y)) }
     }
+
+    /// The lanes' neighbours' x and y components of `v`, without bounds
+    /// checks.
+    ///
+    /// # Safety
+    /// As for [`Self::load`], with `v.len()`; every neighbour is below
+    /// 2³⁰.
+    unsafe fn load_pairs(&self, v: &[DVec2]) -> (Self::V, Self::V);
 }
 
 /// One block's slot: four lanes' neighbours.
@@ -223,6 +300,19 @@ impl Neighbours for Quad {
                 F64x4::load_unchecked(v, self.j[0] as usize)
             } else {
                 F64x4::gather_unchecked(v, self.j.map(|j| j as usize))
+            }
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_pairs(&self, v: &[DVec2]) -> (F64x4, F64x4) {
+        // SAFETY: the caller's contract.
+        unsafe {
+            if self.consecutive {
+                F64x4::load_pairs_unchecked(v, self.j[0] as usize)
+            } else {
+                let p = Vec2x4::gather_unchecked(v, self.j.map(|j| j as usize));
+                (p.x, p.y)
             }
         }
     }
@@ -252,6 +342,19 @@ impl Neighbours for Octet {
                 0 => F64x8::load_unchecked(v, self.first[0]),
                 1 => F64x8::load_two_unchecked(v, self.first[0], self.first[1]),
                 _ => F64x8::gather_unchecked(v, self.idx),
+            }
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn load_pairs(&self, v: &[DVec2]) -> (F64x8, F64x8) {
+        // SAFETY: as for `load`; the caller's contract bounds the doubled
+        // indices of the gather.
+        unsafe {
+            match self.how {
+                0 => F64x8::load_pairs_unchecked(v, self.first[0]),
+                1 => F64x8::load_two_pairs_unchecked(v, self.first[0], self.first[1]),
+                _ => F64x8::gather_pairs_unchecked(v, self.idx),
             }
         }
     }

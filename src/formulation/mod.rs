@@ -16,6 +16,7 @@
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
 mod columns;
+mod displacement_columns;
 #[cfg(target_arch = "x86_64")]
 mod lane_width;
 mod lanes;
@@ -25,6 +26,7 @@ pub(crate) mod simd;
 mod total;
 mod updated;
 
+pub use displacement_columns::DisplacementColumns;
 pub use pair_terms::{ArtificialStress, ArtificialViscosity};
 pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
 pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
@@ -131,6 +133,26 @@ pub trait Formulation: Send + Sync {
     /// from the last [`Formulation::compute_rates`]; `None` when off.
     fn drift_correction(&self) -> Option<&[DVec2]> {
         None
+    }
+
+    /// Lends the formulation's columns of the particles' displacements to
+    /// the integrator, whose pass that moves the particles then fills them
+    /// (see [`DisplacementColumns`]); `None` (the default) where the
+    /// formulation keeps none. The columns come back through
+    /// [`Formulation::return_displacement_columns`] before the next
+    /// [`Formulation::accelerations`].
+    fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
+        None
+    }
+
+    /// Takes back columns lent by
+    /// [`Formulation::lend_displacement_columns`]. `current`: they hold
+    /// the displacements of the positions that the next
+    /// [`Formulation::accelerations`] is given (the integrator moved the
+    /// particles no further since it filled them, and only the
+    /// formulation's own [`Formulation::advance`] ran in between).
+    fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
+        let _ = (columns, current);
     }
 
     /// Saves the internal state (including any state it keeps in

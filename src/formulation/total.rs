@@ -2,7 +2,7 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
-use super::columns::{MatrixChunk, MatrixColumns, VectorColumns};
+use super::columns::{MatrixChunk, MatrixColumns};
 #[cfg(target_arch = "x86_64")]
 use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
 use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
@@ -10,7 +10,8 @@ use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
 use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
 use super::{
-    build_bonds, closure_pair, ArtificialViscosity, Formulation, FormulationSpec, SolverParts,
+    build_bonds, closure_pair, ArtificialViscosity, DisplacementColumns, Formulation,
+    FormulationSpec, SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::damage::history::grow_damage;
@@ -24,7 +25,7 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// Strain measure of the total-Lagrangian formulation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -141,7 +142,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     sound_speed: f64,
     /// P-wave modulus of the material (Pa), for crack closure.
     p_wave_modulus: f64,
-    reference: Vec<DVec2>,
+    /// Reference positions `X` (m), shared with the state columns.
+    reference: Arc<[DVec2]>,
     /// Reference neighbours (the pseudo-spring list).
     neighbours: NeighbourList,
     /// `∇_i W(X_i - X_j)` per reference pair.
@@ -165,12 +167,14 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     /// `P_i B_iᵀ` per particle (Pa): the Piola stress as the pair sums see
     /// it, entry by entry so that the lane passes load it directly.
     piola_b: MatrixColumns,
-    /// Copies of the current displacements `x - X` (m), positions (m) and
-    /// velocities (m/s), entry by entry, taken before each evaluation for
-    /// the lane passes (left empty where those cannot run).
-    displacement_cols: VectorColumns,
-    position_cols: VectorColumns,
-    velocity_cols: VectorColumns,
+    /// The current displacements `x - X` (m), entry by entry, for the lane
+    /// passes (left empty where those cannot run): filled by the
+    /// integrator's closing pass where it can, else computed before each
+    /// evaluation.
+    displacement: DisplacementColumns,
+    /// Whether `displacement` holds the particles of the next evaluation
+    /// (set by `return_displacement_columns`, used up by the evaluation).
+    displacement_current: bool,
     /// Whether a bond of the particle is damaged (factor below 1).
     damaged_row: Vec<bool>,
     /// Per reference pair, for the crack closure: `(1 - f_ij) M dx`
@@ -222,7 +226,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             parts.material.bulk_sound_speed(),
             parts.material.p_wave_modulus(),
         );
-        let x0 = p.position.clone();
+        let x0: Arc<[DVec2]> = p.position.as_slice().into();
         let mut grad0 = vec![DVec2::ZERO; neighbours.pair_count()];
         let mut w0 = vec![0.0; neighbours.pair_count()];
         for i in 0..n {
@@ -262,6 +266,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             young: 9.0 * kb * g / (3.0 * kb + g),
             sound_speed,
             p_wave_modulus,
+            displacement: DisplacementColumns::new(x0.clone()),
+            displacement_current: false,
             reference: x0,
             neighbours,
             lanes,
@@ -279,9 +285,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             closure_lanes: LaneVectors::default(),
             closure_mask: SlotMask::default(),
             piola_b: MatrixColumns::filled(n, DMat2::ZERO),
-            displacement_cols: VectorColumns::default(),
-            position_cols: VectorColumns::default(),
-            velocity_cols: VectorColumns::default(),
             stress: OnceLock::new(),
             stress_finite: true,
             contacts: NeighbourList::default(),
@@ -546,67 +549,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         a
     }
 
-    /// Copies the displacements, positions and velocities of `p` into
-    /// their columns for the lane passes, in one parallel pass; leaves
-    /// them empty if `p` does not have the particle count of the solver.
-    fn copy_state_columns(&mut self, p: &Particles) {
-        const C: usize = lanes::CHUNK;
-        let n = self.reference.len();
-        let fits = p.position.len() == n && p.velocity.len() == n;
-        let n = if fits { n } else { 0 };
-        let cols = [
-            &mut self.displacement_cols,
-            &mut self.position_cols,
-            &mut self.velocity_cols,
-        ];
-        for c in cols {
-            c.x.resize(n, 0.0);
-            c.y.resize(n, 0.0);
-        }
-        let x0 = &self.reference;
-        let (u, x, v) = (
-            &mut self.displacement_cols,
-            &mut self.position_cols,
-            &mut self.velocity_cols,
-        );
-        let [ux_s, uy_s, xx_s, xy_s, vx_s, vy_s] =
-            [&mut u.x, &mut u.y, &mut x.x, &mut x.y, &mut v.x, &mut v.y]
-                .map(|c| SharedSlice::new(c));
-        parallel::claim_ranges(
-            n,
-            C,
-            (),
-            |at| {
-                // SAFETY: each chunk index is claimed once, and the
-                // chunks' ranges are disjoint.
-                let (ux, uy, xx, xy, vx, vy) = unsafe {
-                    (
-                        ux_s.range_mut(at.clone()),
-                        uy_s.range_mut(at.clone()),
-                        xx_s.range_mut(at.clone()),
-                        xy_s.range_mut(at.clone()),
-                        vx_s.range_mut(at.clone()),
-                        vy_s.range_mut(at.clone()),
-                    )
-                };
-                // Plain zipped loops over the chunk: no bounds checks.
-                let (pos, vel, x0) = (&p.position[at.clone()], &p.velocity[at.clone()], &x0[at]);
-                let u = ux.iter_mut().zip(uy.iter_mut());
-                for ((ux, uy), (&xi, &x0)) in u.zip(pos.iter().zip(x0)) {
-                    let ui = xi - x0;
-                    (*ux, *uy) = (ui.x, ui.y);
-                }
-                let x = xx.iter_mut().zip(xy.iter_mut()).zip(pos);
-                let v = vx.iter_mut().zip(vy.iter_mut()).zip(vel);
-                for (((xx, xy), &xi), ((vx, vy), &vi)) in x.zip(v) {
-                    (*xx, *xy) = (xi.x, xi.y);
-                    (*vx, *vy) = (vi.x, vi.y);
-                }
-            },
-            |(), ()| (),
-        );
-    }
-
     /// Deformation gradient, its rate, damage (when active), Piola and
     /// stress of every particle, in one parallel pass; returns the number
     /// of particles whose damage changed. Records whether every stress is
@@ -694,7 +636,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 // Four lanes: eight (two blocks at once) gained nothing here,
                 // where the per-row stress update outweighs the pair sums.
                 let rows = Quads::new(&self.lanes, &self.grad_cv_lanes, i0 / lanes::LANES);
-                let (m, n) = self.deformation_lanes::<_, DAMP>(i0, rows);
+                let (m, n) = self.deformation_lanes::<_, DAMP>(p, i0, rows);
                 let grads = (Mat2x4::from_entries(m), Mat2x4::from_entries(n));
                 let (ch, ok) = self.stress_block::<DAMP>(p, i0, grads, &mut out, r);
                 count += ch;
@@ -766,21 +708,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     #[inline(always)]
     fn deformation_lanes<R: LaneRows, const DAMP: bool>(
         &self,
+        p: &Particles,
         i0: usize,
         rows: R,
     ) -> ([R::V; 4], [R::V; 4]) {
         type V<R> = <R as LaneRows>::V;
-        let (u, v) = (&self.displacement_cols, &self.velocity_cols);
+        let (u, v) = (self.displacement.columns(), &p.velocity[..]);
         debug_assert!(i0 + V::<R>::N <= u.len());
         // SAFETY: rows `i0..i0 + N` are full blocks of rows below the
-        // particle count, the length of every column (checked by
-        // `lanes_fit`).
-        let (uix, uiy, vix, viy) = unsafe {
+        // particle count, the length of the columns and of the velocities
+        // (checked by `lanes_fit`).
+        let (uix, uiy, (vix, viy)) = unsafe {
             (
                 V::<R>::load_unchecked(&u.x, i0),
                 V::<R>::load_unchecked(&u.y, i0),
-                V::<R>::load_unchecked(&v.x, i0),
-                V::<R>::load_unchecked(&v.y, i0),
+                V::<R>::load_pairs_unchecked(v, i0),
             )
         };
         let z = V::<R>::zero();
@@ -792,7 +734,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // particle count, the length of every column (checked by
             // `lanes_fit`).
             let ((ujx, ujy), (vjx, vjy)) = unsafe {
-                let vj = if DAMP { j.load_columns(v) } else { (z, z) };
+                let vj = if DAMP { j.load_pairs(v) } else { (z, z) };
                 (j.load_columns(u), vj)
             };
             // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
@@ -1076,20 +1018,20 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
     }
 
-    /// Whether the particle arrays and the column copies of the current
-    /// state have the length the lane table was built for, which the
-    /// unchecked loads of the lane passes rely on (the force pass checks
-    /// the Piola columns as well: the update pass takes them out while it
-    /// writes them).
+    /// Whether the particle arrays and the displacement columns have the
+    /// length the lane table was built for, which the unchecked loads of
+    /// the lane passes rely on (the force pass checks the Piola columns as
+    /// well: the update pass takes them out while it writes them), and the
+    /// particles are few enough for the gathers of vectors (below 2³⁰:
+    /// their indices are doubled as `i32`).
     #[inline]
     fn lanes_fit(&self, p: &Particles) -> bool {
         let n = self.reference.len();
-        p.position.len() == n
+        n < 1 << 30
+            && p.position.len() == n
             && p.velocity.len() == n
             && p.density.len() == n
-            && self.displacement_cols.len() == n
-            && self.position_cols.len() == n
-            && self.velocity_cols.len() == n
+            && self.displacement.len() == n
     }
 
     /// [`Self::force_row`] for the rows `i0..` of `rows` (one block of
@@ -1124,20 +1066,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let (h, half) = (V::<R>::splat(h), V::<R>::splat(0.5));
         let (pb, xc, vc, rho) = (
             &self.piola_b.e,
-            &self.position_cols,
-            &self.velocity_cols,
+            &p.position[..],
+            &p.velocity[..],
             &p.density[..],
         );
         debug_assert!(i0 + n <= rho.len());
         // SAFETY: rows `i0..i0 + N` are full blocks of rows below the
-        // particle count, the length of every column (checked by
-        // `lanes_fit`).
-        let (xix, xiy, vix, viy, pbi, rho_i) = unsafe {
+        // particle count, the length of every column and particle array
+        // (checked by `lanes_fit`).
+        let ((xix, xiy), (vix, viy), pbi, rho_i) = unsafe {
             (
-                V::<R>::load_unchecked(&xc.x, i0),
-                V::<R>::load_unchecked(&xc.y, i0),
-                V::<R>::load_unchecked(&vc.x, i0),
-                V::<R>::load_unchecked(&vc.y, i0),
+                V::<R>::load_pairs_unchecked(xc, i0),
+                V::<R>::load_pairs_unchecked(vc, i0),
                 [
                     V::<R>::load_unchecked(&pb[0], i0),
                     V::<R>::load_unchecked(&pb[1], i0),
@@ -1182,7 +1122,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (j, gx, gy) = unsafe { rows.slot(s) };
                 // SAFETY: as above.
                 let ((xjx, xjy), (vjx, vjy), rho_j) =
-                    unsafe { (j.load_columns(xc), j.load_columns(vc), j.load(rho)) };
+                    unsafe { (j.load_pairs(xc), j.load_pairs(vc), j.load(rho)) };
                 let (x, y) = (xix - xjx, xiy - xjy);
                 let (u, v) = (vix - vjx, viy - vjy);
                 let rho_bar = half * (rho_i + rho_j);
@@ -1238,7 +1178,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     // SAFETY: `s < len()`.
                     let (j, c, r0) = unsafe { close.slot(s) };
                     // SAFETY: as in the loop above.
-                    let (xjx, xjy) = unsafe { j.load_columns(xc) };
+                    let (xjx, xjy) = unsafe { j.load_pairs(xc) };
                     let (x, y) = (xix - xjx, xiy - xjy);
                     let r = (x * x + y * y).sqrt();
                     let f = c * (r0 - r) / (r0 * r);
@@ -1375,8 +1315,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         self.update_correction(p);
-        if lanes::wide() {
-            self.copy_state_columns(p);
+        if lanes::wide() && !std::mem::take(&mut self.displacement_current) {
+            self.displacement.copy_from(p);
         }
         if self.update_particles(p) > 0 {
             self.update_bonds();
@@ -1387,6 +1327,17 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         } else {
             parallel::fill(acc, |i| this.force_row(p, i));
         }
+    }
+
+    fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
+        // Only the lane passes read them.
+        let empty = DisplacementColumns::new(self.reference.clone());
+        lanes::wide().then(|| std::mem::replace(&mut self.displacement, empty))
+    }
+
+    fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
+        self.displacement = columns;
+        self.displacement_current = current && self.displacement.len() == self.reference.len();
     }
 
     fn damage(&self) -> Option<&DamageHistory> {
@@ -1761,7 +1712,7 @@ mod tests {
         let e = 5e-5; // below the damage threshold f_t / E = 1.03e-4
         let mut p = p0.clone();
         p.velocity.fill(DVec2::ZERO);
-        for (x, x0) in p.position.iter_mut().zip(&s.reference) {
+        for (x, x0) in p.position.iter_mut().zip(s.reference.iter()) {
             *x = DVec2::new((1.0 + e) * x0.x, x0.y);
         }
         let mut acc = vec![DVec2::ZERO; p.len()];

@@ -10,12 +10,13 @@ pub use predictor_corrector::PredictorCorrector;
 pub use time_step::{predict_stability_limit, StabilityLimit, TimeStep};
 
 use crate::error::Result;
-use crate::formulation::Formulation;
+use crate::formulation::{DisplacementColumns, Formulation};
 use crate::loads::PrescribedMotion;
 use crate::particles::{ParticleFlags, Particles};
 use crate::tensor::SymTensor2;
 use glam::DVec2;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Loads applied to every particle on top of the internal forces.
 #[derive(Debug, Default)]
@@ -60,7 +61,10 @@ pub struct System<F> {
     pub(crate) particles: Particles,
     pub(crate) formulation: F,
     pub(crate) acc: Vec<DVec2>,
-    pub(crate) reference: Vec<DVec2>,
+    /// The particles' initial positions (m); the same allocation as the
+    /// reference of the formulation's displacement columns where it lends
+    /// them, so that the pass that fills them reads one array.
+    pub(crate) reference: Arc<[DVec2]>,
     pub(crate) time: f64,
     pub(crate) loads: Loads,
     pub(crate) acc_valid: bool,
@@ -92,12 +96,28 @@ pub struct System<F> {
     /// them).
     spare_velocity: Vec<DVec2>,
     spare_position: Vec<DVec2>,
+    /// The formulation's displacement columns, filled with the opened
+    /// state by [`Self::forces_kick_and_open`] and held until the next
+    /// force evaluation, which hands them back as current; any other
+    /// change to the particles before it hands them back as stale.
+    lent_columns: Option<DisplacementColumns>,
 }
 
 impl<F: Formulation> System<F> {
-    pub(crate) fn new(particles: Particles, formulation: F, loads: Loads) -> Self {
+    pub(crate) fn new(particles: Particles, mut formulation: F, loads: Loads) -> Self {
         let n = particles.len();
-        let reference = particles.position.clone();
+        let mut reference: Arc<[DVec2]> = particles.position.as_slice().into();
+        if let Some(c) = formulation.lend_displacement_columns() {
+            // Bit for bit: a zero's sign changes a displacement's.
+            let same = |a: &DVec2, b: &DVec2| {
+                (a.x.to_bits(), a.y.to_bits()) == (b.x.to_bits(), b.y.to_bits())
+            };
+            let (a, b) = (c.reference(), &reference);
+            if a.len() == b.len() && a.iter().zip(b.iter()).all(|(a, b)| same(a, b)) {
+                reference = c.reference().clone();
+            }
+            formulation.return_displacement_columns(c, false);
+        }
         let supported = (0..n).filter(|&i| !particles.flags[i].is_free()).collect();
         Self {
             supported,
@@ -115,6 +135,7 @@ impl<F: Formulation> System<F> {
             opened: false,
             spare_velocity: Vec::new(),
             spare_position: Vec::new(),
+            lent_columns: None,
         }
     }
 
@@ -139,6 +160,9 @@ impl<F: Formulation> System<F> {
     /// acceleration, the mass-damping coefficient and the ground velocity
     /// that the per-particle loads still need.
     fn internal_forces(&mut self, t: f64) -> (DVec2, f64, DVec2) {
+        if let Some(c) = self.lent_columns.take() {
+            self.formulation.return_displacement_columns(c, true);
+        }
         self.formulation
             .accelerations(&self.particles, &mut self.acc);
         let inertial = self
@@ -168,6 +192,15 @@ impl<F: Formulation> System<F> {
         self.reaction = reaction;
         self.acc_valid = true;
         (g, alpha, vg)
+    }
+
+    /// Hands displacement columns still held back to the formulation as stale:
+    /// for every change to the particles other than the next force
+    /// evaluation.
+    pub(crate) fn discard_lent_columns(&mut self) {
+        if let Some(c) = self.lent_columns.take() {
+            self.formulation.return_displacement_columns(c, false);
+        }
     }
 
     /// Pass B plus loads: accelerations at the current state and time `t`.
@@ -237,6 +270,11 @@ impl<F: Formulation> System<F> {
         let n = self.particles.len();
         self.spare_velocity.resize(n, DVec2::ZERO);
         self.spare_position.resize(n, DVec2::ZERO);
+        // The formulation's displacement columns take the opened state in
+        // the same pass, so it need not compute them before the next
+        // evaluation.
+        let mut columns = self.formulation.lend_displacement_columns();
+        let writer = columns.as_mut().and_then(|c| c.writer(n));
         let p = &self.particles;
         let (flags, x, rho, vel) = (&p.flags, &p.position, &p.density, &p.velocity);
         let stress = stress_to_screen(&self.formulation);
@@ -282,8 +320,15 @@ impl<F: Formulation> System<F> {
                 let state = (flags, x, rho, vel, x0);
                 // Without a correction, the drift adds a zero one, as in
                 // `kick_drift`.
-                match corr {
-                    Some(c) => close.rows(acc, new_v, new_x, state, stress, c[at].iter().copied()),
+                let any = match corr {
+                    Some(c) => close.rows(
+                        acc,
+                        new_v,
+                        new_x,
+                        state,
+                        stress,
+                        c[at.clone()].iter().copied(),
+                    ),
                     None => close.rows(
                         acc,
                         new_v,
@@ -292,10 +337,22 @@ impl<F: Formulation> System<F> {
                         stress,
                         std::iter::repeat(DVec2::ZERO),
                     ),
+                };
+                if let Some(w) = &writer {
+                    // SAFETY: as above, the chunk's rows are this task's.
+                    unsafe { w.write(at, new_x) };
                 }
+                any
             },
             |a, b| a | b,
         );
+        let filled = writer.is_some();
+        if let Some(c) = columns {
+            self.lent_columns = Some(c);
+            if any || !filled {
+                self.discard_lent_columns();
+            }
+        }
         if any {
             // The closed state, for the exact check: the accelerations
             // already hold the loads.
@@ -314,6 +371,7 @@ impl<F: Formulation> System<F> {
     /// current positions with the new velocities by `drift_dt` to
     /// `t_drift`, in one pass over the particles.
     pub(crate) fn kick_drift(&mut self, kick_dt: f64, t_kick: f64, drift_dt: f64, t_drift: f64) {
+        self.discard_lent_columns();
         self.screened = None;
         let vg = self.ground_velocity(t_kick);
         let ug = self.ground_displacement(t_drift);
@@ -349,6 +407,7 @@ impl<F: Formulation> System<F> {
     /// `v += dt a` for free particles; driven ones take the prescribed
     /// velocity at `t`.
     pub(crate) fn kick(&mut self, dt: f64, t: f64) {
+        self.discard_lent_columns();
         self.screened = None;
         let vg = self.ground_velocity(t);
         let p = &mut self.particles;
@@ -369,6 +428,7 @@ impl<F: Formulation> System<F> {
         dt: f64,
         t_new: f64,
     ) {
+        self.discard_lent_columns();
         self.screened = None;
         let ug = self.ground_displacement(t_new);
         let corr = self.formulation.drift_correction();
