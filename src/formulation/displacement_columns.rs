@@ -104,6 +104,19 @@ pub(crate) struct DisplacementWriter<'a> {
 }
 
 impl DisplacementWriter<'_> {
+    /// The x and y columns of rows `at`, to be filled with the
+    /// displacements from [`DisplacementColumns::reference`].
+    ///
+    /// # Safety
+    /// No other call, from any thread, may write a row of `at` at the same
+    /// time.
+    #[inline]
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn rows_mut(&self, at: Range<usize>) -> (&mut [f64], &mut [f64]) {
+        // SAFETY: the caller's contract (`range_mut` checks the bounds).
+        unsafe { (self.x.range_mut(at.clone()), self.y.range_mut(at)) }
+    }
+
     /// Rows `at` from their positions `x` (m), `at.len()` of them: `u = x
     /// - X`, as `DVec2` subtraction rounds it.
     ///

@@ -1761,6 +1761,26 @@ mod tests {
     }
 
     #[test]
+    fn the_integrator_shares_the_reference_of_the_displacement_columns() {
+        // So that the closing pass can fill them (it fills them only then):
+        // particles at the solver's reference positions share them, moved
+        // ones do not.
+        for at_reference in [true, false] {
+            let (s, mut p) = solver(1.0, 0.0);
+            if at_reference {
+                p.position = s.reference.to_vec();
+            }
+            let mut sys = crate::integrator::System::new(p, s, Default::default());
+            if let Some(c) = sys.formulation.lend_displacement_columns() {
+                assert_eq!(Arc::ptr_eq(c.reference(), &sys.reference), at_reference);
+                sys.formulation.return_displacement_columns(c, false);
+            } else {
+                assert!(!lanes::wide(), "the lane passes keep columns");
+            }
+        }
+    }
+
+    #[test]
     fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
         let (_, p) = solver(0.9, 0.0);
         let concrete = FractureMaterial::koyna_concrete();

@@ -16,6 +16,7 @@ use crate::particles::{ParticleFlags, Particles};
 use crate::tensor::SymTensor2;
 use glam::DVec2;
 use rayon::prelude::*;
+use std::iter::repeat;
 use std::sync::Arc;
 
 /// Loads applied to every particle on top of the internal forces.
@@ -272,9 +273,11 @@ impl<F: Formulation> System<F> {
         self.spare_position.resize(n, DVec2::ZERO);
         // The formulation's displacement columns take the opened state in
         // the same pass, so it need not compute them before the next
-        // evaluation.
+        // evaluation: `x - X` with the `X` the drift reads, where the two
+        // share their reference positions (as `System::new` arranges).
         let mut columns = self.formulation.lend_displacement_columns();
-        let writer = columns.as_mut().and_then(|c| c.writer(n));
+        let shared = |c: &&mut DisplacementColumns| Arc::ptr_eq(c.reference(), &self.reference);
+        let writer = columns.as_mut().filter(shared).and_then(|c| c.writer(n));
         let p = &self.particles;
         let (flags, x, rho, vel) = (&p.flags, &p.position, &p.density, &p.velocity);
         let stress = stress_to_screen(&self.formulation);
@@ -318,31 +321,17 @@ impl<F: Formulation> System<F> {
                     next,
                 };
                 let state = (flags, x, rho, vel, x0);
+                // SAFETY: as above, the chunk's rows are this task's.
+                let u = writer.as_ref().map(|w| unsafe { w.rows_mut(at.clone()) });
                 // Without a correction, the drift adds a zero one, as in
                 // `kick_drift`.
-                let any = match corr {
-                    Some(c) => close.rows(
-                        acc,
-                        new_v,
-                        new_x,
-                        state,
-                        stress,
-                        c[at.clone()].iter().copied(),
-                    ),
-                    None => close.rows(
-                        acc,
-                        new_v,
-                        new_x,
-                        state,
-                        stress,
-                        std::iter::repeat(DVec2::ZERO),
-                    ),
-                };
-                if let Some(w) = &writer {
-                    // SAFETY: as above, the chunk's rows are this task's.
-                    unsafe { w.write(at, new_x) };
+                let out = (acc, new_v, new_x);
+                match (corr, u) {
+                    (Some(c), Some(u)) => close.rows(out, state, stress, c[at].iter().copied(), u),
+                    (Some(c), None) => close.rows(out, state, stress, c[at].iter().copied(), ()),
+                    (None, Some(u)) => close.rows(out, state, stress, repeat(DVec2::ZERO), u),
+                    (None, None) => close.rows(out, state, stress, repeat(DVec2::ZERO), ()),
                 }
-                any
             },
             |a, b| a | b,
         );
@@ -498,20 +487,19 @@ struct CloseOpen {
 impl CloseOpen {
     /// One chunk: the loads added to `acc`, the closing kick screened, and
     /// the opened velocities and positions written to `new_v` and `new_x`
-    /// from the particles' `(flags, position, density, velocity, reference
-    /// position)`, their stresses (empty: not screened) and drift
-    /// corrections. Returns whether any particle is
-    /// [`suspect`] after the closing kick.
+    /// (`out`) from the particles' `(flags, position, density, velocity,
+    /// reference position)`, their stresses (empty: not screened) and drift
+    /// corrections; the opened displacements `x - X` go to `u`. Returns
+    /// whether any particle is [`suspect`] after the closing kick.
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     fn rows(
         self,
-        acc: &mut [DVec2],
-        new_v: &mut [DVec2],
-        new_x: &mut [DVec2],
+        (acc, new_v, new_x): (&mut [DVec2], &mut [DVec2], &mut [DVec2]),
         (flags, x, rho, vel, x0): (&[ParticleFlags], &[DVec2], &[f64], &[DVec2], &[DVec2]),
         stress: &[SymTensor2],
         corr: impl Iterator<Item = DVec2>,
+        mut u: impl DisplacementSink,
     ) -> bool {
         let mut any = false;
         let rows = acc.iter_mut().zip(new_v.iter_mut()).zip(new_x.iter_mut());
@@ -528,8 +516,28 @@ impl CloseOpen {
             let k = self.next;
             *nv = kicked(f, closed, *a, k.kick_dt, k.vg);
             *nx = drifted(f, x, x, *nv + c, k.drift_dt, x0 + k.ug);
+            u.put(r, *nx - x0);
         }
         any
+    }
+}
+
+/// Where [`CloseOpen::rows`] puts the opened displacements: nowhere
+/// (`()`), or the x and y columns of the chunk.
+trait DisplacementSink {
+    /// Row `r`'s displacement `u` (m).
+    fn put(&mut self, r: usize, u: DVec2);
+}
+
+impl DisplacementSink for () {
+    #[inline(always)]
+    fn put(&mut self, _r: usize, _u: DVec2) {}
+}
+
+impl DisplacementSink for (&mut [f64], &mut [f64]) {
+    #[inline(always)]
+    fn put(&mut self, r: usize, u: DVec2) {
+        (self.0[r], self.1[r]) = (u.x, u.y);
     }
 }
 
