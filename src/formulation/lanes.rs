@@ -153,17 +153,26 @@ impl LaneVectors {
         }
     }
 
-    /// Copies `field` into the slots of the full blocks `blocks` (see
-    /// [`LaneTable::blocks_of`]), after a [`Self::refresh_all`].
-    pub(crate) fn refresh_blocks(
+    /// Copies `field` into the lanes of the rows `rows` (each row's lane
+    /// of its block's slots; rows past the last full block have none),
+    /// after a [`Self::refresh_all`]: a quarter of copying their blocks,
+    /// where the other rows of a block did not change.
+    pub(crate) fn refresh_rows(
         &mut self,
         table: &LaneTable,
         field: &[glam::DVec2],
-        blocks: &[usize],
+        rows: &[usize],
     ) {
-        for &b in blocks {
-            if b < table.blocks {
-                self.copy_block(table, field, b);
+        for &i in rows {
+            let (b, l) = (i / LANES, i % LANES);
+            if b >= table.blocks {
+                continue;
+            }
+            let r = table.offsets[b]..table.offsets[b + 1];
+            let lanes = self.x[r.clone()].iter_mut().zip(&mut self.y[r.clone()]);
+            for ((x, y), k) in lanes.zip(&table.k[r]) {
+                let v = field[k[l] as usize];
+                (x[l], y[l]) = (v.x, v.y);
             }
         }
     }
@@ -506,13 +515,15 @@ mod tests {
         let mut blocks = Vec::new();
         t.blocks_of(&[5, 4, 5], &mut blocks);
         assert_eq!(blocks, [1]);
-        lanes.refresh_blocks(&t, &field, &blocks);
+        // Row 5 (whose pairs are entries 10 and 11) and row 4 are copied
+        // again; block 0 keeps the old entry 0, as its rows are not listed.
+        lanes.refresh_rows(&t, &field, &[5, 4]);
         expect(&lanes, &field, 1);
         expect(&lanes, &old, 0);
         // Rows past the last full block have no slots.
         t.blocks_of(&[8, 9], &mut blocks);
         assert!(blocks.is_empty());
-        lanes.refresh_blocks(&t, &field, &[2]);
+        lanes.refresh_rows(&t, &field, &[8, 9]);
         expect(&lanes, &old, 0);
     }
 

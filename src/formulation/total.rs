@@ -383,10 +383,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         } else {
             // Rows turn stale only in `update_bonds`, which has copied their
             // closure terms (the same as recomputed here) already.
-            let blocks = &mut self.stale_blocks;
-            table.blocks_of(&self.stale_rows, blocks);
-            (self.grad_v_lanes).refresh_blocks(table, &self.grad_v, blocks);
-            (self.grad_cv_lanes).refresh_blocks(table, &self.grad_cv, blocks);
+            (self.grad_v_lanes).refresh_rows(table, &self.grad_v, &self.stale_rows);
+            (self.grad_cv_lanes).refresh_rows(table, &self.grad_cv, &self.stale_rows);
         }
         self.stale_all = false;
         self.stale_rows.clear();
@@ -887,10 +885,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     self.closure_pairs[k] = self.closure_terms(k);
                 }
             }
+            let (table, stale) = (&self.lanes, &self.stale_rows);
+            (self.closure_lanes).refresh_rows(table, &self.closure_pairs, stale);
             let blocks = &mut self.stale_blocks;
-            self.lanes.blocks_of(&self.stale_rows, blocks);
-            (self.closure_lanes).refresh_blocks(&self.lanes, &self.closure_pairs, blocks);
-            (self.closure_mask).refresh_blocks(&self.lanes, &self.closure_lanes, blocks);
+            table.blocks_of(stale, blocks);
+            (self.closure_mask).refresh_blocks(table, &self.closure_lanes, blocks);
         }
     }
 
