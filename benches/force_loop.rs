@@ -147,6 +147,17 @@ fn bench(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("total_lagrangian", n), |b| {
         b.iter(|| koyna.step().unwrap())
     });
+    // As the example steps: 100 steps in one batch, in which the leapfrog
+    // opens each step in the pass that closes the one before and hands the
+    // displacements over (single steps do neither).
+    const BATCH: u64 = 100;
+    group.throughput(Throughput::Elements(n * BATCH));
+    group.bench_function(BenchmarkId::new("total_lagrangian_100_steps", n), |b| {
+        b.iter(|| {
+            let t_end = koyna.time() + BATCH as f64 * koyna.dt();
+            koyna.run_until(t_end, BATCH, |_| Ok(())).unwrap()
+        })
+    });
     group.finish();
     let mut group = c.benchmark_group("plate_step");
     group.sample_size(20);
