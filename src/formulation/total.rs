@@ -142,7 +142,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     sound_speed: f64,
     /// P-wave modulus of the material (Pa), for crack closure.
     p_wave_modulus: f64,
-    /// Reference positions `X` (m), shared with the state columns.
+    /// Reference positions `X` (m), one array with the displacement
+    /// columns' (and the integrator's, see `System::new`).
     reference: Arc<[DVec2]>,
     /// Reference neighbours (the pseudo-spring list).
     neighbours: NeighbourList,

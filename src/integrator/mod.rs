@@ -335,12 +335,13 @@ impl<F: Formulation> System<F> {
             },
             |a, b| a | b,
         );
+        // Held for the next evaluation only if they hold the opened state
+        // and it is swapped in below.
         let filled = writer.is_some();
-        if let Some(c) = columns {
-            self.lent_columns = Some(c);
-            if any || !filled {
-                self.discard_lent_columns();
-            }
+        match columns {
+            Some(c) if filled && !any => self.lent_columns = Some(c),
+            Some(c) => self.formulation.return_displacement_columns(c, false),
+            None => {}
         }
         if any {
             // The closed state, for the exact check: the accelerations
