@@ -125,8 +125,8 @@ impl DisplacementWriter<'_> {
     /// time.
     #[inline]
     pub(crate) unsafe fn write(&self, at: Range<usize>, x: &[DVec2]) {
-        // SAFETY: the caller's contract (`range_mut` checks the bounds).
-        let (ux, uy) = unsafe { (self.x.range_mut(at.clone()), self.y.range_mut(at.clone())) };
+        // SAFETY: the caller's contract.
+        let (ux, uy) = unsafe { self.rows_mut(at.clone()) };
         let x0 = &self.reference[at];
         // A plain zipped loop over the rows: no bounds checks.
         let u = ux.iter_mut().zip(uy.iter_mut());
