@@ -384,6 +384,8 @@ pub(crate) trait LaneRows: Copy {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Quads<'a> {
     slots: Slots<'a>,
+    /// Where each slot's lanes are in `gx` and `gy`.
+    at: &'a [u32],
     gx: &'a [[f64; LANES]],
     gy: &'a [[f64; LANES]],
 }
@@ -392,18 +394,20 @@ impl<'a> Quads<'a> {
     /// Block `b` of `table`, with `field` in its layout.
     #[inline(always)]
     pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Self {
-        let (gx, gy) = field.block(table, b);
+        let (at, gx, gy) = field.block(table, b);
         let slots = table.slots(b);
         // Every slice cut to the slot count, which `slot` relies on (the
-        // field is in the table's layout, so none is shorter).
+        // field is in the table's layout, so none is shorter); every entry
+        // of `at` indexes `gx` and `gy` (`LaneVectors::block`).
         let n = slots.j.len();
         Self {
             slots: Slots {
                 j: slots.j,
                 consecutive: &slots.consecutive[..n],
             },
-            gx: &gx[..n],
-            gy: &gy[..n],
+            at: &at[..n],
+            gx,
+            gy,
         }
     }
 }
@@ -420,16 +424,18 @@ impl LaneRows for Quads<'_> {
     #[inline(always)]
     unsafe fn slot(&self, s: usize) -> (Quad, F64x4, F64x4) {
         debug_assert!(s < self.len());
-        // SAFETY: `s < len()`, the length of every slice (`Quads::new`).
+        // SAFETY: `s < len()`, the length of every slice of slots, whose
+        // entries of `at` index `gx` and `gy` (`Quads::new`).
         unsafe {
             let q = Quad {
                 j: *self.slots.j.get_unchecked(s),
                 consecutive: *self.slots.consecutive.get_unchecked(s),
             };
+            let a = *self.at.get_unchecked(s) as usize;
             (
                 q,
-                F64x4::load(self.gx.get_unchecked(s)),
-                F64x4::load(self.gy.get_unchecked(s)),
+                F64x4::load(self.gx.get_unchecked(a)),
+                F64x4::load(self.gy.get_unchecked(a)),
             )
         }
     }
@@ -471,15 +477,19 @@ impl LaneRows for Octets<'_> {
         // SAFETY: `s < len()`, the length of every slice of both blocks
         // (`Octets::new`).
         let (ja, jb, ca, cb, gxa, gxb, gya, gyb) = unsafe {
+            let (at_a, at_b) = (
+                *a.at.get_unchecked(s) as usize,
+                *b.at.get_unchecked(s) as usize,
+            );
             (
                 *a.slots.j.get_unchecked(s),
                 *b.slots.j.get_unchecked(s),
                 *a.slots.consecutive.get_unchecked(s),
                 *b.slots.consecutive.get_unchecked(s),
-                a.gx.get_unchecked(s),
-                b.gx.get_unchecked(s),
-                a.gy.get_unchecked(s),
-                b.gy.get_unchecked(s),
+                a.gx.get_unchecked(at_a),
+                b.gx.get_unchecked(at_b),
+                a.gy.get_unchecked(at_a),
+                b.gy.get_unchecked(at_b),
             )
         };
         let runs = ca && cb;

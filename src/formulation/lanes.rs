@@ -136,27 +136,73 @@ impl LaneTable {
 /// A per-pair vector field copied into a [`LaneTable`]'s layout: for each
 /// slot, the x and y components of its four lanes, so that a slot's values
 /// load as two vectors.
-#[derive(Debug, Clone, Default, PartialEq)]
+///
+/// Where a slot's four lanes hold the same vector, bit for bit (interior
+/// rows of a regular lattice: the same neighbour geometry, and so the same
+/// kernel gradients), the slot points at one shared entry of a small table
+/// of such vectors instead of lanes of its own, so that a pass over the
+/// pairs reads a few bytes for it instead of 64, from entries that stay in
+/// cache. The lanes read are the same values either way.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct LaneVectors {
+    /// Per slot, where its lanes are in `x` and `y`.
+    at: Vec<u32>,
+    /// The lanes: first the shared entries (each four equal values), then
+    /// the slots' own.
     x: Vec<[f64; LANES]>,
     y: Vec<[f64; LANES]>,
+    /// How many of the entries are shared ones; a slot whose entry is
+    /// below this must not write its lanes there.
+    shared: usize,
+}
+
+impl PartialEq for LaneVectors {
+    /// The same lanes in every slot, wherever they are kept.
+    fn eq(&self, other: &Self) -> bool {
+        self.at.len() == other.at.len()
+            && (0..self.at.len()).all(|s| self.slot(s) == other.slot(s))
+    }
 }
 
 impl LaneVectors {
     /// Copies `field` (indexed by pair, its padding entry included) into
     /// the slots of every block.
     pub(crate) fn refresh_all(&mut self, table: &LaneTable, field: &[glam::DVec2]) {
-        self.x = vec![[0.0; LANES]; table.j.len()];
-        self.y = vec![[0.0; LANES]; table.j.len()];
-        for b in 0..table.blocks {
-            self.copy_block(table, field, b);
+        let slots = table.j.len();
+        let lanes = |s: usize| table.k[s].map(|k| field[k as usize]);
+        // The shared entries first, each vector once, in the order met.
+        let mut index = std::collections::HashMap::new();
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for s in 0..slots {
+            if let Some(v) = uniform(&lanes(s)) {
+                index.entry((v.x.to_bits(), v.y.to_bits())).or_insert_with(|| {
+                    x.push([v.x; LANES]);
+                    y.push([v.y; LANES]);
+                    x.len() - 1
+                });
+            }
         }
+        let shared = x.len();
+        let mut at = Vec::with_capacity(slots);
+        for s in 0..slots {
+            let v = lanes(s);
+            match uniform(&v) {
+                Some(u) => at.push(index[&(u.x.to_bits(), u.y.to_bits())] as u32),
+                None => {
+                    at.push(x.len() as u32);
+                    x.push(v.map(|v| v.x));
+                    y.push(v.map(|v| v.y));
+                }
+            }
+        }
+        *self = Self { at, x, y, shared };
     }
 
     /// Copies `field` into the lanes of the rows `rows` (each row's lane
     /// of its block's slots; rows past the last full block have none),
     /// after a [`Self::refresh_all`]: a quarter of copying their blocks,
-    /// where the other rows of a block did not change.
+    /// where the other rows of a block did not change. A slot that shared
+    /// its lanes and now differs from them gets lanes of its own.
     pub(crate) fn refresh_rows(
         &mut self,
         table: &LaneTable,
@@ -168,31 +214,52 @@ impl LaneVectors {
             if b >= table.blocks {
                 continue;
             }
-            let r = table.offsets[b]..table.offsets[b + 1];
-            let lanes = self.x[r.clone()].iter_mut().zip(&mut self.y[r.clone()]);
-            for ((x, y), k) in lanes.zip(&table.k[r]) {
-                let v = field[k[l] as usize];
-                (x[l], y[l]) = (v.x, v.y);
+            for s in table.offsets[b]..table.offsets[b + 1] {
+                let v = field[table.k[s][l] as usize];
+                let a = self.at[s] as usize;
+                if self.x[a][l].to_bits() == v.x.to_bits() && self.y[a][l].to_bits() == v.y.to_bits() {
+                    continue;
+                }
+                let a = if a < self.shared {
+                    // Lanes of its own, from the shared ones.
+                    let own = self.x.len();
+                    self.x.push(self.x[a]);
+                    self.y.push(self.y[a]);
+                    self.at[s] = own as u32;
+                    own
+                } else {
+                    a
+                };
+                (self.x[a][l], self.y[a][l]) = (v.x, v.y);
             }
         }
     }
 
-    fn copy_block(&mut self, table: &LaneTable, field: &[glam::DVec2], b: usize) {
-        for s in table.offsets[b]..table.offsets[b + 1] {
-            for (l, &k) in table.k[s].iter().enumerate() {
-                let v = field[k as usize];
-                self.x[s][l] = v.x;
-                self.y[s][l] = v.y;
-            }
-        }
+    /// Slot `s`'s x and y lanes.
+    #[inline]
+    pub(crate) fn slot(&self, s: usize) -> (&[f64; LANES], &[f64; LANES]) {
+        let a = self.at[s] as usize;
+        (&self.x[a], &self.y[a])
     }
 
-    /// Block `b`'s x and y lanes, slot by slot.
+    /// Block `b`'s slots, as where each slot's lanes are in the tables of
+    /// x and y lanes; every entry of the first is an index into the other
+    /// two.
     #[inline(always)]
-    pub(crate) fn block(&self, table: &LaneTable, b: usize) -> (&[[f64; LANES]], &[[f64; LANES]]) {
-        let r = table.offsets[b]..table.offsets[b + 1];
-        (&self.x[r.clone()], &self.y[r])
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn block(
+        &self,
+        table: &LaneTable,
+        b: usize,
+    ) -> (&[u32], &[[f64; LANES]], &[[f64; LANES]]) {
+        (&self.at[table.offsets[b]..table.offsets[b + 1]], &self.x, &self.y)
     }
+}
+
+/// The vector all four lanes hold, bit for bit, if they do.
+fn uniform(v: &[glam::DVec2; LANES]) -> Option<glam::DVec2> {
+    let bits = |v: glam::DVec2| (v.x.to_bits(), v.y.to_bits());
+    v.iter().all(|&w| bits(w) == bits(v[0])).then_some(v[0])
 }
 
 /// Which slots of each block of a [`LaneVectors`] hold a non-zero value in
@@ -237,10 +304,10 @@ impl SlotMask {
     }
 
     fn mark_block(&mut self, table: &LaneTable, field: &LaneVectors, b: usize) {
-        let (x, y) = field.block(table, b);
         let words = &mut self.words[self.offsets[b]..self.offsets[b + 1]];
         words.fill(0);
-        for (s, (x, y)) in x.iter().zip(y).enumerate() {
+        for (s, slot) in (table.offsets[b]..table.offsets[b + 1]).enumerate() {
+            let (x, y) = field.slot(slot);
             if x.iter().chain(y).any(|&v| v != 0.0) {
                 words[s / 64] |= 1 << (s % 64);
             }
@@ -497,11 +564,11 @@ mod tests {
         let mut lanes = LaneVectors::default();
         lanes.refresh_all(&t, &field);
         let expect = |lanes: &LaneVectors, field: &[glam::DVec2], b: usize| {
-            let (x, y) = lanes.block(&t, b);
-            for s in 0..x.len() {
+            for s in t.offsets[b]..t.offsets[b + 1] {
+                let (x, y) = lanes.slot(s);
                 for l in 0..LANES {
-                    let v = field[t.k[t.offsets[b] + s][l] as usize];
-                    assert_eq!((x[s][l], y[s][l]), (v.x, v.y));
+                    let v = field[t.k[s][l] as usize];
+                    assert_eq!((x[l], y[l]), (v.x, v.y));
                 }
             }
         };
@@ -525,6 +592,44 @@ mod tests {
         assert!(blocks.is_empty());
         lanes.refresh_rows(&t, &field, &[8, 9]);
         expect(&lanes, &old, 0);
+    }
+
+    #[test]
+    fn slots_whose_lanes_agree_share_one_entry_until_a_row_changes() {
+        // Two blocks of rows with two pairs each: every row's first pair
+        // holds (1, 2), its second (3, 4); the padding pair is zero.
+        let list = NeighbourList {
+            offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
+            indices: vec![1, 2, 0, 2, 0, 1, 2, 4, 5, 6, 4, 6, 4, 5, 6, 4],
+        };
+        let t = LaneTable::new(&list, 8).unwrap();
+        let mut field: Vec<glam::DVec2> = (0..16)
+            .map(|k| match k % 2 {
+                0 => glam::DVec2::new(1.0, 2.0),
+                _ => glam::DVec2::new(3.0, 4.0),
+            })
+            .collect();
+        field.push(glam::DVec2::ZERO);
+        let mut lanes = LaneVectors::default();
+        lanes.refresh_all(&t, &field);
+        // Four uniform slots, two distinct vectors: two shared entries.
+        assert_eq!((lanes.shared, lanes.x.len()), (2, 2));
+        assert_eq!(lanes.slot(0), lanes.slot(2));
+        // Row 5's first pair changes: its slot gets lanes of its own, the
+        // other slots keep reading the shared ones.
+        field[10] = glam::DVec2::new(-1.0, 0.5);
+        lanes.refresh_rows(&t, &field, &[5]);
+        assert_eq!(lanes.x.len(), 3);
+        let mut fresh = LaneVectors::default();
+        fresh.refresh_all(&t, &field);
+        assert_eq!(lanes, fresh);
+        assert_eq!(lanes.slot(2), (&[1.0, -1.0, 1.0, 1.0], &[2.0, 0.5, 2.0, 2.0]));
+        assert_eq!(lanes.slot(0), (&[1.0; 4], &[2.0; 4]));
+        // A second change to the same slot writes its own lanes in place.
+        field[10] = glam::DVec2::new(1.0, 2.0);
+        lanes.refresh_rows(&t, &field, &[5]);
+        assert_eq!(lanes.x.len(), 3);
+        assert_eq!(lanes.slot(2), (&[1.0; 4], &[2.0; 4]));
     }
 
     #[test]
