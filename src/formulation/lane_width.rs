@@ -58,6 +58,10 @@ pub(crate) trait Lanes:
     /// the test), `otherwise` elsewhere.
     fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self;
 
+    /// Whether `self < bound` in some lane (ordered, so NaN fails the
+    /// test).
+    fn any_below(self, bound: Self) -> bool;
+
     /// All lanes zero.
     #[inline(always)]
     fn zero() -> Self {
@@ -105,6 +109,11 @@ impl Lanes for F64x4 {
     #[inline(always)]
     fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self {
         F64x4::where_below(self, bound, then, otherwise)
+    }
+
+    #[inline(always)]
+    fn any_below(self, bound: Self) -> bool {
+        F64x4::any_below(self, bound)
     }
 }
 
@@ -245,6 +254,11 @@ impl Lanes for F64x8 {
             let lt = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, bound.0);
             Self(_mm512_mask_blend_pd(lt, otherwise.0, then.0))
         }
+    }
+
+    #[inline(always)]
+    fn any_below(self, bound: Self) -> bool {
+        unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, bound.0) != 0 }
     }
 }
 

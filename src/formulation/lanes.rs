@@ -159,8 +159,7 @@ pub(crate) struct LaneVectors {
 impl PartialEq for LaneVectors {
     /// The same lanes in every slot, wherever they are kept.
     fn eq(&self, other: &Self) -> bool {
-        self.at.len() == other.at.len()
-            && (0..self.at.len()).all(|s| self.slot(s) == other.slot(s))
+        self.at.len() == other.at.len() && (0..self.at.len()).all(|s| self.slot(s) == other.slot(s))
     }
 }
 
@@ -175,11 +174,13 @@ impl LaneVectors {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for s in 0..slots {
             if let Some(v) = uniform(&lanes(s)) {
-                index.entry((v.x.to_bits(), v.y.to_bits())).or_insert_with(|| {
-                    x.push([v.x; LANES]);
-                    y.push([v.y; LANES]);
-                    x.len() - 1
-                });
+                index
+                    .entry((v.x.to_bits(), v.y.to_bits()))
+                    .or_insert_with(|| {
+                        x.push([v.x; LANES]);
+                        y.push([v.y; LANES]);
+                        x.len() - 1
+                    });
             }
         }
         let shared = x.len();
@@ -217,7 +218,9 @@ impl LaneVectors {
             for s in table.offsets[b]..table.offsets[b + 1] {
                 let v = field[table.k[s][l] as usize];
                 let a = self.at[s] as usize;
-                if self.x[a][l].to_bits() == v.x.to_bits() && self.y[a][l].to_bits() == v.y.to_bits() {
+                if self.x[a][l].to_bits() == v.x.to_bits()
+                    && self.y[a][l].to_bits() == v.y.to_bits()
+                {
                     continue;
                 }
                 let a = if a < self.shared {
@@ -252,7 +255,11 @@ impl LaneVectors {
         table: &LaneTable,
         b: usize,
     ) -> (&[u32], &[[f64; LANES]], &[[f64; LANES]]) {
-        (&self.at[table.offsets[b]..table.offsets[b + 1]], &self.x, &self.y)
+        (
+            &self.at[table.offsets[b]..table.offsets[b + 1]],
+            &self.x,
+            &self.y,
+        )
     }
 }
 
@@ -623,7 +630,10 @@ mod tests {
         let mut fresh = LaneVectors::default();
         fresh.refresh_all(&t, &field);
         assert_eq!(lanes, fresh);
-        assert_eq!(lanes.slot(2), (&[1.0, -1.0, 1.0, 1.0], &[2.0, 0.5, 2.0, 2.0]));
+        assert_eq!(
+            lanes.slot(2),
+            (&[1.0, -1.0, 1.0, 1.0], &[2.0, 0.5, 2.0, 2.0])
+        );
         assert_eq!(lanes.slot(0), (&[1.0; 4], &[2.0; 4]));
         // A second change to the same slot writes its own lanes in place.
         field[10] = glam::DVec2::new(1.0, 2.0);

@@ -91,6 +91,13 @@ impl F64x4 {
         }
     }
 
+    /// Whether `self < bound` in some lane (ordered, so NaN fails the
+    /// test).
+    #[inline(always)]
+    pub(crate) fn any_below(self, bound: Self) -> bool {
+        unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, bound.0)) != 0 }
+    }
+
     /// Stores the lanes in `out[0..4]`.
     #[inline(always)]
     pub(crate) fn store(self, out: &mut [f64]) {

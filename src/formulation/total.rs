@@ -1166,6 +1166,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             // never -0; a slot where no lane has a weakened bond is
             // skipped), then `· (0.5 / m) · ρ`.
             let (mut kx, mut ky) = (z, z);
+            let closing_margin = V::<R>::splat(1.0 + 1e-12);
             for (w, (&a, &b)) in weak[0].iter().zip(weak[1]).enumerate() {
                 let mut bits = a | b;
                 while bits != 0 {
@@ -1180,7 +1181,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                     // SAFETY: as in the loop above.
                     let (xjx, xjy) = unsafe { j.load_pairs(xc) };
                     let (x, y) = (xix - xjx, xiy - xjy);
-                    let r = (x * x + y * y).sqrt();
+                    let r2 = x * x + y * y;
+                    // Only a bond shorter than at rest adds a closure: a
+                    // slot where no lane's can be (an open crack) adds
+                    // exact zeros and is skipped before its square root
+                    // and division. `r = √r2 < r0` (rounded) implies
+                    // `r2 < r0² (1 + 2⁻⁵⁰)`; the margin of 1e-12 covers
+                    // that and the rounding of the bound. (A rest length
+                    // below 1e-154 m, whose square underflows, would be
+                    // skipped: no lattice spacing is that small.)
+                    if !r2.any_below(r0 * r0 * closing_margin) {
+                        continue;
+                    }
+                    let r = r2.sqrt();
                     let f = c * (r0 - r) / (r0 * r);
                     let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
                     kx += z.where_below(r, fx, z);
@@ -1696,6 +1709,12 @@ mod tests {
             }
             let rows: Vec<DVec2> = (0..p.len()).map(|i| s.force_row(&p, i)).collect();
             assert!(rows.iter().any(|a| a.length() > 0.0));
+            // The pre-crack's faces are pressed together in places (a
+            // closure to compute) and pulled apart in others (slots the
+            // lane pass skips).
+            let closing = |i: usize| s.closure_of(&p, i) != DVec2::ZERO;
+            assert!((0..p.len()).any(closing));
+            assert!((0..p.len()).any(|i| s.damaged_row[i] && !closing(i)));
             for (i, (a, b)) in acc.iter().zip(&rows).enumerate() {
                 assert_eq!(
                     a.to_array().map(f64::to_bits),
