@@ -556,14 +556,19 @@ mod tests {
         assert!(LaneTable::new(&bad, 2).is_err());
     }
 
-    #[test]
-    fn lane_vectors_follow_the_rows_listed() {
-        // Two blocks of rows with two pairs each, plus the padding pair.
+    /// Two blocks of rows with two pairs each (16 pairs; the padding pair
+    /// is the 17th entry of a field), laid out.
+    fn two_blocks_of_two_pairs() -> LaneTable {
         let list = NeighbourList {
             offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
             indices: vec![1, 2, 0, 2, 0, 1, 2, 4, 5, 6, 4, 6, 4, 5, 6, 4],
         };
-        let t = LaneTable::new(&list, 8).unwrap();
+        LaneTable::new(&list, 8).unwrap()
+    }
+
+    #[test]
+    fn lane_vectors_follow_the_rows_listed() {
+        let t = two_blocks_of_two_pairs();
         let mut field: Vec<glam::DVec2> = (0..=16)
             .map(|k| glam::DVec2::new(k as f64, -(k as f64)))
             .collect();
@@ -603,13 +608,9 @@ mod tests {
 
     #[test]
     fn slots_whose_lanes_agree_share_one_entry_until_a_row_changes() {
-        // Two blocks of rows with two pairs each: every row's first pair
-        // holds (1, 2), its second (3, 4); the padding pair is zero.
-        let list = NeighbourList {
-            offsets: vec![0, 2, 4, 6, 8, 10, 12, 14, 16],
-            indices: vec![1, 2, 0, 2, 0, 1, 2, 4, 5, 6, 4, 6, 4, 5, 6, 4],
-        };
-        let t = LaneTable::new(&list, 8).unwrap();
+        // Every row's first pair holds (1, 2), its second (3, 4); the
+        // padding pair is zero.
+        let t = two_blocks_of_two_pairs();
         let mut field: Vec<glam::DVec2> = (0..16)
             .map(|k| match k % 2 {
                 0 => glam::DVec2::new(1.0, 2.0),
