@@ -130,6 +130,11 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     law: D,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
+    /// Per block of the lane table: whether a particle of it may be
+    /// damaged (`None`: all may), so that the four-lane update skips the
+    /// damage test of blocks that cannot crack (a foundation of elastic
+    /// rock).
+    block_can_damage: Option<Vec<bool>>,
     springs: Option<PseudoSprings>,
     kernel: std::marker::PhantomData<K>,
     material: C,
@@ -223,6 +228,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         search.search(&p.position, kernel.support_radius(), &mut neighbours)?;
         // Also checks that the list is a well-formed list of the particles.
         let lanes = LaneTable::new(&neighbours, n)?;
+        let block_can_damage = parts.can_damage.as_ref().map(|c| {
+            (0..lanes.blocks())
+                .map(|b| {
+                    let rows = b * lanes::LANES..(b + 1) * lanes::LANES;
+                    c.get(rows).is_none_or(|r| r.contains(&true))
+                })
+                .collect()
+        });
         let (sound_speed, p_wave_modulus) = (
             parts.material.bulk_sound_speed(),
             parts.material.p_wave_modulus(),
@@ -255,6 +268,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let mut s = Self {
             history: DamageHistory::new(n, parts.damage.threshold()),
             can_damage: parts.can_damage.clone(),
+            block_can_damage,
             law: parts.damage,
             springs,
             opts,
@@ -788,7 +802,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             f.sub(&eye).symmetric_part()
         };
         let mut count = 0;
-        let keep = if D::ACTIVE {
+        // A block none of whose particles may be damaged skips the test
+        // (which would pass to no effect there).
+        let damageable = (self.block_can_damage.as_ref()).is_none_or(|c| c[i0 / L]);
+        let keep = if D::ACTIVE && !damageable {
+            out.changed[r..r + L].fill(false);
+            F64x4::splat(1.0) - F64x4::load(&out.damage[r..])
+        } else if D::ACTIVE {
             // advance_particle for the four: its test for the four at once,
             // then the update where the test passes.
             let e = strain.map(F64x4::to_array);
@@ -1650,8 +1670,9 @@ mod tests {
 
     fn lane_passes_in_the_current_build() {
         let n = solver(0.9, 0.0).1.len();
-        // Every third particle may damage.
-        let some: Vec<bool> = (0..n).map(|i| i % 3 == 0).collect();
+        // Every third particle of the first half may damage; the blocks of
+        // the second half skip the damage test.
+        let some: Vec<bool> = (0..n).map(|i| i % 3 == 0 && i < n / 2).collect();
         let small = TotalLagrangian::small_strain();
         let svk = TotalLagrangian::st_venant_kirchhoff;
         for (ratio, beta, spec, can_damage) in [
@@ -1663,6 +1684,9 @@ mod tests {
         ] {
             let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
             assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
+            if let Some(c) = &s.block_can_damage {
+                assert!(c.contains(&true) && c.contains(&false));
+            }
             let before = s.history.clone();
             let mut acc = vec![DVec2::ZERO; p.len()];
             s.accelerations(&p, &mut acc);
