@@ -1,7 +1,7 @@
 //! VTK XML unstructured grids (`.vtu`) of particles, and `.pvd` series,
 //! readable by ParaView.
 
-use crate::error::{io_error, Result};
+use crate::error::{io_error, Error, Result};
 use glam::DVec2;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -15,85 +15,141 @@ pub enum PointField<'a> {
     Vector(&'a str, &'a [DVec2]),
 }
 
-/// Writes particles as VTK vertices with the given fields (ASCII XML).
+/// Writes particles as VTK vertices with the given fields: an XML header
+/// and the arrays as raw little-endian binary appended to it (VTK XML
+/// format 1.0 with 64-bit block sizes, which ParaView reads), so that the
+/// values are exact and a frame costs little more than its bytes.
 pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| io_error(path, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    let io = |e: std::io::Error| io_error(path, e);
     let n = positions.len();
-    writeln!(w, r#"<?xml version="1.0"?>"#).map_err(io)?;
-    writeln!(
-        w,
-        r#"<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">"#
-    )
-    .map_err(io)?;
-    writeln!(w, "<UnstructuredGrid>").map_err(io)?;
-    writeln!(w, r#"<Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#).map_err(io)?;
-    writeln!(w, "<PointData>").map_err(io)?;
+    if let Some(bad) = fields.iter().find(|f| f.len() != n) {
+        return Err(Error::invalid(
+            "fields",
+            bad.name(),
+            format!("has {} values for {n} particles", bad.len()),
+        ));
+    }
+    let mut blocks = AppendedBlocks::default();
+    let mut xml = String::new();
+    xml += "<?xml version=\"1.0\"?>\n";
+    xml += "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+    xml += "<UnstructuredGrid>\n";
+    xml += &format!("<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n<PointData>\n");
     for f in fields {
-        match f {
-            PointField::Scalar(name, v) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
-                )
-                .map_err(io)?;
-                for x in v.iter() {
-                    writeln!(w, "{x:e}").map_err(io)?;
-                }
-            }
-            PointField::Vector(name, v) => {
-                writeln!(
-                    w,
-                    r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#
-                )
-                .map_err(io)?;
-                for x in v.iter() {
-                    writeln!(w, "{:e} {:e} 0", x.x, x.y).map_err(io)?;
-                }
-            }
-        }
-        writeln!(w, "</DataArray>").map_err(io)?;
+        let (name, components, offset) = match f {
+            PointField::Scalar(name, v) => (name, "", blocks.push_f64(v.iter().copied())),
+            PointField::Vector(name, v) => (
+                name,
+                " NumberOfComponents=\"3\"",
+                blocks.push_f64(in_space(v)),
+            ),
+        };
+        xml += &format!(
+            "<DataArray type=\"Float64\" Name=\"{name}\"{components} format=\"appended\" offset=\"{offset}\"/>\n"
+        );
     }
-    writeln!(w, "</PointData>").map_err(io)?;
-    writeln!(w, "<Points>").map_err(io)?;
-    writeln!(
-        w,
-        r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
-    )
-    .map_err(io)?;
-    for p in positions {
-        writeln!(w, "{:e} {:e} 0", p.x, p.y).map_err(io)?;
+    xml += "</PointData>\n<Points>\n";
+    let offset = blocks.push_f64(in_space(positions));
+    xml += &format!(
+        "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{offset}\"/>\n"
+    );
+    xml += "</Points>\n<Cells>\n";
+    // One vertex cell (VTK type 1) per particle.
+    let connectivity = blocks.push_i64(0..n as i64);
+    let offsets = blocks.push_i64(1..=n as i64);
+    let types = blocks.push_bytes(&vec![1u8; n]);
+    for (name, kind, offset) in [
+        ("connectivity", "Int64", connectivity),
+        ("offsets", "Int64", offsets),
+        ("types", "UInt8", types),
+    ] {
+        xml += &format!(
+            "<DataArray type=\"{kind}\" Name=\"{name}\" format=\"appended\" offset=\"{offset}\"/>\n"
+        );
     }
-    writeln!(w, "</DataArray>\n</Points>\n<Cells>").map_err(io)?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
-    )
-    .map_err(io)?;
-    for i in 0..n {
-        writeln!(w, "{i}").map_err(io)?;
-    }
-    writeln!(w, "</DataArray>").map_err(io)?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
-    )
-    .map_err(io)?;
-    for i in 0..n {
-        writeln!(w, "{}", i + 1).map_err(io)?;
-    }
-    writeln!(w, "</DataArray>").map_err(io)?;
-    writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#).map_err(io)?;
-    for _ in 0..n {
-        writeln!(w, "1").map_err(io)?;
-    }
-    writeln!(
-        w,
-        "</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>"
-    )
-    .map_err(io)?;
+    xml += "</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"raw\">\n_";
+    let io = |e: std::io::Error| io_error(path, e);
+    let file = std::fs::File::create(path).map_err(io)?;
+    let mut w = std::io::BufWriter::new(file);
+    w.write_all(xml.as_bytes()).map_err(io)?;
+    w.write_all(&blocks.bytes).map_err(io)?;
+    w.write_all(b"\n</AppendedData>\n</VTKFile>\n").map_err(io)?;
     w.flush().map_err(io)
+}
+
+impl PointField<'_> {
+    /// The field's name.
+    pub fn name(&self) -> &str {
+        match self {
+            PointField::Scalar(name, _) | PointField::Vector(name, _) => name,
+        }
+    }
+
+    /// Number of values (one per particle).
+    pub fn len(&self) -> usize {
+        match self {
+            PointField::Scalar(_, v) => v.len(),
+            PointField::Vector(_, v) => v.len(),
+        }
+    }
+
+    /// True if the field has no values.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The components of in-plane vectors as points in space: `x, y, 0`.
+fn in_space(v: &[DVec2]) -> impl Iterator<Item = f64> + '_ {
+    v.iter().flat_map(|p| [p.x, p.y, 0.0])
+}
+
+/// The appended data of a `.vtu` file: blocks of raw little-endian values,
+/// each after its size in bytes as a `u64`.
+#[derive(Default)]
+struct AppendedBlocks {
+    bytes: Vec<u8>,
+}
+
+impl AppendedBlocks {
+    /// Appends a block of `f64` values; returns its offset.
+    fn push_f64(&mut self, values: impl Iterator<Item = f64>) -> usize {
+        let at = self.start();
+        for x in values {
+            self.bytes.extend_from_slice(&x.to_le_bytes());
+        }
+        self.finish(at)
+    }
+
+    /// Appends a block of `i64` values; returns its offset.
+    fn push_i64(&mut self, values: impl Iterator<Item = i64>) -> usize {
+        let at = self.start();
+        for x in values {
+            self.bytes.extend_from_slice(&x.to_le_bytes());
+        }
+        self.finish(at)
+    }
+
+    /// Appends a block of bytes; returns its offset.
+    fn push_bytes(&mut self, values: &[u8]) -> usize {
+        let at = self.start();
+        self.bytes.extend_from_slice(values);
+        self.finish(at)
+    }
+
+    /// Starts a block at the end: room for its size; returns its offset.
+    fn start(&mut self) -> usize {
+        let at = self.bytes.len();
+        self.bytes.extend_from_slice(&[0; 8]);
+        at
+    }
+
+    /// Writes the size of the block at `at`, which ends at the end;
+    /// returns `at`.
+    fn finish(&mut self, at: usize) -> usize {
+        let len = (self.bytes.len() - at - 8) as u64;
+        self.bytes[at..at + 8].copy_from_slice(&len.to_le_bytes());
+        at
+    }
 }
 
 /// A time series of `.vtu` files indexed by a `.pvd` collection.
@@ -156,13 +212,26 @@ impl PvdSeries {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64;
+
+    /// The appended block at `offset` of the data after `_`, as bytes.
+    fn block(data: &[u8], offset: usize) -> &[u8] {
+        let len = u64::from_le_bytes(data[offset..offset + 8].try_into().unwrap()) as usize;
+        &data[offset + 8..offset + 8 + len]
+    }
+
+    fn f64s(b: &[u8]) -> Vec<u64> {
+        b.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()).to_bits())
+            .collect()
+    }
 
     #[test]
-    fn vtu_and_pvd_are_well_formed() {
+    fn vtu_and_pvd_are_well_formed_and_hold_the_exact_values() {
         let dir = std::env::temp_dir().join(format!("sph_vtk_test_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let pts = vec![DVec2::new(0.0, 1.0), DVec2::new(2.0, 3.0)];
-        let s = [1.0, 2.0];
+        let pts = vec![DVec2::new(0.1, 1.0 / 3.0), DVec2::new(-2.0, 3e-300)];
+        let s = [f64::consts::PI, -0.0];
         let mut series = PvdSeries::new(&dir, "state");
         series
             .write_frame(
@@ -174,14 +243,51 @@ mod tests {
                 ],
             )
             .unwrap();
-        let vtu = std::fs::read_to_string(dir.join("state_00000.vtu")).unwrap();
-        assert!(vtu.contains(r#"NumberOfPoints="2""#) && vtu.contains(r#"Name="damage""#));
-        assert_eq!(
-            vtu.matches("<DataArray").count(),
-            vtu.matches("</DataArray>").count()
-        );
+        let bytes = std::fs::read(dir.join("state_00000.vtu")).unwrap();
+        let marker = b"<AppendedData encoding=\"raw\">\n_";
+        let at = bytes.windows(marker.len()).position(|w| w == marker).unwrap();
+        let xml = std::str::from_utf8(&bytes[..at]).unwrap();
+        let data = &bytes[at + marker.len()..];
+        assert!(bytes.ends_with(b"\n</AppendedData>\n</VTKFile>\n"));
+        assert!(xml.contains(r#"NumberOfPoints="2""#) && xml.contains(r#"header_type="UInt64""#));
+        // Every array is appended, at the offset its tag gives.
+        let offsets: Vec<usize> = xml
+            .split("offset=\"")
+            .skip(1)
+            .map(|t| t[..t.find('"').unwrap()].parse().unwrap())
+            .collect();
+        assert_eq!(xml.matches("<DataArray").count(), 6);
+        assert_eq!(offsets.len(), 6);
+        let want_damage: Vec<u64> = s.iter().map(|x| x.to_bits()).collect();
+        let in_space: Vec<u64> = pts
+            .iter()
+            .flat_map(|p| [p.x, p.y, 0.0])
+            .map(f64::to_bits)
+            .collect();
+        assert_eq!(f64s(block(data, offsets[0])), want_damage);
+        assert_eq!(f64s(block(data, offsets[1])), in_space);
+        assert_eq!(f64s(block(data, offsets[2])), in_space);
+        let ints = |b: &[u8]| -> Vec<i64> {
+            b.chunks_exact(8)
+                .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+                .collect()
+        };
+        assert_eq!(ints(block(data, offsets[3])), [0, 1]);
+        assert_eq!(ints(block(data, offsets[4])), [1, 2]);
+        assert_eq!(block(data, offsets[5]), [1, 1]);
+        // The blocks fill the appended data exactly.
+        let end = offsets[5] + 8 + 2;
+        assert_eq!(data.len(), end + b"\n</AppendedData>\n</VTKFile>\n".len());
         let pvd = std::fs::read_to_string(dir.join("state.pvd")).unwrap();
         assert!(pvd.contains("state_00000.vtu") && pvd.contains("timestep=\"5e-1\""));
+        // A field of the wrong length is an error, not a broken file.
+        let short = [1.0];
+        let err = write_vtu(
+            &dir.join("bad.vtu"),
+            &pts,
+            &[PointField::Scalar("short", &short)],
+        );
+        assert!(matches!(err, Err(Error::InvalidParameter { .. })));
         std::fs::remove_dir_all(&dir).ok();
     }
 }
