@@ -86,12 +86,18 @@ where
         });
 }
 
-/// Sum of `f(i)` in index order (serial, so independent of threads).
+/// Sum of `f(i)` over `i < n`: each run of [`CHUNK`] indices summed in
+/// index order, in parallel, then the runs' sums in order, so that the
+/// result is the same for any number of threads.
 pub fn sum_of<F>(n: usize, f: F) -> f64
 where
-    F: Fn(usize) -> f64,
+    F: Fn(usize) -> f64 + Sync + Send,
 {
-    (0..n).map(f).sum()
+    let runs: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
+        .collect();
+    runs.into_iter().sum()
 }
 
 /// Calls `f(i)` for every `i < n`, in parallel.

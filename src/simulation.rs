@@ -550,9 +550,9 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// Kinetic energy (J per metre of thickness).
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.system.particles;
-        (0..p.len())
-            .map(|i| 0.5 * p.mass[i] * p.velocity[i].length_squared())
-            .sum()
+        crate::parallel::sum_of(p.len(), |i| {
+            0.5 * p.mass[i] * p.velocity[i].length_squared()
+        })
     }
 
     /// Elastic strain energy (J per metre of thickness).
