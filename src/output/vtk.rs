@@ -72,7 +72,8 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
     let mut w = std::io::BufWriter::new(file);
     w.write_all(xml.as_bytes()).map_err(io)?;
     w.write_all(&blocks.bytes).map_err(io)?;
-    w.write_all(b"\n</AppendedData>\n</VTKFile>\n").map_err(io)?;
+    w.write_all(b"\n</AppendedData>\n</VTKFile>\n")
+        .map_err(io)?;
     w.flush().map_err(io)
 }
 
@@ -245,7 +246,10 @@ mod tests {
             .unwrap();
         let bytes = std::fs::read(dir.join("state_00000.vtu")).unwrap();
         let marker = b"<AppendedData encoding=\"raw\">\n_";
-        let at = bytes.windows(marker.len()).position(|w| w == marker).unwrap();
+        let at = bytes
+            .windows(marker.len())
+            .position(|w| w == marker)
+            .unwrap();
         let xml = std::str::from_utf8(&bytes[..at]).unwrap();
         let data = &bytes[at + marker.len()..];
         assert!(bytes.ends_with(b"\n</AppendedData>\n</VTKFile>\n"));
