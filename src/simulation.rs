@@ -763,23 +763,31 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// closing kick, the check's screen and the next opening kick and
     /// drift are one pass). The results are bitwise those of single steps.
     fn steps_in_pool(&mut self, max: u64, t_end: f64) -> Result<()> {
-        let done = rayon::scope(|_| {
-            crate::parallel::with_pool_awake(|| {
-                for k in 0..max {
-                    if self.time() + 0.5 * self.dt >= t_end {
-                        break;
-                    }
-                    // The time after this step, as the integrator sets it.
-                    let next = self.time() + self.dt;
-                    self.system.open_next = k + 1 < max && next + 0.5 * self.dt < t_end;
-                    self.system.screened = None;
-                    self.integrator.step(&mut self.system, self.dt)?;
-                    self.steps += 1;
-                    self.check()?;
-                }
-                Ok(())
-            })
-        });
+        rayon::scope(|_| crate::parallel::with_pool_awake(|| self.steps_here(max, t_end)))
+    }
+
+    /// [`Self::steps_in_pool`] on the calling thread, which must be one of
+    /// rayon's workers with another kept awake.
+    fn steps_here(&mut self, max: u64, t_end: f64) -> Result<()> {
+        let mut done = Ok(());
+        for k in 0..max {
+            if self.time() + 0.5 * self.dt >= t_end {
+                break;
+            }
+            // The time after this step, as the integrator sets it.
+            let next = self.time() + self.dt;
+            self.system.open_next = k + 1 < max && next + 0.5 * self.dt < t_end;
+            self.system.screened = None;
+            done = self.integrator.step(&mut self.system, self.dt);
+            if done.is_err() {
+                break;
+            }
+            self.steps += 1;
+            done = self.check();
+            if done.is_err() {
+                break;
+            }
+        }
         // A step that stopped with an error after its opening leaves the
         // state a single step would have left; the next call opens anew.
         self.system.open_next = false;
@@ -791,23 +799,33 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// Steps until the time reaches `t_end` (s), calling `observe` after
     /// every `every` steps (and after the last). The observer may stop the
     /// run by returning an error, which is passed on.
+    ///
+    /// The whole run, the observer's calls included, runs on one of rayon's
+    /// workers with another kept awake (see [`Self::step`]), so that an
+    /// observer called often does not hand the steps over to the pool and
+    /// wake its workers each time; hence `Send`. While the observer runs,
+    /// the other worker waits for work by spinning, so an observer that
+    /// itself runs parallel loops finds it ready.
     pub fn run_until<O>(&mut self, t_end: f64, every: u64, mut observe: O) -> Result<()>
     where
-        O: FnMut(&Self) -> Result<()>,
+        O: FnMut(&Self) -> Result<()> + Send,
     {
         let every = every.max(1);
-        while self.time() + 0.5 * self.dt < t_end {
-            // The steps up to the next observation run in one go, so that
-            // rayon's workers are not handed over and woken at every step.
-            self.steps_in_pool(every - self.steps % every, t_end)?;
-            if self.steps.is_multiple_of(every) {
-                observe(self)?;
-            }
-        }
-        if !self.steps.is_multiple_of(every) {
-            observe(self)?;
-        }
-        Ok(())
+        rayon::scope(|_| {
+            crate::parallel::with_pool_awake(|| {
+                while self.time() + 0.5 * self.dt < t_end {
+                    // The steps up to the next observation run in one go.
+                    self.steps_here(every - self.steps % every, t_end)?;
+                    if self.steps.is_multiple_of(every) {
+                        observe(self)?;
+                    }
+                }
+                if !self.steps.is_multiple_of(every) {
+                    observe(self)?;
+                }
+                Ok(())
+            })
+        })
     }
 
     fn check(&self) -> Result<()> {

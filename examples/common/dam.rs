@@ -445,7 +445,7 @@ fn simulate<Fs: FormulationSpec>(
     let mut history: Vec<Vec<f64>> = std::mem::take(&mut state.history);
     let mut first_damage: Option<(f64, DVec2)> =
         state.first_damage.map(|(t, x)| (t, DVec2::new(x[0], x[1])));
-    let mut failure: Option<Box<dyn std::error::Error>> = None;
+    let mut failure: Option<Box<dyn std::error::Error + Send + Sync>> = None;
     let mut progress = Progress::new(match cfg.study {
         Study::Niwa => "niwa",
         Study::Koyna => "koyna",

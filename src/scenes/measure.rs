@@ -52,7 +52,7 @@ fn free_vibration<Fs: FormulationSpec>(
     h_ratio: f64,
     material: crate::material::ElasticMaterial,
     t_end: f64,
-    probe: impl Fn(DVec2) -> f64,
+    probe: impl Fn(DVec2) -> f64 + Sync,
     index: usize,
 ) -> Result<FreeVibration> {
     require_positive("h / dx", h_ratio)?;
