@@ -36,26 +36,26 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
     xml += &format!("<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n<PointData>\n");
     for f in fields {
         let (name, components, offset) = match f {
-            PointField::Scalar(name, v) => (name, "", blocks.push_f64(v.iter().copied())),
-            PointField::Vector(name, v) => (
-                name,
-                " NumberOfComponents=\"3\"",
-                blocks.push_f64(in_space(v)),
-            ),
+            PointField::Scalar(name, v) => {
+                (name, "", blocks.push(v.iter().map(|x| x.to_le_bytes())))
+            }
+            PointField::Vector(name, v) => {
+                (name, " NumberOfComponents=\"3\"", blocks.push(in_space(v)))
+            }
         };
         xml += &format!(
             "<DataArray type=\"Float64\" Name=\"{name}\"{components} format=\"appended\" offset=\"{offset}\"/>\n"
         );
     }
     xml += "</PointData>\n<Points>\n";
-    let offset = blocks.push_f64(in_space(positions));
+    let offset = blocks.push(in_space(positions));
     xml += &format!(
         "<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{offset}\"/>\n"
     );
     xml += "</Points>\n<Cells>\n";
     // One vertex cell (VTK type 1) per particle.
-    let connectivity = blocks.push_i64(0..n as i64);
-    let offsets = blocks.push_i64(1..=n as i64);
+    let connectivity = blocks.push((0..n as i64).map(i64::to_le_bytes));
+    let offsets = blocks.push((1..=n as i64).map(i64::to_le_bytes));
     let types = blocks.push_bytes(&vec![1u8; n]);
     for (name, kind, offset) in [
         ("connectivity", "Int64", connectivity),
@@ -99,9 +99,10 @@ impl PointField<'_> {
     }
 }
 
-/// The components of in-plane vectors as points in space: `x, y, 0`.
-fn in_space(v: &[DVec2]) -> impl Iterator<Item = f64> + '_ {
-    v.iter().flat_map(|p| [p.x, p.y, 0.0])
+/// The components of in-plane vectors as points in space, `x, y, 0`,
+/// each as its little-endian bytes.
+fn in_space(v: &[DVec2]) -> impl Iterator<Item = [u8; 8]> + '_ {
+    v.iter().flat_map(|p| [p.x, p.y, 0.0]).map(f64::to_le_bytes)
 }
 
 /// The appended data of a `.vtu` file: blocks of raw little-endian values,
@@ -112,20 +113,12 @@ struct AppendedBlocks {
 }
 
 impl AppendedBlocks {
-    /// Appends a block of `f64` values; returns its offset.
-    fn push_f64(&mut self, values: impl Iterator<Item = f64>) -> usize {
+    /// Appends a block of values, each as its little-endian bytes;
+    /// returns its offset.
+    fn push<const W: usize>(&mut self, values: impl Iterator<Item = [u8; W]>) -> usize {
         let at = self.start();
         for x in values {
-            self.bytes.extend_from_slice(&x.to_le_bytes());
-        }
-        self.finish(at)
-    }
-
-    /// Appends a block of `i64` values; returns its offset.
-    fn push_i64(&mut self, values: impl Iterator<Item = i64>) -> usize {
-        let at = self.start();
-        for x in values {
-            self.bytes.extend_from_slice(&x.to_le_bytes());
+            self.bytes.extend_from_slice(&x);
         }
         self.finish(at)
     }
