@@ -56,7 +56,7 @@ pub fn write_vtu(path: &Path, positions: &[DVec2], fields: &[PointField]) -> Res
     // One vertex cell (VTK type 1) per particle.
     let connectivity = blocks.push((0..n as i64).map(i64::to_le_bytes));
     let offsets = blocks.push((1..=n as i64).map(i64::to_le_bytes));
-    let types = blocks.push_bytes(&vec![1u8; n]);
+    let types = blocks.push(std::iter::repeat_n([1u8], n));
     for (name, kind, offset) in [
         ("connectivity", "Int64", connectivity),
         ("offsets", "Int64", offsets),
@@ -120,13 +120,6 @@ impl AppendedBlocks {
         for x in values {
             self.bytes.extend_from_slice(&x);
         }
-        self.finish(at)
-    }
-
-    /// Appends a block of bytes; returns its offset.
-    fn push_bytes(&mut self, values: &[u8]) -> usize {
-        let at = self.start();
-        self.bytes.extend_from_slice(values);
         self.finish(at)
     }
 
