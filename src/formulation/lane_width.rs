@@ -45,7 +45,12 @@ pub(crate) trait Lanes:
     unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self);
 
     /// Stores the lanes in `out[0..N]`.
+    #[cfg(test)]
     fn store(self, out: &mut [f64]);
+
+    /// Stores the vectors with x components `x` and y components `y` in
+    /// `out[0..N]`, lane by lane.
+    fn store_pairs(x: Self, y: Self, out: &mut [DVec2]);
 
     /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
     /// test), `value` elsewhere.
@@ -91,9 +96,15 @@ impl Lanes for F64x4 {
         (p.x, p.y)
     }
 
+    #[cfg(test)]
     #[inline(always)]
     fn store(self, out: &mut [f64]) {
         F64x4::store(self, out)
+    }
+
+    #[inline(always)]
+    fn store_pairs(x: Self, y: Self, out: &mut [DVec2]) {
+        Vec2x4 { x, y }.store(out)
     }
 
     #[inline(always)]
@@ -228,10 +239,24 @@ impl Lanes for F64x8 {
         unsafe { Self::load_two_pairs_unchecked(v, i, i + 4) }
     }
 
+    #[cfg(test)]
     #[inline(always)]
     fn store(self, out: &mut [f64]) {
         assert!(out.len() >= 8);
         unsafe { _mm512_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+
+    #[inline(always)]
+    fn store_pairs(x: Self, y: Self, out: &mut [DVec2]) {
+        assert!(out.len() >= 8);
+        unsafe {
+            // (x0 y0 … x3 y3), (x4 y4 … x7 y7).
+            let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
+            let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+            let p = out.as_mut_ptr() as *mut f64;
+            _mm512_storeu_pd(p, _mm512_permutex2var_pd(x.0, lo, y.0));
+            _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(x.0, hi, y.0));
+        }
     }
 
     #[inline(always)]
@@ -639,6 +664,14 @@ mod tests {
         let mut acc = F64x8::zero();
         acc += F64x8::splat(2.0);
         assert_eq!(lanes_of(acc), [2.0f64.to_bits(); 8]);
+        // Vectors stored lane by lane, x then y, bit for bit.
+        let mut pairs = [DVec2::splat(9.0); 9];
+        F64x8::store_pairs(x, y, &mut pairs);
+        for l in 0..8 {
+            assert_eq!(pairs[l].x.to_bits(), a[l].to_bits(), "x of lane {l}");
+            assert_eq!(pairs[l].y.to_bits(), b[l].to_bits(), "y of lane {l}");
+        }
+        assert_eq!(pairs[8], DVec2::splat(9.0));
     }
 
     #[target_feature(enable = "avx2")]

@@ -1238,12 +1238,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             ay += z.where_below(marked, ky * scale * rho_i, z);
         }
         let inv = V::<R>::splat(1.0) / rho_i;
-        let (mut x, mut y) = ([0.0; 8], [0.0; 8]);
-        (ax * inv).store(&mut x);
-        (ay * inv).store(&mut y);
-        for (l, o) in out[..n].iter_mut().enumerate() {
-            *o = DVec2::new(x[l], y[l]);
-        }
+        V::<R>::store_pairs(ax * inv, ay * inv, out);
     }
 }
 
