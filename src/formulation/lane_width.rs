@@ -9,8 +9,8 @@
 //! with the same IEEE operations, so both widths give the row-by-row
 //! results bit for bit. As in the `simd` module, every method is
 //! `#[inline(always)]` and meant to be inlined into a function compiled
-//! for the instructions it uses (AVX2 for four lanes, AVX-512F for eight),
-//! which the callers check at run time; a loop over lanes must call lane
+//! for the instructions it uses (AVX2 and FMA for four lanes, AVX-512F too
+//! for eight), which the callers check at run time; a loop over lanes must call lane
 //! methods directly, not from a closure, which would be compiled without
 //! those instructions.
 
@@ -51,6 +51,14 @@ pub(crate) trait Lanes:
     /// Stores the vectors with x components `x` and y components `y` in
     /// `out[0..N]`, lane by lane.
     fn store_pairs(x: Self, y: Self, out: &mut [DVec2]);
+
+    /// `self · b + c` with one rounding, lane by lane: `f64::mul_add`
+    /// (a fused multiply–add; the builds that run these lanes enable it).
+    fn mul_add(self, b: Self, c: Self) -> Self;
+
+    /// `self · b - c` with one rounding, lane by lane: `f64::mul_add` of
+    /// `-c`.
+    fn mul_sub(self, b: Self, c: Self) -> Self;
 
     /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
     /// test), `value` elsewhere.
@@ -105,6 +113,16 @@ impl Lanes for F64x4 {
     #[inline(always)]
     fn store_pairs(x: Self, y: Self, out: &mut [DVec2]) {
         Vec2x4 { x, y }.store(out)
+    }
+
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        F64x4::mul_add(self, b, c)
+    }
+
+    #[inline(always)]
+    fn mul_sub(self, b: Self, c: Self) -> Self {
+        F64x4::mul_sub(self, b, c)
     }
 
     #[inline(always)]
@@ -244,6 +262,16 @@ impl Lanes for F64x8 {
     fn store(self, out: &mut [f64]) {
         assert!(out.len() >= 8);
         unsafe { _mm512_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm512_fmadd_pd(self.0, b.0, c.0)) }
+    }
+
+    #[inline(always)]
+    fn mul_sub(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm512_fmsub_pd(self.0, b.0, c.0)) }
     }
 
     #[inline(always)]
@@ -582,7 +610,7 @@ mod tests {
         (t, lanes, values)
     }
 
-    #[target_feature(enable = "avx2,avx512f")]
+    #[target_feature(enable = "avx2,avx512f,fma")]
     fn check_eight_lanes() {
         let (t, lanes, v) = table();
         // Blocks 1 and 2 have different slot counts; block 3 is the last.
@@ -672,6 +700,16 @@ mod tests {
             assert_eq!(pairs[l].y.to_bits(), b[l].to_bits(), "y of lane {l}");
         }
         assert_eq!(pairs[8], DVec2::splat(9.0));
+        // Fused multiply–adds round once, as `f64::mul_add`.
+        let c: [f64; 8] = [1.0, -0.0, 2.5, f64::INFINITY, 0.0, -1e300, 1e-300, 3.0];
+        // SAFETY: `c` holds eight values.
+        let z = unsafe { F64x8::load_unchecked(&c, 0) };
+        let fused = lanes_of(x.mul_add(y, z));
+        let less = lanes_of(x.mul_sub(y, z));
+        for l in 0..8 {
+            assert_eq!(fused[l], a[l].mul_add(b[l], c[l]).to_bits(), "lane {l}");
+            assert_eq!(less[l], a[l].mul_add(b[l], -c[l]).to_bits(), "lane {l}");
+        }
     }
 
     #[target_feature(enable = "avx2")]
@@ -699,8 +737,9 @@ mod tests {
             // SAFETY: the processor has AVX2.
             unsafe { check_four_lanes() };
         }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX2 and AVX-512F.
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        if fma && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX2, AVX-512F and FMA.
             unsafe { check_eight_lanes() };
         }
     }

@@ -358,7 +358,7 @@ pub(crate) trait Rows: Sync {
 pub(crate) enum Build {
     /// Row by row, without AVX2 code.
     RowByRow = 0,
-    /// Compiled for AVX2.
+    /// Compiled for AVX2 and FMA.
     Avx2 = 1,
     /// The same code compiled with AVX-512F and AVX-512VL enabled: with 32
     /// vector registers instead of 16, so that the pair loops keep their
@@ -393,10 +393,11 @@ pub(crate) fn build() -> Build {
     {
         use std::arch::is_x86_feature_detected as has;
         let widest = WIDEST.load(std::sync::atomic::Ordering::Relaxed);
-        if widest >= Build::Avx512Vl as u8 && has!("avx2") && has!("avx512f") && has!("avx512vl") {
+        let avx2 = has!("avx2") && has!("fma");
+        if widest >= Build::Avx512Vl as u8 && avx2 && has!("avx512f") && has!("avx512vl") {
             return Build::Avx512Vl;
         }
-        if widest >= Build::Avx2 as u8 && has!("avx2") {
+        if widest >= Build::Avx2 as u8 && avx2 {
             return Build::Avx2;
         }
     }
@@ -463,10 +464,11 @@ pub(crate) fn wide() -> bool {
 }
 
 /// Runs `kernel` on rows `first..` (`out`'s rows). Where the processor has
-/// AVX2, the kernel runs inlined into a function compiled for it (with
-/// AVX-512VL's registers where it has those too); it must give the same
-/// results in every build (no fused multiply–add is enabled, so plain
-/// arithmetic does).
+/// AVX2 and FMA, the kernel runs inlined into a function compiled for them
+/// (with AVX-512VL's registers where it has those too); it must give the
+/// same results in every build. Plain arithmetic does: the compiler fuses
+/// no multiply and add by itself, so a kernel fuses one only where it
+/// writes `mul_add`, and its row-by-row code writes `f64::mul_add` there.
 #[inline]
 pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
     match build() {
@@ -504,13 +506,13 @@ where
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
     kernel.rows(first, out, Build::Avx2)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl")]
+#[target_feature(enable = "avx2,avx512f,avx512vl,fma")]
 unsafe fn rows_avx512vl<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
     kernel.rows(first, out, Build::Avx512Vl)
 }

@@ -1,11 +1,12 @@
 //! Four `f64` lanes in one AVX register, for the lane-parallel pair sums.
 //!
-//! Only IEEE add, subtract, multiply and divide are offered (no fused
-//! multiply–add), so a sum written lane-wise with [`F64x4`] rounds exactly
-//! as the same sum written with scalars. Every method is
+//! IEEE add, subtract, multiply and divide are offered, and the fused
+//! multiply–add only as a method of its own ([`F64x4::mul_add`], as
+//! `f64::mul_add`), so a sum written lane-wise with [`F64x4`] rounds
+//! exactly as the same sum written with scalars. Every method is
 //! `#[inline(always)]`: it is meant to be inlined into a function compiled
-//! with `#[target_feature(enable = "avx2")]`, and it may only run on a
-//! processor that has AVX2.
+//! with `#[target_feature(enable = "avx2,fma")]`, and it may only run on a
+//! processor that has AVX2 and FMA.
 
 use super::columns::MatrixChunk;
 use glam::{DMat2, DVec2};
@@ -78,6 +79,20 @@ impl F64x4 {
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
         unsafe { Self(_mm256_sqrt_pd(self.0)) }
+    }
+
+    /// `self · b + c` with one rounding, lane by lane: `f64::mul_add`.
+    /// Needs FMA.
+    #[inline(always)]
+    pub(crate) fn mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm256_fmadd_pd(self.0, b.0, c.0)) }
+    }
+
+    /// `self · b - c` with one rounding, lane by lane: `f64::mul_add` of
+    /// `-c`. Needs FMA.
+    #[inline(always)]
+    pub(crate) fn mul_sub(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm256_fmsub_pd(self.0, b.0, c.0)) }
     }
 
     /// Lane by lane: `then` where `self < bound` (ordered, so NaN fails
@@ -400,7 +415,7 @@ mod tests {
             .collect()
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn check_layouts() {
         let v: Vec<DVec2> = (0..6)
             .map(|i| DVec2::new(i as f64, 10.0 + i as f64))
@@ -465,12 +480,30 @@ mod tests {
         assert!(!finite.all_non_zero());
         assert!(F64x4::from_fn(|l| [-1.0, 3.0, f64::NAN, 1e-300][l]).all_non_zero());
         assert!(!F64x4::from_fn(|l| [-1.0, 3.0, -0.0, 1.0][l]).all_non_zero());
+
+        // The fused multiply–adds round once, as `f64::mul_add`: here
+        // 1 + 2⁻³⁰ squared less 1 keeps the 2⁻⁶⁰ that a product rounded
+        // first would lose.
+        let e = 1.0 + 2f64.powi(-30);
+        let a = [e, -3.25, 1e300, 0.1];
+        let b = [e, 7.5, 1e10, 0.3];
+        let c = [1.0, 0.5, f64::INFINITY, -0.03];
+        let lanes = |v: [f64; 4]| F64x4::from_fn(|l| v[l]);
+        let (la, lb, lc) = (lanes(a), lanes(b), lanes(c));
+        let fused = la.mul_add(lb, lc).to_array().map(f64::to_bits);
+        let less = la.mul_sub(lb, lc).to_array().map(f64::to_bits);
+        for l in 0..4 {
+            assert_eq!(fused[l], a[l].mul_add(b[l], c[l]).to_bits(), "lane {l}");
+            assert_eq!(less[l], a[l].mul_add(b[l], -c[l]).to_bits(), "lane {l}");
+        }
+        assert_ne!(e.mul_add(e, -1.0), e * e - 1.0);
     }
 
     #[test]
     fn lanes_match_glam() {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2.
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the processor has AVX2 and FMA.
             unsafe { check_layouts() };
         }
     }

@@ -544,7 +544,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let pbi = piola_b(i);
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
-            a += (pbi + piola_b(j)) * self.grad_v[k];
+            add_stress_term(&mut a, pbi + piola_b(j), self.grad_v[k]);
             per_pair(k, j);
             if chg > 0.0 {
                 let vw = self.pair_volume[k];
@@ -750,18 +750,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let vj = if DAMP { j.load_pairs(v) } else { (z, z) };
                 (j.load_columns(u), vj)
             };
-            // outer(a, g) = [a g.x | a g.y] with a = u_j - u_i.
+            // `add_outer`: [a g.x | a g.y] with a = u_j - u_i, added
+            // entry by entry with fused multiply–adds.
             let (ax, ay) = (ujx - uix, ujy - uiy);
-            m[0] += ax * gx;
-            m[1] += ay * gx;
-            m[2] += ax * gy;
-            m[3] += ay * gy;
+            m[0] = ax.mul_add(gx, m[0]);
+            m[1] = ay.mul_add(gx, m[1]);
+            m[2] = ax.mul_add(gy, m[2]);
+            m[3] = ay.mul_add(gy, m[3]);
             if DAMP {
                 let (bx, by) = (vjx - vix, vjy - viy);
-                n[0] += bx * gx;
-                n[1] += by * gx;
-                n[2] += bx * gy;
-                n[3] += by * gy;
+                n[0] = bx.mul_add(gx, n[0]);
+                n[1] = by.mul_add(gx, n[1]);
+                n[2] = bx.mul_add(gy, n[2]);
+                n[3] = by.mul_add(gy, n[3]);
             }
         }
         (m, n)
@@ -937,10 +938,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let x_ij = xi - p.position[j];
                 let rho_j = p.density[j];
                 let rho_bar = 0.5 * (rho_i + rho_j);
-                let pi = av.pi(vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
+                let pi = fused_pi(av, vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
                 if pi != 0.0 {
                     // m_j f_ij ∇W = ρ0_j (V0_j f_ij ∇W).
-                    visc += self.grad_v[k] * (pi * rho_j);
+                    let (g, s) = (self.grad_v[k], pi * rho_j);
+                    visc = DVec2::new(g.x.mul_add(s, visc.x), g.y.mul_add(s, visc.y));
                 }
             }
         });
@@ -1128,10 +1130,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                         j.load(&pb[3]),
                     ]
                 };
-                // (P_i B_iᵀ + P_j B_jᵀ) g, rounded as glam's `(a + b) * g`:
-                // x = (a+b).xx g.x + (a+b).yx g.y.
-                ax += (pbi[0] + pbj[0]) * gx + (pbi[2] + pbj[2]) * gy;
-                ay += (pbi[1] + pbj[1]) * gx + (pbi[3] + pbj[3]) * gy;
+                // (P_i B_iᵀ + P_j B_jᵀ) g added as `add_stress_term`
+                // adds it: a.x + (a+b).yx g.y, then + (a+b).xx g.x, each
+                // a fused multiply–add.
+                ax = (pbi[0] + pbj[0]).mul_add(gx, (pbi[2] + pbj[2]).mul_add(gy, ax));
+                ay = (pbi[1] + pbj[1]).mul_add(gx, (pbi[3] + pbj[3]).mul_add(gy, ay));
             }};
         }
         // Slot `s`'s viscosity term, added to `cx, cy`.
@@ -1146,14 +1149,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (x, y) = (xix - xjx, xiy - xjy);
                 let (u, v) = (vix - vjx, viy - vjy);
                 let rho_bar = half * (rho_i + rho_j);
-                // ArtificialViscosity::pi, term for term.
-                let vx = u * x + v * y;
-                let q = (x * x + y * y) + hh;
+                // `fused_pi`, term for term.
+                let vx = u.mul_add(x, v * y);
+                let q = x.mul_add(x, y * y) + hh;
                 let hv = h * vx;
-                let pi = hv * (beta * hv - alpha_c * q) / (q * q * rho_bar);
+                let pi = hv * beta.mul_sub(hv, alpha_c * q) / (q * q * rho_bar);
                 let sv = vx.zero_where_non_negative(pi) * rho_j;
-                cx += gx * sv;
-                cy += gy * sv;
+                cx = gx.mul_add(sv, cx);
+                cy = gy.mul_add(sv, cy);
             }};
         }
         if VISC && split {
@@ -1240,6 +1243,50 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         let inv = V::<R>::splat(1.0) / rho_i;
         V::<R>::store_pairs(ax * inv, ay * inv, out);
     }
+}
+
+/// `m += a ⊗ g` (`[a g.x | a g.y]`), entry by entry with fused
+/// multiply–adds: the deformation sums' pair term, as the lane passes add
+/// it.
+#[inline(always)]
+fn add_outer(m: &mut DMat2, a: DVec2, g: DVec2) {
+    m.x_axis = DVec2::new(a.x.mul_add(g.x, m.x_axis.x), a.y.mul_add(g.x, m.x_axis.y));
+    m.y_axis = DVec2::new(a.x.mul_add(g.y, m.y_axis.x), a.y.mul_add(g.y, m.y_axis.y));
+}
+
+/// `a += q g`, the force sum's stress term (`q = P_i B_iᵀ + P_j B_jᵀ`, `g`
+/// the pair's `V0_j f_ij ∇W`), as the lane passes add it: each component
+/// first its `q.y_axis` term, then its `q.x_axis` term, each a fused
+/// multiply–add.
+#[inline(always)]
+fn add_stress_term(a: &mut DVec2, q: DMat2, g: DVec2) {
+    let x = q.x_axis.x.mul_add(g.x, q.y_axis.x.mul_add(g.y, a.x));
+    let y = q.x_axis.y.mul_add(g.x, q.y_axis.y.mul_add(g.y, a.y));
+    *a = DVec2::new(x, y);
+}
+
+/// [`ArtificialViscosity::pi`] with its two dot products and the
+/// numerator's difference each rounded once (fused multiply–adds), as the
+/// lane passes compute it: `Π = h v·x (β h v·x - α c q) / (q² ρ̄)` with
+/// `q = r² + 0.01 h²`, zero for a pair that is not approaching
+/// (`v·x ≥ 0`). `v_ij` (m/s), `x_ij` (m), `h` (m), `c` (m/s), `rho_mean`
+/// (kg/m³); Π in m⁵/(kg s²).
+#[inline]
+fn fused_pi(
+    av: ArtificialViscosity,
+    v_ij: DVec2,
+    x_ij: DVec2,
+    h: f64,
+    c: f64,
+    rho_mean: f64,
+) -> f64 {
+    let vx = v_ij.x.mul_add(x_ij.x, v_ij.y * x_ij.y);
+    if vx >= 0.0 {
+        return 0.0;
+    }
+    let q = x_ij.x.mul_add(x_ij.x, x_ij.y * x_ij.y) + 0.01 * h * h;
+    let hv = h * vx;
+    hv * av.beta.mul_add(hv, -(av.alpha * c * q)) / (q * q * rho_mean)
 }
 
 /// The indices of the `true` entries of `flags`, in order, into `out`: a
@@ -1489,7 +1536,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         for k in nl.offsets[i]..nl.offsets[i + 1] {
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
-            m += outer(uj - ui, self.grad_cv[k]);
+            add_outer(&mut m, uj - ui, self.grad_cv[k]);
         }
         m
     }
@@ -1506,8 +1553,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let j = nl.indices[k] as usize;
             let uj = p.position[j] - self.reference[j];
             let gv = self.grad_cv[k];
-            m += outer(uj - ui, gv);
-            mv += outer(p.velocity[j] - vi, gv);
+            add_outer(&mut m, uj - ui, gv);
+            add_outer(&mut mv, p.velocity[j] - vi, gv);
         }
         (m, mv)
     }
