@@ -9,10 +9,10 @@
 //! with the same IEEE operations, so both widths give the row-by-row
 //! results bit for bit. As in the `simd` module, every method is
 //! `#[inline(always)]` and meant to be inlined into a function compiled
-//! for the instructions it uses (AVX2 and FMA for four lanes, AVX-512F too
-//! for eight), which the callers check at run time; a loop over lanes must call lane
-//! methods directly, not from a closure, which would be compiled without
-//! those instructions.
+//! for the instructions it uses (AVX2 and FMA for four lanes, AVX-512F
+//! too for eight), which the callers check at run time; a loop over lanes
+//! must call lane methods directly, not from a closure, which would be
+//! compiled without those instructions.
 
 use super::columns::VectorColumns;
 use super::lanes::{LaneTable, LaneVectors, Slots, LANES};

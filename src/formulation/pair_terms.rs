@@ -53,6 +53,27 @@ impl ArtificialViscosity {
         let hv = h * vx;
         hv * (self.beta * hv - self.alpha * c_mean * q) / (q * q * rho_mean)
     }
+
+    /// [`Self::pi`] with `v·x`, `r²` and the numerator's difference each
+    /// rounded once (fused multiply–adds), as the total-Lagrangian lane
+    /// passes compute it; the same units.
+    #[inline]
+    pub(crate) fn pi_fused(
+        &self,
+        v_ij: DVec2,
+        x_ij: DVec2,
+        h: f64,
+        c_mean: f64,
+        rho_mean: f64,
+    ) -> f64 {
+        let vx = v_ij.x.mul_add(x_ij.x, v_ij.y * x_ij.y);
+        if vx >= 0.0 {
+            return 0.0;
+        }
+        let q = x_ij.x.mul_add(x_ij.x, x_ij.y * x_ij.y) + 0.01 * h * h;
+        let hv = h * vx;
+        hv * self.beta.mul_add(hv, -(self.alpha * c_mean * q)) / (q * q * rho_mean)
+    }
 }
 
 /// Artificial stress against the tensile instability (Monaghan 2000, Gray,

@@ -938,7 +938,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let x_ij = xi - p.position[j];
                 let rho_j = p.density[j];
                 let rho_bar = 0.5 * (rho_i + rho_j);
-                let pi = fused_pi(av, vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
+                let pi = av.pi_fused(vi - p.velocity[j], x_ij, self.h, c0, rho_bar);
                 if pi != 0.0 {
                     // m_j f_ij ∇W = ρ0_j (V0_j f_ij ∇W).
                     let (g, s) = (self.grad_v[k], pi * rho_j);
@@ -1149,7 +1149,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (x, y) = (xix - xjx, xiy - xjy);
                 let (u, v) = (vix - vjx, viy - vjy);
                 let rho_bar = half * (rho_i + rho_j);
-                // `fused_pi`, term for term.
+                // `ArtificialViscosity::pi_fused`, term for term.
                 let vx = u.mul_add(x, v * y);
                 let q = x.mul_add(x, y * y) + hh;
                 let hv = h * vx;
@@ -1263,30 +1263,6 @@ fn add_stress_term(a: &mut DVec2, q: DMat2, g: DVec2) {
     let x = q.x_axis.x.mul_add(g.x, q.y_axis.x.mul_add(g.y, a.x));
     let y = q.x_axis.y.mul_add(g.x, q.y_axis.y.mul_add(g.y, a.y));
     *a = DVec2::new(x, y);
-}
-
-/// [`ArtificialViscosity::pi`] with its two dot products and the
-/// numerator's difference each rounded once (fused multiply–adds), as the
-/// lane passes compute it: `Π = h v·x (β h v·x - α c q) / (q² ρ̄)` with
-/// `q = r² + 0.01 h²`, zero for a pair that is not approaching
-/// (`v·x ≥ 0`). `v_ij` (m/s), `x_ij` (m), `h` (m), `c` (m/s), `rho_mean`
-/// (kg/m³); Π in m⁵/(kg s²).
-#[inline]
-fn fused_pi(
-    av: ArtificialViscosity,
-    v_ij: DVec2,
-    x_ij: DVec2,
-    h: f64,
-    c: f64,
-    rho_mean: f64,
-) -> f64 {
-    let vx = v_ij.x.mul_add(x_ij.x, v_ij.y * x_ij.y);
-    if vx >= 0.0 {
-        return 0.0;
-    }
-    let q = x_ij.x.mul_add(x_ij.x, x_ij.y * x_ij.y) + 0.01 * h * h;
-    let hv = h * vx;
-    hv * av.beta.mul_add(hv, -(av.alpha * c * q)) / (q * q * rho_mean)
 }
 
 /// The indices of the `true` entries of `flags`, in order, into `out`: a
