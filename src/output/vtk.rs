@@ -116,23 +116,12 @@ impl AppendedBlocks {
     /// Appends a block of values, each as its little-endian bytes;
     /// returns its offset.
     fn push<const W: usize>(&mut self, values: impl Iterator<Item = [u8; W]>) -> usize {
-        let at = self.start();
+        // Room for the size, written once the block is in.
+        let at = self.bytes.len();
+        self.bytes.extend_from_slice(&[0; 8]);
         for x in values {
             self.bytes.extend_from_slice(&x);
         }
-        self.finish(at)
-    }
-
-    /// Starts a block at the end: room for its size; returns its offset.
-    fn start(&mut self) -> usize {
-        let at = self.bytes.len();
-        self.bytes.extend_from_slice(&[0; 8]);
-        at
-    }
-
-    /// Writes the size of the block at `at`, which ends at the end;
-    /// returns `at`.
-    fn finish(&mut self, at: usize) -> usize {
         let len = (self.bytes.len() - at - 8) as u64;
         self.bytes[at..at + 8].copy_from_slice(&len.to_le_bytes());
         at
