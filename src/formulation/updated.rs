@@ -53,9 +53,14 @@ pub struct UpdatedLagrangian {
     pub energy_equation: bool,
     /// Verlet skin as a fraction of the kernel support radius: neighbours
     /// are searched within `(1 + skin)` times the support and searched again
-    /// only once some particle has moved half the skin since the last
-    /// search. Pairs beyond the support add exact zeros, so the results are
-    /// those of a search every step; 0 searches every step.
+    /// only once two particles may have come closer by the skin since the
+    /// last search: when the box that holds every particle's displacement
+    /// since then has a diagonal as long as the skin (a body that moves as
+    /// a whole, or a cantilever that swings from a fixed root, spans a box
+    /// narrower than twice its largest displacement). Pairs beyond the
+    /// support add exact zeros, and each row keeps its pairs in ascending
+    /// order, so the results are those of a search every step, to the bit;
+    /// 0 searches every step.
     pub neighbour_skin: f64,
 }
 
@@ -918,15 +923,24 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         use rayon::prelude::*;
         let skin = self.opts.neighbour_skin * self.kernel.support_radius();
         let bonded = self.springs.is_some();
-        let moved = {
-            self.searched_at
-                .par_iter()
-                .zip(&p.position)
-                .with_min_len(parallel::MIN_LEN)
-                .map(|(a, b)| (*a - *b).length_squared())
-                .reduce(|| 0.0_f64, f64::max)
-        };
-        if !bonded && (moved.is_nan() || 4.0 * moved >= skin * skin) {
+        // Two particles' separation has changed by at most the diagonal of
+        // the box of all displacements since the search, so a pair that
+        // was outside the searched radius stays outside the support until
+        // that diagonal reaches the skin. (A NaN is ignored here as by
+        // `f64::min`; the step's checks report it.)
+        let (lo, hi) = self
+            .searched_at
+            .par_iter()
+            .zip(&p.position)
+            .with_min_len(parallel::MIN_LEN)
+            .map(|(a, b)| (*b - *a, *b - *a))
+            .reduce(
+                || (DVec2::INFINITY, DVec2::NEG_INFINITY),
+                |x, y| (x.0.min(y.0), x.1.max(y.1)),
+            );
+        // False for a NaN spread, which searches again.
+        let within_skin = (hi - lo).length_squared() < skin * skin;
+        if !bonded && !within_skin {
             self.search
                 .search(&p.position, self.search_radius(), &mut self.verlet)?;
             lanes::check_list(&self.verlet, p.len())?;
@@ -1507,6 +1521,91 @@ mod tests {
         let springs = s.springs.as_ref().unwrap();
         assert!((0..s.neighbours.pair_count()).any(|c| springs.factor(c) < 1.0));
         check_lanes((s, p, acc));
+    }
+
+    /// A cell-grid search that counts its calls.
+    #[derive(Debug, Default)]
+    struct Counted {
+        grid: CellGrid,
+        calls: usize,
+    }
+
+    impl NeighbourSearch for Counted {
+        fn search(&mut self, x: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()> {
+            self.calls += 1;
+            self.grid.search(x, radius, list)
+        }
+    }
+
+    /// Whether every row of `s` holds, in ascending order, exactly the
+    /// particles inside the kernel support at the positions `p`, as a
+    /// brute-force search finds them.
+    fn rows_are_the_support(
+        s: &UpdatedLagrangianSolver<CubicSpline, LinearElastic, Counted, NoDamage>,
+        p: &Particles,
+    ) -> bool {
+        let mut exact = NeighbourList::default();
+        crate::neighbour::BruteForce
+            .search(&p.position, s.kernel.support_radius(), &mut exact)
+            .unwrap();
+        (0..p.len()).all(|i| s.neighbours.indices[s.row(i)] == *exact.neighbours(i))
+    }
+
+    #[test]
+    fn the_verlet_list_is_searched_again_only_once_two_particles_may_have_closed_the_skin() {
+        let dx = 0.5;
+        let block = Rectangle::new(DVec2::ZERO, DVec2::new(10.5, 6.0)).unwrap();
+        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
+        let mut p = Particles::new();
+        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
+        let concrete = FractureMaterial::koyna_concrete();
+        let parts = SolverParts {
+            kernel: CubicSpline::new(1.3 * dx, Dimension::Two).unwrap(),
+            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
+            search: Counted::default(),
+            dx,
+            stiffness_damping: 0.0,
+            damage: NoDamage,
+            bond_rule: BondDamageRule::Max,
+            critical_damage: 0.9,
+            pre_cracks: vec![],
+            can_damage: None,
+        };
+        let spec = UpdatedLagrangian::gray();
+        let mut s = spec.clone().into_solver(parts, &p).unwrap();
+        // Support 1.3 m, skin 0.26 m, searched within 1.56 m.
+        let skin = spec.neighbour_skin * s.kernel.support_radius();
+        assert!((skin - 0.26).abs() < 1e-12);
+        s.compute_rates(&p).unwrap();
+        assert_eq!(s.search.calls, 1);
+        let rows = |s: &UpdatedLagrangianSolver<_, _, _, _>| -> Vec<Vec<u32>> {
+            (0..s.row_end.len())
+                .map(|i| s.neighbours.indices[s.row(i)].to_vec())
+                .collect()
+        };
+        let before = rows(&s);
+        let at_search = p.position.clone();
+        // The whole body carried far past the skin, and the particles then
+        // jostled within a box 0.25 m by 0.05 m (diagonal 0.255 m): pairs
+        // 1.5 m apart along x come inside the support, yet the list holds
+        // them, so no search is needed.
+        let jostle = |k: usize| {
+            let h = (k as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+            let u = h as f64 / (1u64 << 53) as f64;
+            DVec2::new(0.25 * u, 0.05 * (1.0 - u) * ((k % 7) as f64 / 6.0))
+        };
+        for (i, x) in p.position.iter_mut().enumerate() {
+            *x = at_search[i] + DVec2::new(7.0, -3.0) + jostle(i);
+        }
+        s.compute_rates(&p).unwrap();
+        assert_eq!(s.search.calls, 1);
+        assert!(rows_are_the_support(&s, &p));
+        assert_ne!(rows(&s), before, "the jostle should change some rows");
+        // A box whose diagonal reaches the skin: searched again.
+        p.position[3].x += 0.26;
+        s.compute_rates(&p).unwrap();
+        assert_eq!(s.search.calls, 2);
+        assert!(rows_are_the_support(&s, &p));
     }
 
     /// A cell-grid search whose answers after the first give every particle
