@@ -26,6 +26,9 @@ pub struct CellGrid {
     cell_of: Vec<u64>,
     cell_start: Vec<usize>,
     sorted: Vec<u32>,
+    /// `positions[sorted[k]]`: each cell's positions side by side, so that
+    /// a particle's candidates are read in order, not gathered.
+    sorted_position: Vec<DVec2>,
     sparse_keys: Vec<(u64, u32)>,
 }
 
@@ -115,7 +118,12 @@ impl CellGrid {
             self.sorted[*slot] = i as u32;
             *slot += 1;
         }
+        self.sorted
+            .par_iter()
+            .map(|&i| positions[i as usize])
+            .collect_into_vec(&mut self.sorted_position);
         let (start, sorted) = (&self.cell_start, &self.sorted);
+        let sorted_position = &self.sorted_position;
         build_chunked(n, list, |i, out| {
             let xi = positions[i];
             let (cx, cy) = f.cell_coords(xi);
@@ -124,8 +132,10 @@ impl CellGrid {
                 let c0 = (row + cx.saturating_sub(1)) as usize;
                 let c1 = (row + (cx + 1).min(f.nx - 1)) as usize;
                 // Cells of one row are contiguous in the CSR.
-                let row = &sorted[start[c0]..start[c1 + 1]];
-                append_within(out, row.iter().copied(), i, xi, positions, r2);
+                let cells = start[c0]..start[c1 + 1];
+                let candidates = sorted[cells.clone()].iter().copied();
+                let at = sorted_position[cells].iter().copied();
+                append_within(out, candidates, i, xi, at, r2);
             }
         });
     }
@@ -157,7 +167,8 @@ impl CellGrid {
                 let a = keys.partition_point(|e| e.0 < k0);
                 let b = keys.partition_point(|e| e.0 <= k1);
                 let row = keys[a..b].iter().map(|&(_, j)| j);
-                append_within(out, row, i, xi, positions, r2);
+                let at = row.clone().map(|j| positions[j as usize]);
+                append_within(out, row, i, xi, at, r2);
             }
         });
     }

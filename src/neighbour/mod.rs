@@ -103,32 +103,55 @@ pub(crate) fn check_input(positions: &[DVec2], radius: f64) -> Result<()> {
     Ok(())
 }
 
-/// Appends to `out` the `candidates` `j ≠ i` that lie [`within`] `r2` of
-/// `xi`, in the order given. Each candidate is written and then kept or
-/// overwritten by the next, without a branch on the test: about a third of
-/// a cell grid's candidates pass it, in no order a branch predictor can
-/// learn.
+/// Appends to `out` the `candidates` `j ≠ i` whose positions, given in
+/// the same order by `at`, lie [`within`] `r2` of `xi`, in the order
+/// given. Each candidate is written and then kept or overwritten by the
+/// next, without a branch on the test: about a third of a cell grid's
+/// candidates pass it, in no order a branch predictor can learn.
 #[inline]
-pub(crate) fn append_within<I>(
+pub(crate) fn append_within<I, P>(
     out: &mut Vec<u32>,
     candidates: I,
     i: usize,
     xi: DVec2,
-    positions: &[DVec2],
+    at: P,
     r2: f64,
 ) where
     I: ExactSizeIterator<Item = u32>,
+    P: Iterator<Item = DVec2>,
 {
     out.reserve(candidates.len());
     let spare = out.spare_capacity_mut();
     let mut kept = 0;
-    for j in candidates {
+    for (j, xj) in candidates.zip(at) {
         spare[kept].write(j);
-        kept += usize::from(j as usize != i && within(xi, positions[j as usize], r2));
+        kept += usize::from(j as usize != i && within(xi, xj, r2));
     }
     // SAFETY: the first `kept` spare elements were written just above, and
     // `kept` is at most the reserved room.
     unsafe { out.set_len(out.len() + kept) };
+}
+
+/// Sorts a row of neighbour indices ascending: by insertion where it is
+/// short, by `sort_unstable` where it is long. A cell grid's row is a few
+/// ascending runs, one per cell, and on rows of 20 to 40 such pairs
+/// insertion takes less time than `sort_unstable`.
+#[inline]
+pub(crate) fn sort_row(row: &mut [u32]) {
+    const SHORT: usize = 48;
+    if row.len() > SHORT {
+        row.sort_unstable();
+        return;
+    }
+    for k in 1..row.len() {
+        let x = row[k];
+        let mut m = k;
+        while m > 0 && row[m - 1] > x {
+            row[m] = row[m - 1];
+            m -= 1;
+        }
+        row[m] = x;
+    }
 }
 
 /// Particles per parallel work item when lists are built in chunks.
@@ -155,7 +178,7 @@ where
             for i in start..end {
                 let before = idx.len();
                 gather(i, &mut idx);
-                idx[before..].sort_unstable();
+                sort_row(&mut idx[before..]);
                 counts.push(idx.len() - before);
             }
             (counts, idx)
@@ -183,4 +206,33 @@ where
     parts
         .into_par_iter()
         .for_each(|(part, idx)| part.copy_from_slice(idx));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sort_row;
+
+    #[test]
+    fn rows_of_every_length_sort_as_sort_unstable_sorts_them() {
+        let mut seed = 0x2545_F491_4F6C_DD1D_u64;
+        for len in (0..120).chain([500]) {
+            for runs in [1, 3, 9] {
+                // `runs` interleaved ascending runs, as cells give them,
+                // with a little noise on top.
+                let row: Vec<u32> = (0..len)
+                    .map(|k| {
+                        seed ^= seed << 13;
+                        seed ^= seed >> 7;
+                        seed ^= seed << 17;
+                        ((k % runs) * 1000 + k / runs) as u32 + (seed % 3) as u32
+                    })
+                    .collect();
+                let mut want = row.clone();
+                want.sort_unstable();
+                let mut got = row;
+                sort_row(&mut got);
+                assert_eq!(got, want, "length {len}, {runs} runs");
+            }
+        }
+    }
 }
