@@ -55,8 +55,8 @@ impl ArtificialViscosity {
     }
 
     /// [`Self::pi`] with `v·x`, `r²` and the numerator's difference each
-    /// rounded once (fused multiply–adds), as the total-Lagrangian lane
-    /// passes compute it; the same units.
+    /// rounded once (fused multiply–adds), as the lane passes of both
+    /// formulations compute it; the same units.
     #[inline]
     pub(crate) fn pi_fused(
         &self,

@@ -95,6 +95,13 @@ impl F64x4 {
         unsafe { Self(_mm256_fmsub_pd(self.0, b.0, c.0)) }
     }
 
+    /// `c - self · b` with one rounding, lane by lane: `f64::mul_add` of
+    /// `-self`. Needs FMA.
+    #[inline(always)]
+    pub(crate) fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm256_fnmadd_pd(self.0, b.0, c.0)) }
+    }
+
     /// Lane by lane: `then` where `self < bound` (ordered, so NaN fails
     /// the test), `otherwise` elsewhere; as
     /// `if x < bound { then } else { otherwise }`.
@@ -492,9 +499,19 @@ mod tests {
         let (la, lb, lc) = (lanes(a), lanes(b), lanes(c));
         let fused = la.mul_add(lb, lc).to_array().map(f64::to_bits);
         let less = la.mul_sub(lb, lc).to_array().map(f64::to_bits);
+        let from = la.neg_mul_add(lb, lc).to_array().map(f64::to_bits);
         for l in 0..4 {
             assert_eq!(fused[l], a[l].mul_add(b[l], c[l]).to_bits(), "lane {l}");
             assert_eq!(less[l], a[l].mul_add(b[l], -c[l]).to_bits(), "lane {l}");
+            assert_eq!(from[l], (-a[l]).mul_add(b[l], c[l]).to_bits(), "lane {l}");
+        }
+        // c - a·b of zeros keeps the sign `f64::mul_add` gives it.
+        let z = F64x4::from_fn(|l| [0.0, -0.0, 0.0, -0.0][l]);
+        let zc = F64x4::from_fn(|l| [0.0, 0.0, -0.0, -0.0][l]);
+        let got = z.neg_mul_add(F64x4::splat(1.0), zc).to_array();
+        for l in 0..4 {
+            let want = (-[0.0, -0.0, 0.0, -0.0f64][l]).mul_add(1.0, [0.0, 0.0, -0.0, -0.0][l]);
+            assert_eq!(got[l].to_bits(), want.to_bits(), "zero lane {l}");
         }
         assert_ne!(e.mul_add(e, -1.0), e * e - 1.0);
     }

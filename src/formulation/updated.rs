@@ -555,9 +555,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
     /// Pair `c = (i, j)`'s viscosity `Π_ij` (0 without) and its pair term
     /// `force - Π_ij ∇W + f^n (R_i + R_j) ∇W` for the stress part `force`
-    /// of the term (the unit of `σ/ρ²` times 1/m).
+    /// of the term (the unit of `σ/ρ²` times 1/m). With `FUSED`, each
+    /// product that is added is rounded with the sum ([`mul_add`]), as the
+    /// lane passes compute it.
     #[inline(always)]
-    fn viscous_and_artificial(
+    fn viscous_and_artificial<const FUSED: bool>(
         &self,
         p: &Particles,
         (i, j, c): (usize, usize, usize),
@@ -568,26 +570,37 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         if let Some(av) = self.opts.viscosity {
             let rho_bar = 0.5 * (p.density[i] + p.density[j]);
             let (v_ij, x_ij) = (p.velocity[i] - p.velocity[j], p.position[i] - p.position[j]);
-            pi = av.pi(v_ij, x_ij, self.h, self.c0, rho_bar);
+            pi = if FUSED {
+                av.pi_fused(v_ij, x_ij, self.h, self.c0, rho_bar)
+            } else {
+                av.pi(v_ij, x_ij, self.h, self.c0, rho_bar)
+            };
         }
-        let mut t = force - g * pi;
+        let mut t = DVec2::new(
+            mul_add::<FUSED>(-g.x, pi, force.x),
+            mul_add::<FUSED>(-g.y, pi, force.y),
+        );
         if let Some(asr) = self.opts.artificial_stress {
             let f = asr.pair_factor(self.pair_w[c], self.inv_w_dx);
-            t += (self.art[i] + self.art[j]).dot_vec(g) * f;
+            let r = dot_vec::<FUSED>(&(self.art[i] + self.art[j]), g);
+            t = DVec2::new(mul_add::<FUSED>(r.x, f, t.x), mul_add::<FUSED>(r.y, f, t.y));
         }
         (pi, t)
     }
 
-    /// Pair `c` of row `i`'s share of the acceleration (m/s²),
+    /// Adds pair `c` of row `i`'s share of the acceleration (m/s²),
     /// `m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`,
-    /// without kernel correction.
+    /// without kernel correction, to `sum`, with fused multiply–adds as
+    /// [`Self::force_groups`] computes it.
     #[inline(always)]
-    fn force_term(&self, p: &Particles, i: usize, c: usize) -> DVec2 {
+    fn add_force_term(&self, p: &Particles, i: usize, c: usize, sum: &mut DVec2) {
         let j = self.neighbours.indices[c] as usize;
         let g = self.pair_grad[c];
-        let force = self.stress_total[i].dot_vec(g) + self.stress_total[j].dot_vec(g);
-        let (_, t) = self.viscous_and_artificial(p, (i, j, c), force);
-        t * (p.mass[j] * self.weight(c))
+        let force =
+            dot_vec::<true>(&self.stress_total[i], g) + dot_vec::<true>(&self.stress_total[j], g);
+        let (_, t) = self.viscous_and_artificial::<true>(p, (i, j, c), force);
+        let mw = p.mass[j] * self.weight(c);
+        *sum = DVec2::new(t.x.mul_add(mw, sum.x), t.y.mul_add(mw, sum.y));
     }
 
     /// Row `i`'s pair sum as four partial sums, pair `k` of the row into
@@ -606,7 +619,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
         let _ = wide;
         for (k, c) in (first..end).enumerate() {
-            sums[k % 4] += self.force_term(p, i, c);
+            self.add_force_term(p, i, c, &mut sums[k % 4]);
         }
         let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
         match &self.springs {
@@ -624,7 +637,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
     }
 
-    /// [`Self::force_term`] summed over `pairs` of row `i`, a whole number
+    /// [`Self::add_force_term`] summed over `pairs` of row `i`, a whole number
     /// of groups of four, pair `4g + l` into lane `l`: the same operations
     /// in the same order, one pair per lane. AVX2 only, and only where
     /// [`Self::lanes_fit`] holds: the neighbours' data are read without
@@ -670,8 +683,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             let sjxx = lanes_at(j, |k| get(st, k).xx);
             let sjyy = lanes_at(j, |k| get(st, k).yy);
             let sjxy = lanes_at(j, |k| get(st, k).xy);
-            let fx = (sxx * g.x + sxy * g.y) + (sjxx * g.x + sjxy * g.y);
-            let fy = (sxy * g.x + syy * g.y) + (sjxy * g.x + sjyy * g.y);
+            let fx = sxy.mul_add(g.y, sxx * g.x) + sjxy.mul_add(g.y, sjxx * g.x);
+            let fy = syy.mul_add(g.y, sxy * g.x) + sjyy.mul_add(g.y, sjxy * g.x);
             let mut pi = F64x4::zero();
             if visc.is_some() {
                 // SAFETY: as above.
@@ -685,14 +698,15 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let (x, y) = (xix - xj.x, xiy - xj.y);
                 let (u, v) = (vix - vj.x, viy - vj.y);
                 let rho_bar = half * (rho_i + rho_j);
-                // ArtificialViscosity::pi, term for term.
-                let vx = u * x + v * y;
-                let q = (x * x + y * y) + hh;
+                // ArtificialViscosity::pi_fused, term for term.
+                let vx = u.mul_add(x, v * y);
+                let q = x.mul_add(x, y * y) + hh;
                 let hv = h * vx;
-                pi = vx.zero_where_non_negative(hv * (beta * hv - alpha_c * q) / (q * q * rho_bar));
+                let num = hv * beta.mul_sub(hv, alpha_c * q);
+                pi = vx.zero_where_non_negative(num / (q * q * rho_bar));
             }
-            let mut tx = fx - g.x * pi;
-            let mut ty = fy - g.y * pi;
+            let mut tx = g.x.neg_mul_add(pi, fx);
+            let mut ty = g.y.neg_mul_add(pi, fy);
             if let Some(asr) = asr {
                 let f = if asr.exponent == 4 {
                     // ArtificialStress::pair_factor, term for term.
@@ -705,16 +719,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 let qxx = rxx + lanes_at(j, |k| get(art, k).xx);
                 let qyy = ryy + lanes_at(j, |k| get(art, k).yy);
                 let qxy = rxy + lanes_at(j, |k| get(art, k).xy);
-                tx += (qxx * g.x + qxy * g.y) * f;
-                ty += (qxy * g.x + qyy * g.y) * f;
+                tx = qxy.mul_add(g.y, qxx * g.x).mul_add(f, tx);
+                ty = qyy.mul_add(g.y, qxy * g.x).mul_add(f, ty);
             }
             let mj = scalar(&p.mass);
             let mjw = match &self.springs {
                 Some(s) => mj * F64x4::from_fn(|l| s.factor(c + l)),
                 None => mj,
             };
-            ax += tx * mjw;
-            ay += ty * mjw;
+            ax = tx.mul_add(mjw, ax);
+            ay = ty.mul_add(mjw, ay);
         }
         let (x, y) = (ax.to_array(), ay.to_array());
         std::array::from_fn(|l| DVec2::new(x[l], y[l]))
@@ -737,7 +751,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         if self.opts.kernel_correction {
             let mut sums = RateSums::default();
             for k in 0..len {
-                self.add_rate_term(p, i, &row, k, &mut sums);
+                self.add_rate_term::<false>(p, i, &row, k, &mut sums);
             }
             return (sums.grad, sums.drho, sums.xsph);
         }
@@ -750,7 +764,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         }
         let _ = wide;
         for k in first..len {
-            self.add_rate_term(p, i, &row, k, &mut sums[k % 4]);
+            self.add_rate_term::<true>(p, i, &row, k, &mut sums[k % 4]);
         }
         let [a, b, c, d] = sums;
         (
@@ -760,9 +774,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
         )
     }
 
-    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`.
+    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`; with
+    /// `FUSED`, each product that is added is rounded with the sum
+    /// ([`mul_add`]), as [`Self::rate_groups`] computes it.
     #[inline(always)]
-    fn add_rate_term(
+    fn add_rate_term<const FUSED: bool>(
         &self,
         p: &Particles,
         i: usize,
@@ -772,13 +788,26 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     ) {
         let j = row.idx[k] as usize;
         let gw = row.grad[k];
-        let v_ji = p.velocity[j] - p.velocity[i];
+        let v = p.velocity[j] - p.velocity[i];
         let w = self.weight(row.first + k);
-        s.grad += outer(v_ji, self.corrected(self.correction[i], gw)) * (self.volume[j] * w);
-        s.drho -= p.mass[j] * w * v_ji.dot(gw);
+        // outer(v, g) (V_j w), entry by entry, added to the sum.
+        let g = self.corrected(self.correction[i], gw);
+        let vw = self.volume[j] * w;
+        let (m, fma) = (&mut s.grad, mul_add::<FUSED>);
+        m.x_axis = DVec2::new(
+            fma(v.x * g.x, vw, m.x_axis.x),
+            fma(v.y * g.x, vw, m.x_axis.y),
+        );
+        m.y_axis = DVec2::new(
+            fma(v.x * g.y, vw, m.y_axis.x),
+            fma(v.y * g.y, vw, m.y_axis.y),
+        );
+        let v_dot_g = fma(v.y, gw.y, v.x * gw.x);
+        s.drho = fma(-(p.mass[j] * w), v_dot_g, s.drho);
         if self.opts.xsph.is_some() {
             let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-            s.xsph += v_ji * (p.mass[j] / rho_bar * row.w[k]);
+            let kw = p.mass[j] / rho_bar * row.w[k];
+            s.xsph = DVec2::new(fma(v.x, kw, s.xsph.x), fma(v.y, kw, s.xsph.y));
         }
     }
 
@@ -820,18 +849,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                 }
                 None => (vol, mj),
             };
-            // outer(v_ji, g) * (V_j w), entry by entry, as glam rounds it.
-            gxx += (u * g.x) * vw;
-            gyx += (v * g.x) * vw;
-            gxy += (u * g.y) * vw;
-            gyy += (v * g.y) * vw;
-            d = d - mw * (u * g.x + v * g.y);
+            // outer(v_ji, g) (V_j w), entry by entry, added to the sum.
+            gxx = (u * g.x).mul_add(vw, gxx);
+            gyx = (v * g.x).mul_add(vw, gyx);
+            gxy = (u * g.y).mul_add(vw, gxy);
+            gyy = (v * g.y).mul_add(vw, gyy);
+            d = mw.neg_mul_add(v.mul_add(g.y, u * g.x), d);
             if xsph {
                 let rho_j = scalar(&p.density);
                 let rho_bar = half * (rho_i + rho_j);
                 let kw = mj / rho_bar * F64x4::load(&row.w[k..k + 4]);
-                sx += u * kw;
-                sy += v * kw;
+                sx = u.mul_add(kw, sx);
+                sy = v.mul_add(kw, sy);
             }
         }
         let (gxx, gyx, gxy, gyy) = (
@@ -889,6 +918,29 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             s.update(&self.history.damage);
         }
     }
+}
+
+/// `a · b + c`: rounded once (`f64::mul_add`) where `FUSED`, as the lane
+/// passes compute their sums; rounded after the product and after the sum
+/// elsewhere.
+#[inline(always)]
+fn mul_add<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// `A · v` of a symmetric tensor, `(xx v_x + xy v_y, xy v_x + yy v_y)`,
+/// each entry as `mul_add::<FUSED>` of its second product onto its first
+/// (without `FUSED`, the bits of [`SymTensor2::dot_vec`]).
+#[inline(always)]
+fn dot_vec<const FUSED: bool>(a: &SymTensor2, v: DVec2) -> DVec2 {
+    DVec2::new(
+        mul_add::<FUSED>(a.xy, v.y, a.xx * v.x),
+        mul_add::<FUSED>(a.yy, v.y, a.xy * v.x),
+    )
 }
 
 /// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).
@@ -1085,7 +1137,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                     g
                 };
                 let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(gj);
-                let (pi, t) = this.viscous_and_artificial(p, (i, j, c), force);
+                let (pi, t) = this.viscous_and_artificial::<false>(p, (i, j, c), force);
                 a += t * (mj * w);
                 if energy {
                     let tv = (si + sj - SymTensor2::IDENTITY * pi).dot_vec(g);
