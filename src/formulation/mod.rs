@@ -23,6 +23,8 @@ mod lanes;
 mod pair_terms;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod simd;
+#[cfg(test)]
+mod test_block;
 mod total;
 mod updated;
 

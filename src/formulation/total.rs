@@ -1538,14 +1538,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_block::{concrete_block, concrete_parts};
     use super::*;
-    use crate::bonds::BondDamageRule;
     use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
-    use crate::geometry::{Lattice, Rectangle};
-    use crate::kernel::{CubicSpline, Dimension};
+    use crate::kernel::CubicSpline;
     use crate::material::LinearElastic;
     use crate::neighbour::CellGrid;
-    use crate::particles::ParticleFlags;
 
     /// A 41 × 23 block, moved and shaken smoothly, with a pre-crack so that
     /// some rows are damaged and take the row-by-row path.
@@ -1571,25 +1569,15 @@ mod tests {
         Particles,
     ) {
         let dx = 0.5;
-        let block = Rectangle::new(DVec2::ZERO, DVec2::new(20.5, 11.5)).unwrap();
-        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
-        let mut p = Particles::new();
-        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
-        let concrete = FractureMaterial::koyna_concrete();
+        let mut p = concrete_block(dx, DVec2::new(20.5, 11.5));
+        let law = Kurumatani::new(FractureMaterial::koyna_concrete())
+            .unwrap()
+            .with_band_width(dx)
+            .unwrap();
         let parts = SolverParts {
-            kernel: CubicSpline::new(ratio * dx, Dimension::Two).unwrap(),
-            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
-            search: CellGrid::new(),
-            dx,
-            stiffness_damping: beta,
-            damage: Kurumatani::new(concrete)
-                .unwrap()
-                .with_band_width(dx)
-                .unwrap(),
-            bond_rule: BondDamageRule::Max,
-            critical_damage: 0.9,
             pre_cracks: vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))],
             can_damage,
+            ..concrete_parts(dx, ratio, CellGrid::new(), law, beta)
         };
         spec.viscosity = Some(ArtificialViscosity::seed());
         let s = spec.into_solver(parts, &p).unwrap();
@@ -1844,19 +1832,7 @@ mod tests {
     #[test]
     fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
         let (_, p) = solver(0.9, 0.0);
-        let concrete = FractureMaterial::koyna_concrete();
-        let parts = SolverParts {
-            kernel: CubicSpline::new(0.45, Dimension::Two).unwrap(),
-            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
-            search: PastTheEnd,
-            dx: 0.5,
-            stiffness_damping: 0.0,
-            damage: NoDamage,
-            bond_rule: BondDamageRule::Max,
-            critical_damage: 0.9,
-            pre_cracks: vec![],
-            can_damage: None,
-        };
+        let parts = concrete_parts(0.5, 0.9, PastTheEnd, NoDamage, 0.0);
         let r = TotalLagrangian::st_venant_kirchhoff().into_solver(parts, &p);
         assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
     }

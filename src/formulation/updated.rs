@@ -1458,14 +1458,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_block::{concrete_block, concrete_parts};
     use super::*;
-    use crate::bonds::BondDamageRule;
     use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
-    use crate::geometry::{Lattice, Rectangle};
-    use crate::kernel::{CubicSpline, Dimension};
+    use crate::kernel::CubicSpline;
     use crate::material::LinearElastic;
     use crate::neighbour::CellGrid;
-    use crate::particles::ParticleFlags;
 
     /// A 41 × 23 concrete block, stretched, sheared and shaken smoothly,
     /// its rates and stresses evaluated twice.
@@ -1479,22 +1477,10 @@ mod tests {
         Vec<DVec2>,
     ) {
         let dx = 0.5;
-        let block = Rectangle::new(DVec2::ZERO, DVec2::new(20.5, 11.5)).unwrap();
-        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
-        let mut p = Particles::new();
-        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
-        let concrete = FractureMaterial::koyna_concrete();
+        let mut p = concrete_block(dx, DVec2::new(20.5, 11.5));
         let parts = SolverParts {
-            kernel: CubicSpline::new(1.3 * dx, Dimension::Two).unwrap(),
-            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
-            search: CellGrid::new(),
-            dx,
-            stiffness_damping: 1e-4,
-            damage,
-            bond_rule: BondDamageRule::Max,
-            critical_damage: 0.9,
             pre_cracks,
-            can_damage: None,
+            ..concrete_parts(dx, 1.3, CellGrid::new(), damage, 1e-4)
         };
         let mut s = spec.into_solver(parts, &p).unwrap();
         let mut acc = vec![DVec2::ZERO; p.len()];
@@ -1606,23 +1592,8 @@ mod tests {
     #[test]
     fn the_verlet_list_is_searched_again_only_once_two_particles_may_have_closed_the_skin() {
         let dx = 0.5;
-        let block = Rectangle::new(DVec2::ZERO, DVec2::new(10.5, 6.0)).unwrap();
-        let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
-        let mut p = Particles::new();
-        p.add_sites(&sites, 2643.0, 0, ParticleFlags::NONE).unwrap();
-        let concrete = FractureMaterial::koyna_concrete();
-        let parts = SolverParts {
-            kernel: CubicSpline::new(1.3 * dx, Dimension::Two).unwrap(),
-            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
-            search: Counted::default(),
-            dx,
-            stiffness_damping: 0.0,
-            damage: NoDamage,
-            bond_rule: BondDamageRule::Max,
-            critical_damage: 0.9,
-            pre_cracks: vec![],
-            can_damage: None,
-        };
+        let mut p = concrete_block(dx, DVec2::new(10.5, 6.0));
+        let parts = concrete_parts(dx, 1.3, Counted::default(), NoDamage, 0.0);
         let spec = UpdatedLagrangian::gray();
         let mut s = spec.clone().into_solver(parts, &p).unwrap();
         // Support 1.3 m, skin 0.26 m, searched within 1.56 m.
@@ -1663,16 +1634,12 @@ mod tests {
     /// A cell-grid search whose answers after the first give every particle
     /// the next one as its neighbour, the last one an index past the end.
     #[derive(Debug, Default)]
-    struct BrokenAfterFirst {
-        grid: CellGrid,
-        calls: usize,
-    }
+    struct BrokenAfterFirst(Counted);
 
     impl NeighbourSearch for BrokenAfterFirst {
         fn search(&mut self, x: &[DVec2], radius: f64, list: &mut NeighbourList) -> Result<()> {
-            self.calls += 1;
-            if self.calls == 1 {
-                return self.grid.search(x, radius, list);
+            if self.0.calls == 0 {
+                return self.0.search(x, radius, list);
             }
             list.offsets = (0..=x.len()).collect();
             list.indices = (1..=x.len() as u32).collect();
@@ -1683,19 +1650,7 @@ mod tests {
     #[test]
     fn a_malformed_list_from_a_later_search_is_an_error_not_a_panic() {
         let (_, mut p, _) = evaluated(UpdatedLagrangian::gray(), NoDamage, vec![]);
-        let concrete = FractureMaterial::koyna_concrete();
-        let parts = SolverParts {
-            kernel: CubicSpline::new(0.65, Dimension::Two).unwrap(),
-            material: LinearElastic::plane_strain(concrete.elastic(2643.0)).unwrap(),
-            search: BrokenAfterFirst::default(),
-            dx: 0.5,
-            stiffness_damping: 0.0,
-            damage: NoDamage,
-            bond_rule: BondDamageRule::Max,
-            critical_damage: 0.9,
-            pre_cracks: vec![],
-            can_damage: None,
-        };
+        let parts = concrete_parts(0.5, 1.3, BrokenAfterFirst::default(), NoDamage, 0.0);
         let mut s = UpdatedLagrangian::gray().into_solver(parts, &p).unwrap();
         s.compute_rates(&p).unwrap();
         // Past the skin: the next evaluation searches again.
