@@ -747,27 +747,23 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     pub fn step(&mut self) -> Result<()> {
         // The whole step runs on one of rayon's worker threads: its
         // parallel passes then start without handing work over from a
-        // thread outside the pool and waiting to be woken, once per pass.
-        // Another worker stays awake for the step, so that the serial
-        // work between passes (damage bookkeeping, loads, the check) does
-        // not send it to sleep.
+        // thread outside the pool, once per pass.
         self.steps_in_pool(1, f64::INFINITY)
     }
 
     /// Up to `max` steps, while the time is short of `t_end` (s) by more
-    /// than half a step, all on rayon's workers with another worker kept
-    /// awake (see [`Self::step`]); stops at the first error.
+    /// than half a step, all on one of rayon's workers (see
+    /// [`Self::step`]); stops at the first error.
     ///
     /// Where another step follows at once, the integrator may open it in
     /// the pass that closes the step before (the leapfrog does: its
     /// closing kick, the check's screen and the next opening kick and
     /// drift are one pass). The results are bitwise those of single steps.
     fn steps_in_pool(&mut self, max: u64, t_end: f64) -> Result<()> {
-        rayon::scope(|_| crate::parallel::with_pool_awake(|| self.steps_here(max, t_end)))
+        run_in_pool(|| self.steps_here(max, t_end))
     }
 
-    /// [`Self::steps_in_pool`] on the calling thread, which must be one of
-    /// rayon's workers with another kept awake.
+    /// [`Self::steps_in_pool`] on the calling thread.
     fn steps_here(&mut self, max: u64, t_end: f64) -> Result<()> {
         let mut done = Ok(());
         for k in 0..max {
@@ -801,30 +797,25 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
     /// run by returning an error, which is passed on.
     ///
     /// The whole run, the observer's calls included, runs on one of rayon's
-    /// workers with another kept awake (see [`Self::step`]), so that an
-    /// observer called often does not hand the steps over to the pool and
-    /// wake its workers each time; hence `Send`. While the observer runs,
-    /// the other worker waits for work by spinning, so an observer that
-    /// itself runs parallel loops finds it ready.
+    /// workers (see [`Self::step`]), so that an observer called often does
+    /// not hand the steps over to the pool each time; hence `Send`.
     pub fn run_until<O>(&mut self, t_end: f64, every: u64, mut observe: O) -> Result<()>
     where
         O: FnMut(&Self) -> Result<()> + Send,
     {
         let every = every.max(1);
-        rayon::scope(|_| {
-            crate::parallel::with_pool_awake(|| {
-                while self.time() + 0.5 * self.dt < t_end {
-                    // The steps up to the next observation run in one go.
-                    self.steps_here(every - self.steps % every, t_end)?;
-                    if self.steps.is_multiple_of(every) {
-                        observe(self)?;
-                    }
-                }
-                if !self.steps.is_multiple_of(every) {
+        run_in_pool(|| {
+            while self.time() + 0.5 * self.dt < t_end {
+                // The steps up to the next observation run in one go.
+                self.steps_here(every - self.steps % every, t_end)?;
+                if self.steps.is_multiple_of(every) {
                     observe(self)?;
                 }
-                Ok(())
-            })
+            }
+            if !self.steps.is_multiple_of(every) {
+                observe(self)?;
+            }
+            Ok(())
         })
     }
 
@@ -890,4 +881,10 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             }),
         }
     }
+}
+
+/// Runs `f` on one of rayon's worker threads (the calling thread, if it is
+/// one already) and returns its result.
+fn run_in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
 }

@@ -80,13 +80,13 @@ impl DisplacementColumns {
     pub(crate) fn copy_from(&mut self, p: &Particles) {
         let n = p.position.len();
         if let Some(w) = self.writer(n) {
-            parallel::claim_ranges(
+            parallel::map_reduce_ranges(
                 n,
                 super::lanes::CHUNK,
                 (),
                 |at| {
                     let x = &p.position[at.clone()];
-                    // SAFETY: each chunk index is claimed once, and the
+                    // SAFETY: each chunk index is visited once, and the
                     // chunks' ranges are disjoint.
                     unsafe { w.write(at, x) }
                 },

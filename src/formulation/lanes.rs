@@ -484,7 +484,7 @@ pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret 
 }
 
 /// Runs `kernel` over consecutive chunks of [`CHUNK`] rows of `out`, in
-/// parallel ([`crate::parallel::claim_chunks`]), through [`run`].
+/// parallel ([`crate::parallel::map_reduce_chunks`]), through [`run`].
 pub(crate) fn for_each_chunk<T, R>(out: &mut [T], kernel: &R)
 where
     T: Send,
@@ -492,12 +492,12 @@ where
 {
     let n = out.len();
     let shared = crate::parallel::SharedSlice::new(out);
-    crate::parallel::claim_ranges(
+    crate::parallel::map_reduce_ranges(
         n,
         CHUNK,
         (),
         |rows| {
-            // SAFETY: each chunk index is claimed once, and the chunks'
+            // SAFETY: each chunk index is visited once, and the chunks'
             // ranges are disjoint.
             run(kernel, rows.start, unsafe { shared.range_mut(rows) })
         },

@@ -586,12 +586,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             SharedSlice::new(&mut changed),
         );
         let pb_s = [pa, pb, pc, pd].map(|e| SharedSlice::new(e));
-        let (count, finite) = parallel::claim_ranges(
+        let (count, finite) = parallel::map_reduce_ranges(
             n,
             C,
             (0, true),
             |rows| {
-                // SAFETY: each chunk index is claimed once, and the
+                // SAFETY: each chunk index is visited once, and the
                 // chunks' ranges are disjoint.
                 let out = unsafe {
                     UpdateOut {

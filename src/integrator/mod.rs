@@ -290,12 +290,12 @@ impl<F: Formulation> System<F> {
             crate::parallel::SharedSlice::new(&mut self.spare_velocity),
             crate::parallel::SharedSlice::new(&mut self.spare_position),
         );
-        let any = crate::parallel::claim_ranges(
+        let any = crate::parallel::map_reduce_ranges(
             n,
             CHUNK,
             false,
             |at| {
-                // SAFETY: each chunk index is claimed once, and the
+                // SAFETY: each chunk index is visited once, and the
                 // chunks' ranges are disjoint.
                 let (acc, new_v, new_x) = unsafe {
                     (
