@@ -44,6 +44,10 @@ pub mod scenes;
 pub mod simulation;
 pub mod tensor;
 
+/// The vector and matrix types the API takes (`DVec2`, `DMat2`), so that a
+/// user's crate needs no dependency of its own on `glam`.
+pub use glam;
+
 pub use error::{Error, Result};
 pub use particles::{ParticleFlags, ParticleInit, Particles};
 pub use simulation::{Simulation, SimulationBuilder};

@@ -3,14 +3,19 @@
 //!
 //! Charts draw their text with the DejaVu Sans font compiled into the
 //! library, so they look the same on every machine and need no system font.
+//! Charts and field maps need the `plotting` feature (on by default).
 
+#[cfg(feature = "plotting")]
 mod chart;
 mod csv;
+#[cfg(feature = "plotting")]
 mod field_map;
 mod vtk;
 
+#[cfg(feature = "plotting")]
 pub use chart::{Axis, LineChart, Series};
 pub use csv::write_csv;
+#[cfg(feature = "plotting")]
 pub use field_map::{ColourScale, FieldMap};
 pub use vtk::{write_vtu, PointField, PvdSeries};
 
