@@ -8,12 +8,14 @@
 //! every lane adds exactly what the row-by-row sum adds, in the same order,
 //! plus zeros: the results are bitwise those of the row-by-row loops.
 //!
-//! A kernel implements [`Rows`]; [`run`] and [`for_each_chunk`] call it
-//! from a function compiled for AVX2 where the processor has it (checked at
-//! run time), where it may use the four-lane types of the `simd` module;
-//! where the processor has AVX-512F and AVX-512VL too, from one compiled
-//! for those, where it may also sum two blocks with as many slots as eight
-//! lanes (the `lane_width` module); elsewhere it runs row by row.
+//! A kernel implements [`Rows`]; [`run`] and [`for_each_chunk`] call it in
+//! the [`Build`] its solver chose when it was made: from a function
+//! compiled for AVX2 where the processor has it (checked at run time),
+//! where it may use the four-lane types of the `simd` module; where the
+//! processor has AVX-512F and AVX-512VL too, from one compiled for those,
+//! where it may also sum two blocks with as many slots as eight lanes (the
+//! `lane_width` module); elsewhere, and with the `portable` feature, row by
+//! row.
 
 use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
@@ -353,80 +355,75 @@ pub(crate) trait Rows: Sync {
     fn rows(&self, first: usize, out: Self::Out<'_>, build: Build) -> Self::Ret;
 }
 
-/// The builds of a [`Rows`] kernel, narrowest first.
+/// The instruction sets a [`Rows`] kernel may be compiled for, narrowest
+/// first. Private, so that only [`Build::detect`] makes a [`Build`] wider
+/// than row by row.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub(crate) enum Build {
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+enum Level {
     /// Row by row, without AVX2 code.
-    RowByRow = 0,
+    RowByRow,
     /// Compiled for AVX2 and FMA.
-    Avx2 = 1,
+    Avx2,
     /// The same code compiled with AVX-512F and AVX-512VL enabled: with 32
     /// vector registers instead of 16, so that the pair loops keep their
     /// constants in registers, and with eight-lane pair loops (two blocks
     /// at once) where a kernel has them.
-    Avx512Vl = 2,
+    Avx512Vl,
 }
 
+/// The build a solver runs its [`Rows`] kernels in: a checked capability.
+/// A build wider than row by row exists only where [`Build::detect`] found
+/// the processor's instructions for it, so [`run`] may enter code compiled
+/// for them. A solver chooses its build once, when it is made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) struct Build(Level);
+
 impl Build {
+    /// Row by row: the portable path, on every processor.
+    pub(crate) const ROW_BY_ROW: Build = Build(Level::RowByRow);
+
+    /// The widest build this processor runs; row by row on other
+    /// architectures, and with the `portable` feature.
+    pub(crate) fn detect() -> Build {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            let avx2 = has!("avx2") && has!("fma");
+            if avx2 && has!("avx512f") && has!("avx512vl") {
+                return Build(Level::Avx512Vl);
+            }
+            if avx2 {
+                return Build(Level::Avx2);
+            }
+        }
+        Build::ROW_BY_ROW
+    }
+
+    /// Every build this processor runs, widest first (each once), for
+    /// tests that check the builds against each other.
+    #[cfg(test)]
+    pub(crate) fn every() -> Vec<Build> {
+        let widest = Build::detect();
+        let mut all: Vec<Build> = [Level::Avx512Vl, Level::Avx2, Level::RowByRow]
+            .into_iter()
+            .map(Build)
+            .filter(|b| *b <= widest)
+            .collect();
+        all.dedup();
+        all
+    }
+
     /// Whether the build may use AVX2 code (four lanes).
     #[inline(always)]
     pub(crate) fn wide(self) -> bool {
-        self != Build::RowByRow
+        self.0 != Level::RowByRow
     }
 
     /// Whether the build may use AVX-512F code (eight lanes).
     #[inline(always)]
     pub(crate) fn eight(self) -> bool {
-        self == Build::Avx512Vl
-    }
-}
-
-/// The widest [`Build`] that [`run`] may choose (tests lower it to check
-/// every build against the others).
-static WIDEST: std::sync::atomic::AtomicU8 =
-    std::sync::atomic::AtomicU8::new(Build::Avx512Vl as u8);
-
-/// The build [`run`] uses on this processor.
-#[inline]
-pub(crate) fn build() -> Build {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        let widest = WIDEST.load(std::sync::atomic::Ordering::Relaxed);
-        let avx2 = has!("avx2") && has!("fma");
-        if widest >= Build::Avx512Vl as u8 && avx2 && has!("avx512f") && has!("avx512vl") {
-            return Build::Avx512Vl;
-        }
-        if widest >= Build::Avx2 as u8 && avx2 {
-            return Build::Avx2;
-        }
-    }
-    Build::RowByRow
-}
-
-/// Limits [`build`] to `widest` and returns the previous limit. Every
-/// build gives the same results, bit for bit, so a test may change it
-/// while others run.
-#[cfg(test)]
-pub(crate) fn limit_build(widest: Build) -> Build {
-    let old = WIDEST.swap(widest as u8, std::sync::atomic::Ordering::Relaxed);
-    match old {
-        0 => Build::RowByRow,
-        1 => Build::Avx2,
-        _ => Build::Avx512Vl,
-    }
-}
-
-/// Runs `check` once in each build of the lane kernels, widest first (a
-/// build the processor lacks falls back to the next), and restores the
-/// limit.
-#[cfg(test)]
-pub(crate) fn in_every_build(check: impl Fn()) {
-    for widest in [Build::Avx512Vl, Build::Avx2] {
-        let old = limit_build(widest);
-        assert!(build() <= widest);
-        check();
-        limit_build(old);
+        self.0 == Level::Avx512Vl
     }
 }
 
@@ -457,35 +454,31 @@ impl Clone for LaneCount {
     }
 }
 
-/// Whether [`run`] runs its kernels with AVX2 code on this processor.
+/// Runs `kernel` on rows `first..` (`out`'s rows) in `build`. In a wide
+/// build the kernel runs inlined into a function compiled for AVX2 and FMA
+/// (with AVX-512VL's registers in the widest); it must give the same
+/// results in every build. Plain arithmetic does: the compiler fuses no
+/// multiply and add by itself, so a kernel fuses one only where it writes
+/// `mul_add`, and its row-by-row code writes `f64::mul_add` there.
 #[inline]
-pub(crate) fn wide() -> bool {
-    build() != Build::RowByRow
-}
-
-/// Runs `kernel` on rows `first..` (`out`'s rows). Where the processor has
-/// AVX2 and FMA, the kernel runs inlined into a function compiled for them
-/// (with AVX-512VL's registers where it has those too); it must give the
-/// same results in every build. Plain arithmetic does: the compiler fuses
-/// no multiply and add by itself, so a kernel fuses one only where it
-/// writes `mul_add`, and its row-by-row code writes `f64::mul_add` there.
-#[inline]
-pub(crate) fn run<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    match build() {
-        // SAFETY: the processor has AVX2, AVX-512F and AVX-512VL (checked
-        // by `build`).
+pub(crate) fn run<R: Rows>(kernel: &R, build: Build, first: usize, out: R::Out<'_>) -> R::Ret {
+    match build.0 {
+        // SAFETY: a `Build` of this level exists only where `Build::detect`
+        // found AVX2, FMA, AVX-512F and AVX-512VL.
         #[cfg(target_arch = "x86_64")]
-        Build::Avx512Vl => unsafe { rows_avx512vl(kernel, first, out) },
-        // SAFETY: the processor has AVX2 (checked by `build`).
+        Level::Avx512Vl => unsafe { rows_avx512vl(kernel, first, out) },
+        // SAFETY: a `Build` of this level exists only where `Build::detect`
+        // found AVX2 and FMA.
         #[cfg(target_arch = "x86_64")]
-        Build::Avx2 => unsafe { rows_avx2(kernel, first, out) },
-        _ => kernel.rows(first, out, Build::RowByRow),
+        Level::Avx2 => unsafe { rows_avx2(kernel, first, out) },
+        _ => kernel.rows(first, out, Build::ROW_BY_ROW),
     }
 }
 
 /// Runs `kernel` over consecutive chunks of [`CHUNK`] rows of `out`, in
-/// parallel ([`crate::parallel::map_reduce_chunks`]), through [`run`].
-pub(crate) fn for_each_chunk<T, R>(out: &mut [T], kernel: &R)
+/// parallel ([`crate::parallel::map_reduce_ranges`]), through [`run`] in
+/// `build`.
+pub(crate) fn for_each_chunk<T, R>(out: &mut [T], kernel: &R, build: Build)
 where
     T: Send,
     R: for<'a> Rows<Out<'a> = &'a mut [T], Ret = ()>,
@@ -499,7 +492,7 @@ where
         |rows| {
             // SAFETY: each chunk index is visited once, and the chunks'
             // ranges are disjoint.
-            run(kernel, rows.start, unsafe { shared.range_mut(rows) })
+            run(kernel, build, rows.start, unsafe { shared.range_mut(rows) })
         },
         |(), ()| (),
     );
@@ -508,13 +501,13 @@ where
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    kernel.rows(first, out, Build::Avx2)
+    kernel.rows(first, out, Build(Level::Avx2))
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx512f,avx512vl,fma")]
 unsafe fn rows_avx512vl<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {
-    kernel.rows(first, out, Build::Avx512Vl)
+    kernel.rows(first, out, Build(Level::Avx512Vl))
 }
 
 #[cfg(test)]

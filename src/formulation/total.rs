@@ -212,6 +212,8 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     changed_rows: Vec<usize>,
     /// The lane blocks of the stale rows (scratch).
     stale_blocks: Vec<usize>,
+    /// The build the lane passes run in, chosen when the solver is made.
+    build: lanes::Build,
     /// Rows the update and force lane blocks computed (test builds only).
     #[cfg(test)]
     lane_rows: [lanes::LaneCount; 2],
@@ -308,6 +310,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             damage_changed: vec![false; n],
             changed_rows: Vec::new(),
             stale_blocks: Vec::new(),
+            build: lanes::Build::detect(),
             #[cfg(test)]
             lane_rows: Default::default(),
         };
@@ -569,6 +572,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     /// which is tested as well).
     fn update_particles(&mut self, p: &Particles) -> usize {
         const C: usize = lanes::CHUNK;
+        let build = self.build;
         let mut f = std::mem::take(&mut self.f);
         let mut piola_b = std::mem::take(&mut self.piola_b);
         let mut kappa = std::mem::take(&mut self.history.kappa);
@@ -610,7 +614,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
                         changed: changed_s.range_mut(rows.clone()),
                     }
                 };
-                lanes::run(&kernel, rows.start, out)
+                lanes::run(&kernel, build, rows.start, out)
             },
             |a, b| (a.0 + b.0, a.1 & b.1),
         );
@@ -1366,7 +1370,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         self.update_correction(p);
-        if lanes::wide() && !std::mem::take(&mut self.displacement_current) {
+        if self.build.wide() && !std::mem::take(&mut self.displacement_current) {
             self.displacement.copy_from(p);
         }
         if self.update_particles(p) > 0 {
@@ -1374,7 +1378,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         }
         let this = &*self;
         if this.opts.hourglass == 0.0 && this.opts.contact_distance.is_none() {
-            lanes::for_each_chunk(acc, &ForceRows { solver: this, p });
+            lanes::for_each_chunk(acc, &ForceRows { solver: this, p }, this.build);
         } else {
             parallel::fill(acc, |i| this.force_row(p, i));
         }
@@ -1383,7 +1387,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
         // Only the lane passes read them.
         let empty = DisplacementColumns::new(self.reference.clone());
-        lanes::wide().then(|| std::mem::replace(&mut self.displacement, empty))
+        (self.build.wide()).then(|| std::mem::replace(&mut self.displacement, empty))
     }
 
     fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
@@ -1671,10 +1675,12 @@ mod tests {
     #[test]
     fn lane_passes_are_bitwise_the_row_by_row_ones() {
         // Every build of the lane passes (where the processor has it).
-        lanes::in_every_build(lane_passes_in_the_current_build);
+        for build in lanes::Build::every() {
+            lane_passes_in(build);
+        }
     }
 
-    fn lane_passes_in_the_current_build() {
+    fn lane_passes_in(build: lanes::Build) {
         let n = solver(0.9, 0.0).1.len();
         // Every third particle of the first half may damage; the blocks of
         // the second half skip the damage test.
@@ -1689,6 +1695,7 @@ mod tests {
             (1.3, 0.0, small, Some(some)),
         ] {
             let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
+            s.build = build;
             assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
             if let Some(c) = &s.block_can_damage {
                 assert!(c.contains(&true) && c.contains(&false));
@@ -1698,7 +1705,7 @@ mod tests {
             s.accelerations(&p, &mut acc);
             // Both lane passes ran, on most rows (a failed precondition
             // would fall back to the row path with the same results).
-            if lanes::wide() {
+            if build.wide() {
                 let [update, force] = [0, 1].map(|k| s.lane_rows[k].get());
                 assert!(
                     update > p.len() / 2 && force > p.len() / 4,
@@ -1824,7 +1831,10 @@ mod tests {
                 assert_eq!(Arc::ptr_eq(c.reference(), &sys.reference), at_reference);
                 sys.formulation.return_displacement_columns(c, false);
             } else {
-                assert!(!lanes::wide(), "the lane passes keep columns");
+                assert!(
+                    !sys.formulation.build.wide(),
+                    "the lane passes keep columns"
+                );
             }
         }
     }

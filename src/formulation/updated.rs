@@ -212,6 +212,8 @@ pub struct UpdatedLagrangianSolver<K, C, S, D> {
     stress: Vec<SymTensor2>,
     stress_total: Vec<SymTensor2>,
     art: Vec<SymTensor2>,
+    /// The build the lane passes run in, chosen when the solver is made.
+    build: lanes::Build,
 }
 
 /// Saved internal state of the updated-Lagrangian solver.
@@ -282,6 +284,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             stress: vec![SymTensor2::ZERO; n],
             stress_total: vec![SymTensor2::ZERO; n],
             art: vec![SymTensor2::ZERO; n],
+            build: lanes::Build::detect(),
         };
         match &s.springs {
             Some(springs) => {
@@ -1017,6 +1020,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let mut rate = std::mem::take(&mut self.state_rate);
         {
             const C: usize = lanes::CHUNK;
+            let build = self.build;
             let (rows, row_end) = arrays.split();
             let kernel = RatesRows {
                 solver: &*self,
@@ -1041,7 +1045,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
                         rate,
                         ends,
                     };
-                    lanes::run(&kernel, c * C, out);
+                    lanes::run(&kernel, build, c * C, out);
                 });
         }
         self.put_pair_arrays(arrays);
@@ -1112,7 +1116,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         let energy = this.opts.energy_equation;
         if this.force_in_lanes() {
             de.fill(0.0);
-            lanes::for_each_chunk(acc, &ForceRows { solver: this, p });
+            lanes::for_each_chunk(acc, &ForceRows { solver: this, p }, this.build);
             self.energy_rate = de;
             return;
         }
@@ -1468,6 +1472,7 @@ mod tests {
     /// A 41 × 23 concrete block, stretched, sheared and shaken smoothly,
     /// its rates and stresses evaluated twice.
     fn evaluated<D: DamageLaw>(
+        build: lanes::Build,
         spec: UpdatedLagrangian,
         damage: D,
         pre_cracks: Vec<(DVec2, DVec2)>,
@@ -1483,6 +1488,7 @@ mod tests {
             ..concrete_parts(dx, 1.3, CellGrid::new(), damage, 1e-4)
         };
         let mut s = spec.into_solver(parts, &p).unwrap();
+        s.build = build;
         let mut acc = vec![DVec2::ZERO; p.len()];
         for step in 0..2 {
             for i in 0..p.len() {
@@ -1532,13 +1538,15 @@ mod tests {
     #[test]
     fn lane_passes_are_bitwise_the_pair_by_pair_sums() {
         // Every build of the lane passes (where the processor has it).
-        lanes::in_every_build(lane_passes_in_the_current_build);
+        for build in lanes::Build::every() {
+            lane_passes_in(build);
+        }
     }
 
-    fn lane_passes_in_the_current_build() {
+    fn lane_passes_in(build: lanes::Build) {
         // Equation of state, viscosity, artificial stress, XSPH; Verlet list.
         let gray = UpdatedLagrangian::gray();
-        let (s, p, acc) = evaluated(gray.clone(), NoDamage, vec![]);
+        let (s, p, acc) = evaluated(build, gray.clone(), NoDamage, vec![]);
         assert!(s.springs.is_none() && s.art.iter().any(|r| *r != SymTensor2::ZERO));
         check_lanes((s, p, acc));
         // An artificial-stress exponent other than 4.
@@ -1547,7 +1555,7 @@ mod tests {
             epsilon: 0.3,
             exponent: 3,
         });
-        check_lanes(evaluated(cubed, NoDamage, vec![]));
+        check_lanes(evaluated(build, cubed, NoDamage, vec![]));
         // Total strain with damage and a pre-cut crack: bond factors below 1.
         let concrete = FractureMaterial::koyna_concrete();
         let law = Kurumatani::new(concrete)
@@ -1555,7 +1563,7 @@ mod tests {
             .with_band_width(0.5)
             .unwrap();
         let crack = vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))];
-        let (s, p, acc) = evaluated(UpdatedLagrangian::seed(), law, crack);
+        let (s, p, acc) = evaluated(build, UpdatedLagrangian::seed(), law, crack);
         let springs = s.springs.as_ref().unwrap();
         assert!((0..s.neighbours.pair_count()).any(|c| springs.factor(c) < 1.0));
         check_lanes((s, p, acc));
@@ -1649,7 +1657,12 @@ mod tests {
 
     #[test]
     fn a_malformed_list_from_a_later_search_is_an_error_not_a_panic() {
-        let (_, mut p, _) = evaluated(UpdatedLagrangian::gray(), NoDamage, vec![]);
+        let (_, mut p, _) = evaluated(
+            lanes::Build::detect(),
+            UpdatedLagrangian::gray(),
+            NoDamage,
+            vec![],
+        );
         let parts = concrete_parts(0.5, 1.3, BrokenAfterFirst::default(), NoDamage, 0.0);
         let mut s = UpdatedLagrangian::gray().into_solver(parts, &p).unwrap();
         s.compute_rates(&p).unwrap();
