@@ -118,7 +118,7 @@ mod tests {
 
     #[test]
     fn seed_rayleigh_constants_are_five_percent_at_koyna_modes() {
-        // VALIDATION.md B: 3.069 Hz and 15.932 Hz.
+        // docs/validation.md, "The Koyna dam": 3.069 Hz and 15.932 Hz.
         let (w1, w4) = (
             std::f64::consts::TAU * 3.069,
             std::f64::consts::TAU * 15.932,

@@ -1,5 +1,5 @@
 //! Damage laws against the seed paper's eq. (7), crack-band theory and
-//! PHYSICS.md §5; the elastic path is untouched by the damage machinery.
+//! docs/physics.md §5; the elastic path is untouched by the damage machinery.
 
 use sph_fracture::damage::{
     DamageHistory, DamageLaw, FractureMaterial, Kurumatani, NoDamage, Oliver, D_MAX,

@@ -1,5 +1,5 @@
 //! Elastic solid dynamics against analytical and published numbers
-//! (VALIDATION.md A): patch test, P-wave, oscillating plate, conservation,
+//! (docs/validation.md, "Cases with known answers"): patch test, P-wave, oscillating plate, conservation,
 //! colliding rings, stable time step, thread independence.
 //!
 //! Run with `--nocapture` to see the measured values.
@@ -305,7 +305,7 @@ fn plate_period_total_lagrangian_converges_to_the_continuum() {
 
 #[test]
 fn plate_period_updated_lagrangian_beats_pysph_and_converges() {
-    // VALIDATION.md A: PySPH's identical scheme on its node lattice gives
+    // docs/validation.md, "Cases with known answers": PySPH's identical scheme on its node lattice gives
     // 0.2907 s at H/10 (+14.4 % on thin-plate theory) and 0.2862 s at H/20.
     let thin = OscillatingPlate::gray(10, PlateLattice::Nodes).thin_plate_period();
     let (t10, d10) = plate(

@@ -1,4 +1,4 @@
-//! Lattice fills of the Koyna section and its foundation (VALIDATION.md B).
+//! Lattice fills of the Koyna section and its foundation (docs/validation.md, "The Koyna dam").
 
 use approx::assert_relative_eq;
 use glam::DVec2;
@@ -8,7 +8,7 @@ use sph_fracture::geometry::{GravityDamSection, Lattice, Rectangle, Shape};
 fn koyna_section_at_half_metre_holds_14547_particles() {
     let dam = GravityDamSection::koyna().polygon().unwrap();
     let sites = Lattice::new(0.5, DVec2::ZERO).unwrap().fill(&dam).unwrap();
-    // VALIDATION.md B: 14 547 with boundary points included (the seed paper
+    // docs/validation.md, "The Koyna dam": 14 547 with boundary points included (the seed paper
     // reports 14 521, a 0.2 % match).
     assert_eq!(sites.len(), 14_547);
     let area: f64 = sites.iter().map(|s| s.area).sum();

@@ -1,4 +1,4 @@
-//! Lattice moments of the kernels (VALIDATION.md A, "kernel moments").
+//! Lattice moments of the kernels (docs/validation.md, "Cases with known answers").
 //!
 //! For an interior particle of a square lattice of spacing `dx`, with
 //! `V = dx²` and `x_ji = x_j - x_i`:

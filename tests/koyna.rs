@@ -1,5 +1,5 @@
 //! The Koyna scene: particle counts and the dam's fundamental frequency
-//! (VALIDATION.md B).
+//! (docs/validation.md, "The Koyna dam").
 
 use glam::DVec2;
 use sph_fracture::formulation::{Formulation, TotalLagrangian};

@@ -1,4 +1,4 @@
-//! The cell grid returns exactly the brute-force pair set (VALIDATION.md A).
+//! The cell grid returns exactly the brute-force pair set (docs/validation.md, "Cases with known answers").
 
 use glam::DVec2;
 use proptest::prelude::*;

@@ -1,4 +1,4 @@
-//! The predicted stable step (PHYSICS.md §6) against where leapfrog really
+//! The predicted stable step (docs/physics.md §7) against where leapfrog really
 //! fails, for every formulation, without and with stiffness damping: safe
 //! at 0.9 times the prediction, unstable at twice it.
 

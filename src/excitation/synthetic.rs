@@ -5,7 +5,7 @@ use crate::error::{require_positive, Error, Result};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-/// How to generate one synthetic component (PHYSICS.md §7): white noise
+/// How to generate one synthetic component (docs/physics.md §8): white noise
 /// through a Kanai–Tajimi filter (ground frequency `omega_g`, damping
 /// `zeta_g`), times a Jennings envelope rising as `(t/t1)²`, flat to `t2`,
 /// then `exp(-decay (t - t2))`; baseline-corrected, then scaled to

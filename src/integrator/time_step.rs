@@ -33,7 +33,7 @@ pub struct StabilityLimit {
     pub zeta: f64,
     /// Undamped central-difference limit `2 / ω_max` (s).
     pub undamped: f64,
-    /// Damped limit `(2/ω)(sqrt(1 + ζ²) - ζ)` (s) (PHYSICS.md §6).
+    /// Damped limit `(2/ω)(sqrt(1 + ζ²) - ζ)` (s) (docs/physics.md §7).
     pub damped: f64,
     /// Force limit `0.25 sqrt(h / |a|max)` (s) for the initial loads
     /// (infinite when nothing accelerates).

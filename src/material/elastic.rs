@@ -301,7 +301,7 @@ mod tests {
 
     #[test]
     fn koyna_wave_speed_matches_physics_notes() {
-        // PHYSICS.md §6: c_p ≈ 3.61 km/s for the Koyna concrete.
+        // docs/validation.md, "The Koyna dam": c_p ≈ 3.61 km/s for the Koyna concrete.
         let m = LinearElastic::plane_strain(concrete()).unwrap();
         assert_relative_eq!(m.p_wave_speed(), 3612.0, max_relative = 1e-3);
     }

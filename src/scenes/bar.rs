@@ -1,4 +1,4 @@
-//! The 1D crack-band bar (VALIDATION.md A, "fracture energy, 1D").
+//! The 1D crack-band bar (docs/validation.md, "Cases with known answers").
 
 use crate::damage::{step, DamageLaw, FractureMaterial};
 use crate::error::{require_positive, Error, Result};

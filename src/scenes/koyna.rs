@@ -17,7 +17,7 @@ pub const DAM: u32 = 0;
 pub const FOUNDATION: u32 = 1;
 
 /// The Koyna dam–foundation scene with the seed paper's numbers
-/// (VALIDATION.md B). Every field is documented and can be changed.
+/// (docs/validation.md, "The Koyna dam"). Every field is documented and can be changed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct KoynaDam {
     /// The dam section (Koyna: 103 m high, 70 m base, neck at 66.5 m).
@@ -126,7 +126,7 @@ impl KoynaDam {
     }
 
     /// Natural frequencies of the dam on a rigid base, empty reservoir,
-    /// from an independent plane-strain finite-element model (VALIDATION.md
-    /// B): 3.069, 8.108, 11.075, 15.932 Hz.
+    /// from an independent plane-strain finite-element model (docs/validation.md,
+    /// "The Koyna dam"): 3.069, 8.108, 11.075, 15.932 Hz.
     pub const FE_FREQUENCIES_HZ: [f64; 4] = [3.069, 8.108, 11.075, 15.932];
 }

@@ -19,7 +19,7 @@ pub enum PlateLattice {
     Nodes,
 }
 
-/// The oscillating-plate validation case (VALIDATION.md A).
+/// The oscillating-plate validation case (docs/validation.md, "Cases with known answers").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OscillatingPlate {
     /// Free length `L` (m).
@@ -41,7 +41,7 @@ pub struct OscillatingPlate {
 pub const FIRST_MODE_KL: f64 = 1.875;
 
 impl OscillatingPlate {
-    /// VALIDATION.md A: `L = 0.2 m`, `H = 0.02 m`, `ρ = 1000`, `E = 2 MPa`,
+    /// docs/validation.md, "Cases with known answers": `L = 0.2 m`, `H = 0.02 m`, `ρ = 1000`, `E = 2 MPa`,
     /// `ν = 0.3975`, `V_f = 0.05`, with `rows` particles across.
     pub fn gray(rows: usize, lattice: PlateLattice) -> Self {
         Self {
@@ -74,7 +74,7 @@ impl OscillatingPlate {
     }
 
     /// Period of the 2D plane-strain continuum, from converged finite
-    /// elements (VALIDATION.md A): 0.2552 s for the reference plate.
+    /// elements (docs/validation.md, "Cases with known answers"): 0.2552 s for the reference plate.
     pub const CONTINUUM_PERIOD: f64 = 0.2552;
 
     /// Initial velocity `v_y(x)` (m/s) of the first bending mode at distance

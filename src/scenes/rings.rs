@@ -7,7 +7,7 @@ use crate::particles::{ParticleFlags, ParticleInit, Particles};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-/// The colliding-rings case (VALIDATION.md A).
+/// The colliding-rings case (docs/validation.md, "Cases with known answers").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CollidingRings {
     /// Inner radius (m).
@@ -26,7 +26,7 @@ pub struct CollidingRings {
 }
 
 impl CollidingRings {
-    /// VALIDATION.md A: `r = 0.03–0.04 m`, centres 0.082 m apart,
+    /// docs/validation.md, "Cases with known answers": `r = 0.03–0.04 m`, centres 0.082 m apart,
     /// `E = 1e7 Pa`, `ν = 0.3975`, `ρ = 1 kg/m³`, `±0.059 c0`, spacing `dx`.
     pub fn gray(dx: f64) -> Self {
         Self {

@@ -1,6 +1,6 @@
 //! Where explicit time stepping fails: a free block with energy in its
 //! highest modes, stepped at a chosen multiple of the predicted stable
-//! step, to check that prediction (PHYSICS.md §6) for any formulation.
+//! step, to check that prediction (docs/physics.md §7) for any formulation.
 
 use crate::damage::NoDamage;
 use crate::error::{require_positive, Error, Result};
