@@ -12,16 +12,26 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::{write_text_csv, Args};
+use common::write_text_csv;
 use sph_fracture::formulation::FormulationSpec;
 use sph_fracture::output::{ensure_dir, Axis, LineChart, Series};
 use sph_fracture::scenes::{FreeVibration, KoynaDam, OscillatingPlate, PlateLattice};
 use std::path::{Path, PathBuf};
 
-const HELP: &str = "accuracy_vs_speed [options]
-  --case C     plate, dam or both (default both)
-  --out DIR    output folder (default out/accuracy_vs_speed)
-  --quick      one coarse resolution per case, short runs";
+/// Speed against accuracy of each formulation on two free-vibration cases.
+#[derive(clap::Parser)]
+#[command(name = "accuracy_vs_speed")]
+struct Cli {
+    /// plate, dam or both.
+    #[arg(long, default_value = "both", value_parser = ["plate", "dam", "both"])]
+    case: String,
+    /// Output folder.
+    #[arg(long, default_value = "out/accuracy_vs_speed")]
+    out: PathBuf,
+    /// One coarse resolution per case, short runs.
+    #[arg(long)]
+    quick: bool,
+}
 
 /// The resolutions and durations of a sweep.
 struct Sweep {
@@ -51,14 +61,11 @@ impl Point {
 }
 
 fn main() {
-    common::main_with(HELP, run);
+    common::main_with(run);
 }
 
-fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let quick = a.flag("quick");
-    let case = a.value("case", "both".to_string())?;
-    let out = PathBuf::from(a.value("out", "out/accuracy_vs_speed".to_string())?);
-    a.finish()?;
+fn run(a: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let (quick, case, out) = (a.quick, a.case, a.out);
     let cases = match case.as_str() {
         "both" => vec!["plate", "dam"],
         "plate" => vec!["plate"],

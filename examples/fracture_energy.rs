@@ -1,4 +1,4 @@
-//! The 1D crack-band bar (VALIDATION.md A): a 10 m concrete bar of N = 20,
+//! The 1D crack-band bar (docs/validation.md, "Cases with known answers"): a 10 m concrete bar of N = 20,
 //! 40, 80 particles in series, one 1 % weaker, pulled apart
 //! quasi-statically. Prints and writes to `summary.json` the dissipated
 //! energy over `G_f A` for Kurumatani's and Oliver's laws next to
@@ -9,12 +9,23 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::Args;
 use serde::Serialize;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, Oliver};
 use sph_fracture::output::{ensure_dir, write_json, Axis, LineChart, Series};
 use sph_fracture::scenes::pull_bar;
 use std::path::PathBuf;
+
+/// The 1D crack-band bar: dissipated energy over G_f A against crack-band theory.
+#[derive(clap::Parser)]
+#[command(name = "fracture_energy")]
+struct Cli {
+    /// Output folder.
+    #[arg(long, default_value = "out/fracture_energy")]
+    out: PathBuf,
+    /// Fewer bar resolutions.
+    #[arg(long)]
+    quick: bool,
+}
 
 #[derive(Serialize)]
 struct Row {
@@ -36,16 +47,11 @@ struct Summary {
 }
 
 fn main() {
-    common::main_with(
-        "fracture_energy [--out DIR] [--quick]   (default out/fracture_energy)",
-        run,
-    );
+    common::main_with(run);
 }
 
-fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let quick = a.flag("quick");
-    let out = PathBuf::from(a.value("out", "out/fracture_energy".to_string())?);
-    a.finish()?;
+fn run(a: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let (quick, out) = (a.quick, a.out);
     ensure_dir(&out)?;
     let m = FractureMaterial::koyna_concrete();
     let length = 10.0;

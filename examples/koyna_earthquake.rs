@@ -12,5 +12,5 @@ mod common;
 mod dam;
 
 fn main() {
-    common::exit_on_error(dam::config(dam::Study::Koyna).and_then(|c| c.map_or(Ok(()), dam::run)));
+    common::main_with(|cli: dam::KoynaCli| dam::run(cli.config()?));
 }

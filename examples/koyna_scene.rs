@@ -19,19 +19,23 @@ const DAM: u32 = 0;
 /// Region id of the foundation rock.
 const ROCK: u32 = 1;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut dx = 0.5;
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--dx" => dx = args.next().ok_or("--dx needs a value in metres")?.parse()?,
-            "--help" | "-h" => {
-                println!("koyna_scene [--dx METRES]   (default 0.5, the seed paper's spacing)");
-                return Ok(());
-            }
-            other => return Err(format!("unknown argument `{other}` (try --help)").into()),
-        }
+/// Builds the Koyna dam–foundation scene and reports what it holds.
+#[derive(clap::Parser)]
+#[command(name = "koyna_scene")]
+struct Cli {
+    /// Particle spacing (m); 0.5 is the seed paper's.
+    #[arg(long, default_value_t = 0.5)]
+    dx: f64,
+}
+
+fn main() {
+    if let Err(e) = run(<Cli as clap::Parser>::parse().dx) {
+        eprintln!("error: {e}");
+        std::process::exit(1);
     }
+}
+
+fn run(dx: f64) -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let section = GravityDamSection::koyna();
     let dam = section.polygon()?;

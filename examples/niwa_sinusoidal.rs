@@ -11,5 +11,5 @@ mod common;
 mod dam;
 
 fn main() {
-    common::exit_on_error(dam::config(dam::Study::Niwa).and_then(|c| c.map_or(Ok(()), dam::run)));
+    common::main_with(|cli: dam::NiwaCli| dam::run(cli.config()?));
 }

@@ -8,7 +8,7 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::{write_fracture_frame, Args, Progress};
+use common::{write_fracture_frame, Progress};
 use glam::DVec2;
 use serde::Serialize;
 use sph_fracture::bonds::BondStore;
@@ -26,13 +26,29 @@ use sph_fracture::scenes::NotchedPlate;
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::PathBuf;
 
-const HELP: &str = "notched_plate [options]
-  --formulation NAME   total-lagrangian (default) or updated-lagrangian (the seed's scheme)
-  --n N                particles along a side (default 81)
-  --h-ratio R          h / dx (default 0.9, the seed's neighbourhood)
-  --duration T         simulated time in s (default 0.008)
-  --out DIR            output folder (default out/notched_plate)
-  --quick              41 particles a side";
+/// A concrete plate with an edge notch pulled apart: where the crack runs.
+#[derive(clap::Parser)]
+#[command(name = "notched_plate")]
+struct Cli {
+    /// total-lagrangian or updated-lagrangian (the seed's scheme).
+    #[arg(long, default_value = "total-lagrangian", value_parser = ["total-lagrangian", "updated-lagrangian"])]
+    formulation: String,
+    /// Particles along a side (default 81; 41 with --quick).
+    #[arg(long)]
+    n: Option<usize>,
+    /// Smoothing length over spacing, h / dx (0.9: the seed's neighbourhood).
+    #[arg(long, default_value_t = 0.9)]
+    h_ratio: f64,
+    /// Simulated time (s).
+    #[arg(long, default_value_t = 0.008)]
+    duration: f64,
+    /// Output folder.
+    #[arg(long, default_value = "out/notched_plate")]
+    out: PathBuf,
+    /// 41 particles a side.
+    #[arg(long)]
+    quick: bool,
+}
 
 #[derive(Serialize)]
 struct Summary {
@@ -53,18 +69,13 @@ struct Summary {
 }
 
 fn main() {
-    common::main_with(HELP, run);
+    common::main_with(run);
 }
 
-fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let quick = a.flag("quick");
-    let formulation: String = a.value("formulation", "total-lagrangian".to_string())?;
-    let n: usize = a.value("n", if quick { 41 } else { 81 })?;
-    let ratio: f64 = a.value("h-ratio", 0.9)?;
-    let duration: f64 = a.value("duration", 0.008)?;
-    let out = PathBuf::from(a.value("out", "out/notched_plate".to_string())?);
-    a.finish()?;
-    match formulation.as_str() {
+fn run(a: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let n = a.n.unwrap_or(if a.quick { 41 } else { 81 });
+    let (ratio, duration, out) = (a.h_ratio, a.duration, a.out);
+    match a.formulation.as_str() {
         "total-lagrangian" => simulate(
             TotalLagrangian::st_venant_kirchhoff(),
             n,
@@ -123,7 +134,7 @@ fn simulate<Fs: FormulationSpec>(
     let frame_every = (steps_total / 16).max(1);
     let mut series = PvdSeries::new(out, "plate");
     let mut history = Vec::new();
-    let mut progress = Progress::new("notched plate");
+    let mut progress = Progress::new("notched plate", duration);
     let mut failure = None;
     sim.run_until(duration, every, |s| {
         // Load: the vertical force the top row's neighbours exert, from
@@ -139,7 +150,7 @@ fn simulate<Fs: FormulationSpec>(
                 failure = Some(e);
             }
         }
-        progress.update(s.time(), duration, s.steps());
+        progress.update(s.time(), s.steps());
         Ok(())
     })?;
     let wall = progress.finish();

@@ -10,7 +10,7 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::{Args, Progress};
+use common::Progress;
 use serde::Serialize;
 use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, PredictorCorrector, TimeIntegrator, TimeStep};
@@ -24,18 +24,39 @@ use sph_fracture::scenes::{period_from_crossings, OscillatingPlate, PlateLattice
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::PathBuf;
 
-const HELP: &str = "oscillating_plate [options]
-  --formulation NAME   total-lagrangian (default), updated-lagrangian (Gray et al.: EOS,
-                       artificial stress, XSPH), ul-corrected (the same with kernel
-                       correction), ul-seed (the seed paper's scheme), ul-no-stress
-                       (updated-Lagrangian without artificial stress: the tensile instability)
-  --rows N             particles across the thickness (default 10: dx = H/10)
-  --h-ratio R          h / dx (default 1.3; the seed paper uses 0.9)
-  --lattice L          cell (cell-centred, default) or nodes (PySPH's layout)
-  --integrator I       leapfrog (default) or predictor-corrector
-  --periods P          simulated time in continuum periods (default 1.25)
-  --out DIR            output folder (default out/oscillating_plate)
-  --quick              coarse and short: 6 rows, 1.3 periods";
+/// The oscillating plate of Gray, Monaghan & Swift (2001): measured period
+/// against thin-plate theory and the plane-strain continuum.
+#[derive(clap::Parser)]
+#[command(name = "oscillating_plate")]
+struct Cli {
+    /// total-lagrangian; updated-lagrangian (Gray et al.: EOS, artificial
+    /// stress, XSPH); ul-corrected (the same with kernel correction);
+    /// ul-seed (the seed paper's scheme); ul-no-stress (without artificial
+    /// stress: the tensile instability).
+    #[arg(long, default_value = "total-lagrangian", value_parser = ["total-lagrangian", "updated-lagrangian", "ul-corrected", "ul-seed", "ul-no-stress"])]
+    formulation: String,
+    /// Particles across the thickness (default 10, dx = H/10; 6 with --quick).
+    #[arg(long)]
+    rows: Option<usize>,
+    /// Smoothing length over spacing, h / dx (the seed paper uses 0.9).
+    #[arg(long, default_value_t = 1.3)]
+    h_ratio: f64,
+    /// cell (cell-centred) or nodes (PySPH's layout).
+    #[arg(long, default_value = "cell", value_parser = ["cell", "nodes"])]
+    lattice: String,
+    /// leapfrog or predictor-corrector.
+    #[arg(long, default_value = "leapfrog", value_parser = ["leapfrog", "predictor-corrector"])]
+    integrator: String,
+    /// Simulated time in continuum periods (default 1.25; 1.3 with --quick).
+    #[arg(long)]
+    periods: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "out/oscillating_plate")]
+    out: PathBuf,
+    /// Coarse and short: 6 rows, 1.3 periods.
+    #[arg(long)]
+    quick: bool,
+}
 
 #[derive(Serialize)]
 struct Summary {
@@ -73,25 +94,22 @@ struct Config {
 }
 
 fn main() {
-    common::main_with(HELP, run);
+    common::main_with(run);
 }
 
-fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let quick = a.flag("quick");
+fn run(a: Cli) -> Result<(), Box<dyn std::error::Error>> {
     let cfg = Config {
-        formulation: a.value("formulation", "total-lagrangian".to_string())?,
-        integrator: a.value("integrator", "leapfrog".to_string())?,
-        rows: a.value("rows", if quick { 6 } else { 10 })?,
-        h_ratio: a.value("h-ratio", 1.3)?,
-        lattice: match a.value("lattice", "cell".to_string())?.as_str() {
-            "cell" => PlateLattice::CellCentred,
+        formulation: a.formulation,
+        integrator: a.integrator,
+        rows: a.rows.unwrap_or(if a.quick { 6 } else { 10 }),
+        h_ratio: a.h_ratio,
+        lattice: match a.lattice.as_str() {
             "nodes" => PlateLattice::Nodes,
-            other => return Err(format!("--lattice {other}: use cell or nodes").into()),
+            _ => PlateLattice::CellCentred,
         },
-        periods: a.value("periods", if quick { 1.3 } else { 1.25 })?,
-        out: PathBuf::from(a.value("out", "out/oscillating_plate".to_string())?),
+        periods: a.periods.unwrap_or(if a.quick { 1.3 } else { 1.25 }),
+        out: a.out,
     };
-    a.finish()?;
     match cfg.formulation.as_str() {
         "total-lagrangian" => with_integrator(&cfg, TotalLagrangian::st_venant_kirchhoff()),
         "updated-lagrangian" => with_integrator(&cfg, UpdatedLagrangian::gray()),
@@ -164,7 +182,7 @@ fn simulate<Fs: FormulationSpec, I: TimeIntegrator>(
     };
     record(&sim, &mut history);
     write_frame(&mut series, &sim)?;
-    let mut progress = Progress::new("plate");
+    let mut progress = Progress::new("plate", t_end);
     let mut frame_error = None;
     sim.run_until(t_end, every, |s| {
         record(s, &mut history);
@@ -173,7 +191,7 @@ fn simulate<Fs: FormulationSpec, I: TimeIntegrator>(
                 frame_error = Some(e);
             }
         }
-        progress.update(s.time(), t_end, s.steps());
+        progress.update(s.time(), s.steps());
         Ok(())
     })?;
     let wall = progress.finish();

@@ -11,15 +11,23 @@
 #[path = "common/mod.rs"]
 mod common;
 
-use common::{write_text_csv, Args};
+use common::write_text_csv;
 use sph_fracture::formulation::FormulationSpec;
 use sph_fracture::output::{ensure_dir, Axis, LineChart, Series};
 use sph_fracture::scenes::StabilityProbe;
 use std::path::PathBuf;
 
-const HELP: &str = "stability_map [options]
-  --out DIR   output folder (default out/stability_map)
-  --quick     fewer damping levels and factors";
+/// Where leapfrog fails, for each formulation, against the predicted stable step.
+#[derive(clap::Parser)]
+#[command(name = "stability_map")]
+struct Cli {
+    /// Output folder.
+    #[arg(long, default_value = "out/stability_map")]
+    out: PathBuf,
+    /// Fewer damping levels and factors.
+    #[arg(long)]
+    quick: bool,
+}
 
 /// Trials and bisections of one run.
 #[derive(Default)]
@@ -31,13 +39,11 @@ struct Map {
 }
 
 fn main() {
-    common::main_with(HELP, run);
+    common::main_with(run);
 }
 
-fn run(mut a: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let quick = a.flag("quick");
-    let out = PathBuf::from(a.value("out", "out/stability_map".to_string())?);
-    a.finish()?;
+fn run(a: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    let (quick, out) = (a.quick, a.out);
     ensure_dir(&out)?;
     let zetas: &[f64] = if quick {
         &[0.0, 0.5]

@@ -42,6 +42,12 @@ fn run_in(name: &str, out: &std::path::Path, extra: &[&str], expected: &[&str]) 
         "{name} --quick failed:\n{stdout}\n{}",
         String::from_utf8_lossy(&result.stderr)
     );
+    // Progress on a stderr that is not a terminal is plain lines, not
+    // redraws.
+    assert!(
+        !result.stderr.contains(&b'\r'),
+        "{name} redrew a progress line into a pipe"
+    );
     for f in expected {
         let p = out.join(f);
         let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
@@ -187,4 +193,51 @@ fn dam_example_resumes_from_its_checkpoint_and_reads_its_config() {
     );
     assert_eq!(field(&whole, "\"steps\""), field(&again, "\"steps\""));
     std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn command_lines_are_checked() {
+    let all = [
+        "accuracy_vs_speed",
+        "fracture_energy",
+        "koyna_earthquake",
+        "koyna_scene",
+        "niwa_sinusoidal",
+        "notched_plate",
+        "oscillating_plate",
+        "stability_map",
+    ];
+    for name in all {
+        let help = Command::new(example(name)).arg("--help").output().unwrap();
+        let text = String::from_utf8_lossy(&help.stdout);
+        assert!(help.status.success(), "{name} --help failed");
+        assert!(
+            text.contains("Usage:") && text.contains("--"),
+            "{name} --help: {text}"
+        );
+    }
+    let refused = |name: &str, args: &[&str], says: &str| {
+        let r = Command::new(example(name)).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success(), "{name} {args:?} was accepted");
+        assert!(err.contains(says), "{name} {args:?}: {err}");
+    };
+    // A flag the example does not use.
+    refused("niwa_sinusoidal", &["--record-h", "x.AT2"], "--record-h");
+    refused("oscillating_plate", &["--dx", "1"], "--dx");
+    // A value that is itself a flag: no folder named `--quick`.
+    let dir = std::env::temp_dir().join(format!("sph_cli_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let r = Command::new(example("koyna_earthquake"))
+        .current_dir(&dir)
+        .args(["--out", "--quick"])
+        .output()
+        .unwrap();
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("a value is required for '--out"));
+    assert!(!dir.join("--quick").exists());
+    std::fs::remove_dir_all(&dir).ok();
+    // A value of the wrong kind or outside the choices.
+    refused("koyna_earthquake", &["--dx", "half"], "--dx");
+    refused("koyna_earthquake", &["--dt", "tiny"], "possible values");
 }

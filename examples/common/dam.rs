@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use crate::common::{write_fracture_frame, Args, Progress};
+use crate::common::{write_fracture_frame, Progress};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use sph_fracture::bonds::BondDamageRule;
@@ -101,30 +101,141 @@ fn max_bond_rule() -> String {
     "max".into()
 }
 
-pub fn help(study: Study) -> String {
-    let name = match study {
-        Study::Niwa => "niwa_sinusoidal",
-        Study::Koyna => "koyna_earthquake",
-    };
-    format!(
-        "{name} [options]
-  --formulation NAME    total-lagrangian (default) or updated-lagrangian (the seed's scheme)
-  --dx M                particle spacing in m (default 0.5, the seed's)
-  --duration S          simulated time in s (default 10)
-  --dt POLICY           seed (the seed's fixed 5e-6 s, default) or stable (half the predicted limit)
-  --hourglass C         total-Lagrangian hourglass control coefficient (default 0: off)
-  --h-ratio R           smoothing length over spacing (default 0.9, the seed's h = 0.45 m at 0.5 m)
-  --bond-rule RULE      bond damage from its two particles: max (default) or mean
-  --record-h FILE       horizontal record (.AT2 or two columns: time s, acceleration g)   [koyna]
-  --record-v FILE       vertical record                                                  [koyna]
-  --seed N              seed of the synthetic record used without files (default 1967)  [koyna]
-  --frames N            VTK frames over the run (default 40)
-  --checkpoint-every N  write OUT/checkpoint.json every N steps (default 100000; 0: never)
-  --resume              continue from OUT/checkpoint.json (same configuration)
-  --config FILE         read the whole configuration from a JSON file (as in summary.json)
-  --out DIR             output folder (default out/{name})
-  --quick               a short coarse run that exercises everything (2 m spacing, 0.3 s)"
-    )
+/// The flags both dam studies take; each overrides the seed's value (or
+/// the `--config` file's).
+#[derive(clap::Args, Debug)]
+pub struct DamFlags {
+    /// total-lagrangian (default) or updated-lagrangian (the seed's scheme).
+    #[arg(long, value_parser = ["total-lagrangian", "updated-lagrangian"])]
+    formulation: Option<String>,
+    /// Particle spacing (m); default 0.5, the seed's.
+    #[arg(long, value_name = "M")]
+    dx: Option<f64>,
+    /// Simulated time (s); default 10.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Time step: seed (the seed's fixed 5e-6 s, default) or stable (half
+    /// the predicted limit).
+    #[arg(long, value_parser = ["seed", "stable"])]
+    dt: Option<String>,
+    /// Total-Lagrangian hourglass-control coefficient; default 0 (off).
+    #[arg(long, value_name = "C")]
+    hourglass: Option<f64>,
+    /// Smoothing length over spacing; default 0.9 (the seed's h = 0.45 m at 0.5 m).
+    #[arg(long, value_name = "R")]
+    h_ratio: Option<f64>,
+    /// A bond's damage from its two particles: max (default) or mean.
+    #[arg(long, value_parser = ["max", "mean"])]
+    bond_rule: Option<String>,
+    /// VTK frames over the run; default 40.
+    #[arg(long, value_name = "N")]
+    frames: Option<u64>,
+    /// Write OUT/checkpoint.json every N steps; default 100000, 0: never.
+    #[arg(long, value_name = "N")]
+    checkpoint_every: Option<u64>,
+    /// Continue from OUT/checkpoint.json (same configuration).
+    #[arg(long)]
+    resume: bool,
+    /// Read the whole configuration from a JSON file (as in summary.json).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Output folder; default out/koyna_earthquake or out/niwa_sinusoidal.
+    #[arg(long, value_name = "DIR")]
+    out: Option<String>,
+    /// A short coarse run that exercises everything (2 m spacing, 0.3 s).
+    #[arg(long)]
+    quick: bool,
+}
+
+/// The Koyna dam under the 1967 earthquake (the seed paper's §5.2), dam and
+/// foundation, both components of the ground motion.
+#[derive(clap::Parser, Debug)]
+#[command(name = "koyna_earthquake")]
+pub struct KoynaCli {
+    #[command(flatten)]
+    flags: DamFlags,
+    /// Horizontal record (.AT2, or two columns: time s, acceleration g).
+    #[arg(long, value_name = "FILE")]
+    record_h: Option<String>,
+    /// Vertical record (needs --record-h).
+    #[arg(long, value_name = "FILE")]
+    record_v: Option<String>,
+    /// Seed of the synthetic record used without files; default 1967.
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
+}
+
+/// The Koyna dam under sinusoidal base shaking (the seed paper's §5.1, the
+/// Niwa & Clough shaking-table test), dam and foundation.
+#[derive(clap::Parser, Debug)]
+#[command(name = "niwa_sinusoidal")]
+pub struct NiwaCli {
+    #[command(flatten)]
+    flags: DamFlags,
+}
+
+impl KoynaCli {
+    /// The configuration these flags ask for, and whether to resume.
+    pub fn config(self) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
+        let (mut cfg, resume) = self.flags.config(Study::Koyna)?;
+        if let Some(h) = self.record_h {
+            cfg.record_horizontal = Some(h);
+        }
+        if let Some(v) = self.record_v {
+            cfg.record_vertical = Some(v);
+        }
+        if let Some(seed) = self.seed {
+            cfg.synthetic_seed = seed;
+        }
+        Ok((cfg, resume))
+    }
+}
+
+impl NiwaCli {
+    /// The configuration these flags ask for, and whether to resume.
+    pub fn config(self) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
+        self.flags.config(Study::Niwa)
+    }
+}
+
+impl DamFlags {
+    /// The seed's configuration of `study` (or the `--config` file's), with
+    /// these flags applied.
+    fn config(self, study: Study) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
+        let mut cfg = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            None => DamConfig::seed(study),
+        };
+        if self.quick {
+            cfg.scene.dx = 2.0;
+            cfg.scene.duration = 0.3;
+            cfg.dt_policy = "stable".into();
+            cfg.frames = 3;
+        }
+        if let Some(f) = self.formulation {
+            cfg.formulation = f;
+        }
+        cfg.scene.dx = self.dx.unwrap_or(cfg.scene.dx);
+        cfg.scene.duration = self.duration.unwrap_or(cfg.scene.duration);
+        cfg.hourglass = self.hourglass.unwrap_or(cfg.hourglass);
+        cfg.scene.h_ratio = self.h_ratio.unwrap_or(cfg.scene.h_ratio);
+        if let Some(r) = self.bond_rule {
+            cfg.bond_rule = r;
+        }
+        if let Some(p) = self.dt {
+            cfg.dt_policy = p;
+        }
+        cfg.frames = self.frames.unwrap_or(cfg.frames);
+        cfg.checkpoint_every = self.checkpoint_every.unwrap_or(cfg.checkpoint_every);
+        if let Some(o) = self.out {
+            cfg.out = o;
+        }
+        Ok((cfg, self.resume))
+    }
 }
 
 /// A ground motion behind a box, so that sinusoids and records share a type.
@@ -174,56 +285,6 @@ fn ground(cfg: &DamConfig) -> sph_fracture::Result<Box<dyn GroundMotion>> {
             (None, None) => Box::new(SyntheticRecord::koyna_1967(cfg.synthetic_seed)?),
         },
     })
-}
-
-/// Parses the command line into a configuration.
-pub fn config(study: Study) -> Result<Option<(DamConfig, bool)>, Box<dyn std::error::Error>> {
-    let mut a = Args::from_env();
-    if a.flag("help") {
-        println!("{}", help(study));
-        return Ok(None);
-    }
-    let mut cfg = match a.text("config")? {
-        Some(path) => {
-            let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
-            serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?
-        }
-        None => DamConfig::seed(study),
-    };
-    let resume = a.flag("resume");
-    if a.flag("quick") {
-        cfg.scene.dx = 2.0;
-        cfg.scene.duration = 0.3;
-        cfg.dt_policy = "stable".into();
-        cfg.frames = 3;
-    }
-    if let Some(f) = a.text("formulation")? {
-        cfg.formulation = f;
-    }
-    cfg.scene.dx = a.value("dx", cfg.scene.dx)?;
-    cfg.scene.duration = a.value("duration", cfg.scene.duration)?;
-    cfg.hourglass = a.value("hourglass", cfg.hourglass)?;
-    cfg.scene.h_ratio = a.value("h-ratio", cfg.scene.h_ratio)?;
-    if let Some(r) = a.text("bond-rule")? {
-        cfg.bond_rule = r;
-    }
-    if let Some(p) = a.text("dt")? {
-        cfg.dt_policy = p;
-    }
-    if let Some(h) = a.text("record-h")? {
-        cfg.record_horizontal = Some(h);
-    }
-    if let Some(v) = a.text("record-v")? {
-        cfg.record_vertical = Some(v);
-    }
-    cfg.synthetic_seed = a.value("seed", cfg.synthetic_seed)?;
-    cfg.frames = a.value("frames", cfg.frames)?;
-    cfg.checkpoint_every = a.value("checkpoint-every", cfg.checkpoint_every)?;
-    if let Some(o) = a.text("out")? {
-        cfg.out = o;
-    }
-    a.finish()?;
-    Ok(Some((cfg, resume)))
 }
 
 #[derive(Serialize)]
@@ -405,13 +466,14 @@ fn simulate<Fs: FormulationSpec>(
         // Static state under gravity first.
         let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
         let t0 = Instant::now();
+        let mut spinner = Progress::spinner("relaxing");
         let relax_steps = sim.relax(2.0 * omega1, 1e-8, 2_000_000, |_, steps, ke| {
-            eprint!(
-                "\rrelaxing under gravity: {steps} steps, kinetic energy {ke:.1e} of its peak (goal 1e-8), {:.0} steps/s   ",
+            spinner.message(format!(
+                "{steps} steps, kinetic energy {ke:.1e} of peak (goal 1e-8), {:.0} steps/s",
                 steps as f64 / t0.elapsed().as_secs_f64().max(1e-9)
-            );
+            ));
         })?;
-        eprintln!();
+        spinner.finish();
         sim.step()?;
         let reaction = sim.base_reaction().y / weight;
         println!("static state after {relax_steps} relaxation steps: base reaction / weight = {reaction:.4}");
@@ -438,7 +500,9 @@ fn simulate<Fs: FormulationSpec>(
         })
         .ok_or("no base particle")?;
     let steps_total = (k.duration / sim.dt()).ceil() as u64;
-    let every = (steps_total / 4000).max(1);
+    // About 4000 samples over the run, and at least one every 1000 steps
+    // so that progress shows from the first second of a long run.
+    let every = (steps_total / 4000).clamp(1, 1000);
     let frame_every = (steps_total / cfg.frames.max(1)).max(1);
     // A resumed run writes a second series, so earlier frames stay.
     let mut series = PvdSeries::new(&out, if resume { "dam_resumed" } else { "dam" });
@@ -446,10 +510,13 @@ fn simulate<Fs: FormulationSpec>(
     let mut first_damage: Option<(f64, DVec2)> =
         state.first_damage.map(|(t, x)| (t, DVec2::new(x[0], x[1])));
     let mut failure: Option<Box<dyn std::error::Error + Send + Sync>> = None;
-    let mut progress = Progress::new(match cfg.study {
-        Study::Niwa => "niwa",
-        Study::Koyna => "koyna",
-    });
+    let mut progress = Progress::new(
+        match cfg.study {
+            Study::Niwa => "niwa",
+            Study::Koyna => "koyna",
+        },
+        k.duration,
+    );
     let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
     sim.run_until(k.duration, every, |s| {
         let g = ground_ref(s);
@@ -491,7 +558,7 @@ fn simulate<Fs: FormulationSpec>(
                 failure = Some(e);
             }
         }
-        progress.update(s.time(), k.duration, s.steps());
+        progress.update(s.time(), s.steps());
         Ok(())
     })?;
     let wall = progress.finish();

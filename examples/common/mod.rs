@@ -1,25 +1,21 @@
-//! Small helpers shared by the examples: argument parsing and a progress
-//! line on stderr.
+//! Small helpers shared by the examples: running a command line parsed by
+//! clap, and progress on stderr with indicatif.
 
 #![allow(dead_code)]
 
 use glam::DVec2;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sph_fracture::formulation::Formulation;
 use sph_fracture::integrator::TimeIntegrator;
 use sph_fracture::output::{PointField, PvdSeries};
 use sph_fracture::Simulation;
-use std::io::Write;
 use std::time::Instant;
 
-/// Runs `body` with the command line, or prints `help` for `--help`; an
-/// error ends the process as in [`exit_on_error`].
-pub fn main_with(help: &str, body: impl FnOnce(Args) -> Result<(), Box<dyn std::error::Error>>) {
-    let mut args = Args::from_env();
-    if args.flag("help") {
-        println!("{help}");
-        return;
-    }
-    exit_on_error(body(args));
+/// Parses the command line into `A` (clap prints `--help` and refuses
+/// unknown flags, missing values and a flag given as a value), runs `body`,
+/// and ends the process as in [`exit_on_error`].
+pub fn main_with<A: clap::Parser>(body: impl FnOnce(A) -> Result<(), Box<dyn std::error::Error>>) {
+    exit_on_error(body(A::parse()));
 }
 
 /// Ends the process with the error on stderr and exit status 1, or
@@ -61,120 +57,112 @@ pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
     Ok(())
 }
 
-/// Command-line arguments as `--name value` pairs and `--flag`s.
-pub struct Args {
-    items: Vec<String>,
-    used: Vec<bool>,
-}
-
-impl Args {
-    /// Reads the process arguments.
-    pub fn from_env() -> Self {
-        let items: Vec<String> = std::env::args().skip(1).collect();
-        let used = vec![false; items.len()];
-        Self { items, used }
-    }
-
-    /// True if `--name` is present.
-    pub fn flag(&mut self, name: &str) -> bool {
-        let key = format!("--{name}");
-        match self.items.iter().position(|a| *a == key) {
-            Some(k) => {
-                self.used[k] = true;
-                true
-            }
-            None => false,
-        }
-    }
-
-    /// The value after `--name`, parsed, or `default`.
-    pub fn value<T: std::str::FromStr>(&mut self, name: &str, default: T) -> Result<T, String>
-    where
-        T::Err: std::fmt::Display,
-    {
-        match self.text(name)? {
-            Some(s) => s.parse().map_err(|e| format!("--{name} {s}: {e}")),
-            None => Ok(default),
-        }
-    }
-
-    /// The raw text after `--name`, if given.
-    pub fn text(&mut self, name: &str) -> Result<Option<String>, String> {
-        let key = format!("--{name}");
-        match self.items.iter().position(|a| *a == key) {
-            Some(k) => {
-                self.used[k] = true;
-                let v = self
-                    .items
-                    .get(k + 1)
-                    .ok_or_else(|| format!("--{name} needs a value"))?;
-                self.used[k + 1] = true;
-                Ok(Some(v.clone()))
-            }
-            None => Ok(None),
-        }
-    }
-
-    /// Fails on any argument no call asked for.
-    pub fn finish(&self) -> Result<(), String> {
-        match self.items.iter().zip(&self.used).find(|(_, u)| !**u) {
-            Some((a, _)) => Err(format!("unknown argument `{a}` (try --help)")),
-            None => Ok(()),
-        }
-    }
-}
-
-/// A one-line progress report on stderr: percentage, steps per second and
-/// the estimated time left. Redrawn at most every half second.
+/// Progress of a run on stderr: an indicatif bar (fraction of the
+/// simulated time, simulated time, steps per second, time left) when stderr
+/// is a terminal; otherwise one plain line after the first second and then
+/// every [`PLAIN_EVERY_S`] seconds, so that a log file stays readable.
 pub struct Progress {
+    bar: ProgressBar,
     start: Instant,
-    last: Instant,
+    last_line: Option<Instant>,
     label: String,
+    total: f64,
 }
+
+/// Seconds between two plain progress lines when stderr is not a terminal.
+pub const PLAIN_EVERY_S: f64 = 10.0;
+
+/// Resolution of the bar: thousandths of the run.
+const BAR_LENGTH: u64 = 1000;
 
 impl Progress {
-    /// Starts timing.
-    pub fn new(label: &str) -> Self {
-        let now = Instant::now();
+    /// Starts timing a run of `total` simulated seconds.
+    pub fn new(label: &str, total: f64) -> Self {
+        let bar =
+            ProgressBar::with_draw_target(Some(BAR_LENGTH), ProgressDrawTarget::stderr_with_hz(4));
+        let style =
+            ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}%  {msg}  ETA {eta}")
+                .expect("the template is valid")
+                .progress_chars("#>-");
+        bar.set_style(style);
+        bar.set_prefix(label.to_string());
         Self {
-            start: now,
-            last: now,
+            bar,
+            start: Instant::now(),
+            last_line: None,
             label: label.into(),
+            total,
         }
     }
 
-    /// Reports `done` of `total` simulated seconds after `steps` steps.
-    pub fn update(&mut self, done: f64, total: f64, steps: u64) {
+    /// Starts a spinner for a phase of unknown length (the relaxation under
+    /// gravity); [`Self::message`] updates it.
+    pub fn spinner(label: &str) -> Self {
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr_with_hz(4));
+        let style = ProgressStyle::with_template("{prefix} {spinner} {msg}")
+            .expect("the template is valid");
+        bar.set_style(style);
+        bar.set_prefix(label.to_string());
+        Self {
+            bar,
+            start: Instant::now(),
+            last_line: None,
+            label: label.into(),
+            total: f64::NAN,
+        }
+    }
+
+    /// Whether a plain line is due (stderr not a terminal).
+    fn plain_line_due(&mut self) -> bool {
+        if !self.bar.is_hidden() {
+            return false;
+        }
         let now = Instant::now();
-        if now.duration_since(self.last).as_secs_f64() < 0.5 && done < total {
-            return;
-        }
-        self.last = now;
-        let elapsed = now.duration_since(self.start).as_secs_f64();
-        let frac = (done / total).clamp(0.0, 1.0);
-        let eta = if frac > 0.0 {
-            elapsed * (1.0 - frac) / frac
-        } else {
-            f64::NAN
+        let due = match self.last_line {
+            None => now.duration_since(self.start).as_secs_f64() >= 1.0,
+            Some(last) => now.duration_since(last).as_secs_f64() >= PLAIN_EVERY_S,
         };
-        let width = 30;
-        let filled = (frac * width as f64) as usize;
-        eprint!(
-            "\r{} [{}{}] {:5.1}%  t = {:.4} s  {:.0} steps/s  ETA {}   ",
-            self.label,
-            "#".repeat(filled),
-            "-".repeat(width - filled),
-            100.0 * frac,
-            done,
-            steps as f64 / elapsed.max(1e-9),
-            format_duration(eta)
-        );
-        let _ = std::io::stderr().flush();
+        if due {
+            self.last_line = Some(now);
+        }
+        due
     }
 
-    /// Ends the line and returns the wall time (s).
+    /// Shows `text` next to the spinner (or as a plain line when due).
+    pub fn message(&mut self, text: String) {
+        if self.plain_line_due() {
+            eprintln!("{}: {text}", self.label);
+        }
+        self.bar.set_message(text);
+        self.bar.tick();
+    }
+
+    /// Reports `done` simulated seconds after `steps` steps.
+    pub fn update(&mut self, done: f64, steps: u64) {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let frac = (done / self.total).clamp(0.0, 1.0);
+        let rate = steps as f64 / elapsed.max(1e-9);
+        let text = format!("t = {done:.4} s  {rate:.0} steps/s");
+        if self.plain_line_due() {
+            let eta = if frac > 0.0 {
+                elapsed * (1.0 - frac) / frac
+            } else {
+                f64::NAN
+            };
+            eprintln!(
+                "{}: {:5.1} %  {text}  ETA {}",
+                self.label,
+                100.0 * frac,
+                format_duration(eta)
+            );
+        }
+        self.bar.set_message(text);
+        self.bar.set_position((frac * BAR_LENGTH as f64) as u64);
+    }
+
+    /// Clears the bar and returns the wall time (s).
     pub fn finish(&self) -> f64 {
-        eprintln!();
+        self.bar.finish_and_clear();
         self.start.elapsed().as_secs_f64()
     }
 }
