@@ -9,7 +9,9 @@ use crate::bonds::{BondStore, PseudoSprings};
 use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
-use crate::material::{jaumann_rate, spin_rate, Constitutive, PlaneCondition};
+use crate::material::{
+    jaumann_rate, spin_rate, Constitutive, EquationOfState, LinearEos, PlaneCondition,
+};
 use crate::neighbour::{NeighbourList, NeighbourSearch};
 use crate::parallel;
 use crate::particles::Particles;
@@ -29,15 +31,17 @@ pub enum UlStress {
     /// terms for rotation) and apply Hooke's law `σ = C : ε`. This is what a
     /// damaged stress `σ = (1 - D) C : ε` needs.
     TotalStrain,
-    /// Pressure from the linear equation of state `p = c0² (ρ - ρ0)` plus a
+    /// Pressure from the equation of state (by default the linear
+    /// `p = c0² (ρ - ρ0)` of the material's bulk modulus) plus a
     /// hypoelastic deviator `dS/dt = 2G (ε̇ - ⅓ tr ε̇ I) + S Ωᵀ + Ω S`
     /// (Libersky–Petschek; Gray, Monaghan & Swift 2001). Plane strain only.
     EosDeviator,
 }
 
-/// Options of the updated-Lagrangian formulation.
+/// Options of the updated-Lagrangian formulation, with the equation of
+/// state `E` that [`UlStress::EosDeviator`] takes its pressure from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct UpdatedLagrangian {
+pub struct UpdatedLagrangian<E = LinearEos> {
     /// Stress model.
     pub stress: UlStress,
     /// Monaghan artificial viscosity (`None`: off).
@@ -62,9 +66,16 @@ pub struct UpdatedLagrangian {
     /// order, so the results are those of a search every step, to the bit;
     /// 0 searches every step.
     pub neighbour_skin: f64,
+    /// The equation of state of [`UlStress::EosDeviator`] (`None`: the
+    /// one [`EquationOfState::of_material`] makes from the constitutive
+    /// model's bulk modulus and density, for [`LinearEos`] the linear
+    /// `p = (K/ρ0)(ρ - ρ0)`). Its reference density must be the
+    /// material's. The artificial viscosity uses its sound speed at the
+    /// reference density.
+    pub equation_of_state: Option<E>,
 }
 
-impl UpdatedLagrangian {
+impl UpdatedLagrangian<LinearEos> {
     /// The seed paper's scheme: total strain with Hooke's law, Monaghan
     /// viscosity `η1 = 1, η2 = 2`, artificial stress `ε = 0.3, n = 4`, no
     /// kernel correction, no XSPH.
@@ -77,6 +88,7 @@ impl UpdatedLagrangian {
             xsph: None,
             energy_equation: false,
             neighbour_skin: DEFAULT_SKIN,
+            equation_of_state: None,
         }
     }
 
@@ -95,6 +107,24 @@ impl UpdatedLagrangian {
             xsph: Some(0.5),
             energy_equation: false,
             neighbour_skin: DEFAULT_SKIN,
+            equation_of_state: None,
+        }
+    }
+}
+
+impl<E: EquationOfState> UpdatedLagrangian<E> {
+    /// The same options with the pressure of `eos` (used by
+    /// [`UlStress::EosDeviator`]).
+    pub fn with_equation_of_state<E2: EquationOfState>(self, eos: E2) -> UpdatedLagrangian<E2> {
+        UpdatedLagrangian {
+            stress: self.stress,
+            viscosity: self.viscosity,
+            artificial_stress: self.artificial_stress,
+            kernel_correction: self.kernel_correction,
+            xsph: self.xsph,
+            energy_equation: self.energy_equation,
+            neighbour_skin: self.neighbour_skin,
+            equation_of_state: Some(eos),
         }
     }
 
@@ -111,9 +141,9 @@ impl UpdatedLagrangian {
     }
 }
 
-impl FormulationSpec for UpdatedLagrangian {
+impl<E: EquationOfState> FormulationSpec for UpdatedLagrangian<E> {
     type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
-        UpdatedLagrangianSolver<K, C, S, D>;
+        UpdatedLagrangianSolver<K, C, S, D, E>;
 
     fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
@@ -161,8 +191,10 @@ impl FormulationSpec for UpdatedLagrangian {
 /// damage law. With damage (or pre-cut cracks) the neighbours are the
 /// pseudo-springs of the initial configuration, never searched again.
 #[derive(Debug, Clone)]
-pub struct UpdatedLagrangianSolver<K, C, S, D> {
-    opts: UpdatedLagrangian,
+pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos> {
+    opts: UpdatedLagrangian<E>,
+    /// The equation of state of [`UlStress::EosDeviator`].
+    eos: E,
     law: D,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
@@ -224,16 +256,36 @@ pub struct UlSaved {
     density: Vec<f64>,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    UpdatedLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState>
+    UpdatedLagrangianSolver<K, C, S, D, E>
 {
     fn new(
-        opts: UpdatedLagrangian,
+        opts: UpdatedLagrangian<E>,
         mut parts: SolverParts<K, C, S, D>,
         p: &Particles,
     ) -> Result<Self> {
         let n = p.len();
         let h = parts.kernel.smoothing_length();
+        let rho0 = parts.material.density();
+        let eos = match &opts.equation_of_state {
+            Some(eos) => *eos,
+            None => E::of_material(parts.material.bulk_modulus(), rho0)?,
+        };
+        let eos_rho0 = eos.reference_density();
+        if (eos_rho0 - rho0).abs() > 1e-12 * rho0 {
+            return Err(Error::IncompatibleParts(format!(
+                "the equation of state's reference density {eos_rho0} kg/m³ is not the \
+                 material's {rho0} kg/m³"
+            )));
+        }
+        let c0 = eos.sound_speed(rho0);
+        if !(c0.is_finite() && c0 > 0.0) {
+            return Err(Error::invalid(
+                "equation_of_state.sound_speed",
+                c0,
+                "must be finite and positive at the reference density",
+            ));
+        }
         let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
             let mut list = NeighbourList::default();
             let radius = parts.kernel.support_radius();
@@ -258,8 +310,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
             inv_w_dx: 1.0 / parts.kernel.value(parts.dx),
             volume: p.mass.iter().zip(&p.density).map(|(m, r)| m / r).collect(),
             kernel: parts.kernel,
-            rho0: parts.material.density(),
-            c0: parts.material.bulk_sound_speed(),
+            rho0,
+            c0,
+            eos,
             material: parts.material,
             search: parts.search,
             h,
@@ -499,10 +552,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     fn elastic_stress(&self, state: &SymTensor2, rho: f64) -> SymTensor2 {
         match self.opts.stress {
             UlStress::TotalStrain => self.material.stress(state),
-            UlStress::EosDeviator => {
-                let p = self.c0 * self.c0 * (rho - self.rho0);
-                *state - SymTensor2::IDENTITY * p
-            }
+            UlStress::EosDeviator => *state - SymTensor2::IDENTITY * self.eos.pressure(rho),
         }
     }
 
@@ -526,8 +576,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    UpdatedLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState>
+    UpdatedLagrangianSolver<K, C, S, D, E>
 {
     /// Whether the force pass sums each row in four interleaved partial
     /// sums ([`Self::force_row`]): without kernel correction and the energy
@@ -965,8 +1015,8 @@ pub(crate) fn invert_or_identity(m: DMat2) -> DMat2 {
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
-    for UpdatedLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> Formulation
+    for UpdatedLagrangianSolver<K, C, S, D, E>
 {
     type Saved = UlSaved;
 
@@ -1249,7 +1299,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
             UlStress::EosDeviator => {
                 let (k, g) = (self.material.bulk_modulus(), self.material.shear_modulus());
                 parallel::sum_of(p.len(), |i| {
-                    let pr = self.c0 * self.c0 * (p.density[i] - self.rho0);
+                    let pr = self.eos.pressure(p.density[i]);
                     let s = self.state[i];
                     p.mass[i] / p.density[i] * (pr * pr / (2.0 * k) + s.double_dot(&s) / (4.0 * g))
                 })
@@ -1309,13 +1359,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 }
 
 /// The force pass as a [`lanes::Rows`] kernel.
-struct ForceRows<'a, K, C, S, D> {
-    solver: &'a UpdatedLagrangianSolver<K, C, S, D>,
+struct ForceRows<'a, K, C, S, D, E> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E>,
     p: &'a Particles,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
-    for ForceRows<'_, K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> lanes::Rows
+    for ForceRows<'_, K, C, S, D, E>
 {
     type Out<'a> = &'a mut [DVec2];
     type Ret = ();
@@ -1421,15 +1471,15 @@ struct RatesOut<'a> {
 /// The rates pass as a [`lanes::Rows`] kernel: with `pack`, each row's
 /// pairs are packed first ([`UpdatedLagrangianSolver::pack_row`]) and
 /// their ends written; without, the rows are read as they are.
-struct RatesRows<'a, K, C, S, D> {
-    solver: &'a UpdatedLagrangianSolver<K, C, S, D>,
+struct RatesRows<'a, K, C, S, D, E> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E>,
     p: &'a Particles,
     rows: &'a SharedRows<'a>,
     pack: bool,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
-    for RatesRows<'_, K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> lanes::Rows
+    for RatesRows<'_, K, C, S, D, E>
 {
     type Out<'a> = RatesOut<'a>;
     type Ret = ();

@@ -1,6 +1,6 @@
 //! Equations of state: pressure from density.
 
-use crate::error::{require_positive, Result};
+use crate::error::{require_positive, Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Pressure as a function of density.
@@ -13,6 +13,22 @@ pub trait EquationOfState: Copy + Send + Sync + std::fmt::Debug {
 
     /// Reference density (kg/m³), at which the pressure vanishes.
     fn reference_density(&self) -> f64;
+
+    /// The equation of state of a material of bulk modulus `bulk_modulus`
+    /// (Pa) and density `density` (kg/m³), used where a formulation is
+    /// given no equation of state of its own. The default refuses: an
+    /// equation of state with constants beyond these two must be given
+    /// explicitly.
+    fn of_material(bulk_modulus: f64, density: f64) -> Result<Self>
+    where
+        Self: Sized,
+    {
+        let _ = (bulk_modulus, density);
+        Err(Error::IncompatibleParts(format!(
+            "{} cannot be made from a material's bulk modulus and density: give it explicitly",
+            std::any::type_name::<Self>()
+        )))
+    }
 }
 
 /// The linear equation of state `p = c0² (ρ - ρ0)` of elastic SPH
@@ -51,6 +67,10 @@ impl EquationOfState for LinearEos {
 
     fn reference_density(&self) -> f64 {
         self.reference_density
+    }
+
+    fn of_material(bulk_modulus: f64, density: f64) -> Result<Self> {
+        Self::from_bulk_modulus(bulk_modulus, density)
     }
 }
 
