@@ -433,6 +433,86 @@ impl<F: Formulation> System<F> {
     }
 }
 
+/// The state a [`TimeIntegrator`] steps, as another crate sees it: the
+/// particles, the accelerations and the time, and the operations a scheme
+/// is built from. Each operation applies the loads (gravity, Rayleigh
+/// damping, prescribed and driven motion, absorbing boundaries) as the
+/// built-in integrators do, and the simulation checks the state after
+/// every step whichever integrator made it.
+impl<F: Formulation> System<F> {
+    /// Simulated time (s) of the state held.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Sets the simulated time (s): a step ends by setting the time it
+    /// reached.
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
+    /// The particles (positions in m, velocities in m/s, ...).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The formulation (its stress, damage and diagnostics).
+    pub fn formulation(&self) -> &F {
+        &self.formulation
+    }
+
+    /// Accelerations (m/s²) of the last force evaluation.
+    pub fn accelerations(&self) -> &[DVec2] {
+        &self.acc
+    }
+
+    /// Whether [`Self::accelerations`] belong to the state held: true after
+    /// [`Self::evaluate_forces`], false once a public operation below has
+    /// changed the state since.
+    pub fn accelerations_are_current(&self) -> bool {
+        self.acc_valid
+    }
+
+    /// The formulation's rates (velocity gradient or deformation rate,
+    /// density rate) at the current positions and velocities; the
+    /// neighbour list is refreshed where the formulation needs it.
+    pub fn evaluate_rates(&mut self) -> Result<()> {
+        self.discard_lent_columns();
+        self.formulation.compute_rates(&self.particles)
+    }
+
+    /// Advances the formulation's internal state (strain or stress,
+    /// density, damage and bonds) by `dt` (s) with the rates of the last
+    /// [`Self::evaluate_rates`].
+    pub fn advance_internal_state(&mut self, dt: f64) {
+        self.discard_lent_columns();
+        self.formulation.advance(dt, &mut self.particles);
+        self.acc_valid = false;
+    }
+
+    /// Accelerations (m/s²) at the current state and time `t` (s): the
+    /// internal forces and the loads. Call [`Self::evaluate_rates`] first
+    /// where the positions or velocities changed.
+    pub fn evaluate_forces(&mut self, t: f64) {
+        self.forces(t);
+    }
+
+    /// `v += dt a` (s) for free particles; driven particles take the
+    /// prescribed velocity at `t` (s), fixed ones stay at rest.
+    pub fn kick_velocities(&mut self, dt: f64, t: f64) {
+        self.kick(dt, t);
+        self.acc_valid = false;
+    }
+
+    /// `x += dt v` (s) for free particles (plus the formulation's drift
+    /// correction, where it has one); driven particles go to their
+    /// prescribed place at `t_new` (s), fixed ones stay.
+    pub fn drift_positions(&mut self, dt: f64, t_new: f64) {
+        self.drift(None, None, dt, t_new);
+        self.acc_valid = false;
+    }
+}
+
 /// The per-particle work of [`System::kick_drift`].
 #[derive(Debug, Clone, Copy)]
 struct KickDrift {
@@ -608,7 +688,12 @@ fn drifted(f: ParticleFlags, x: DVec2, x0: DVec2, v: DVec2, dt: f64, driven_at: 
     }
 }
 
-/// A time-stepping scheme.
+/// A time-stepping scheme. Another crate implements one with the public
+/// operations of [`System`] ([`System::evaluate_rates`],
+/// [`System::advance_internal_state`], [`System::evaluate_forces`],
+/// [`System::kick_velocities`], [`System::drift_positions`],
+/// [`System::set_time`]); the built-in [`Leapfrog`] also fuses passes
+/// through crate-internal ones, with the same results.
 pub trait TimeIntegrator: Send + Sync + std::fmt::Debug + Clone {
     /// Short name for reports.
     fn name(&self) -> &'static str;
