@@ -13,7 +13,7 @@ mod record;
 mod sinusoid;
 mod synthetic;
 
-pub use record::{Record, TwoComponent};
+pub use record::{Record, TwoComponent, MAX_RESAMPLING};
 pub use sinusoid::Sinusoid;
 pub use synthetic::{SyntheticRecord, SyntheticSpec};
 

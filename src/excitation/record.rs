@@ -61,6 +61,18 @@ impl Record {
             synthetic: false,
         };
         r.baseline_correct();
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(&r.acc) && finite(&r.vel) && finite(&r.disp)) {
+            return Err(Error::invalid(
+                "record",
+                name,
+                format!(
+                    "its baseline correction is not finite ({} samples at dt = {dt:e} s): \
+                     the step or the values are out of range",
+                    r.acc.len()
+                ),
+            ));
+        }
         Ok(r)
     }
 
@@ -68,15 +80,17 @@ impl Record {
     /// sample count and step as `NPTS= 5990, DT= .0050 SEC` or
     /// `5990 0.0050 NPTS, DT`, then the samples in g, several per line.
     pub fn read_at2(path: &Path, direction: DVec2) -> Result<Self> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| crate::error::io_error(path, e))?;
-        let (dt, acc) = parse_at2(&text, &name)?;
-        Self::from_samples(
-            &name,
-            dt,
-            acc.into_iter().map(|a| a * G).collect(),
-            direction,
-        )
+        let bytes = std::fs::read(path).map_err(|e| crate::error::io_error(path, e))?;
+        Self::parse_at2(&path.display().to_string(), &bytes, direction)
+    }
+
+    /// Parses the contents of a PEER NGA `.AT2` file (see
+    /// [`Self::read_at2`]); `name` labels the record and its errors. The
+    /// text may start with a UTF-8 byte-order mark, and text that is not
+    /// UTF-8 is read as Latin-1 (header lines are free text).
+    pub fn parse_at2(name: &str, contents: &[u8], direction: DVec2) -> Result<Self> {
+        let (dt, acc) = parse_at2(&decode(contents), name)?;
+        Self::from_samples_in_g(name, dt, acc, direction)
     }
 
     /// Reads two columns, time (s) and acceleration (g), separated by
@@ -84,15 +98,36 @@ impl Record {
     /// blank lines and a non-numeric header line are skipped. Times must
     /// increase; the record is resampled at the smallest step it has.
     pub fn read_two_column(path: &Path, direction: DVec2) -> Result<Self> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| crate::error::io_error(path, e))?;
-        let (dt, acc) = parse_two_column(&text, &name)?;
-        Self::from_samples(
-            &name,
-            dt,
-            acc.into_iter().map(|a| a * G).collect(),
-            direction,
-        )
+        let bytes = std::fs::read(path).map_err(|e| crate::error::io_error(path, e))?;
+        Self::parse_two_column(&path.display().to_string(), &bytes, direction)
+    }
+
+    /// Parses the contents of a two-column file (see
+    /// [`Self::read_two_column`]); `name` labels the record and its errors.
+    /// A byte-order mark and Latin-1 text are accepted as for
+    /// [`Self::parse_at2`].
+    pub fn parse_two_column(name: &str, contents: &[u8], direction: DVec2) -> Result<Self> {
+        let (dt, acc) = parse_two_column(&decode(contents), name)?;
+        Self::from_samples_in_g(name, dt, acc, direction)
+    }
+
+    /// [`Self::from_samples`] from samples in g, refusing any that is not
+    /// finite in m/s².
+    fn from_samples_in_g(name: &str, dt: f64, acc: Vec<f64>, direction: DVec2) -> Result<Self> {
+        let acc: Vec<f64> = acc.into_iter().map(|a| a * G).collect();
+        if let Some(k) = acc.iter().position(|a| !a.is_finite()) {
+            return Err(Error::Io {
+                path: name.to_string(),
+                message: format!("sample {k} is too large to be an acceleration in g"),
+            });
+        }
+        Self::from_samples(name, dt, acc, direction).map_err(|e| match e {
+            Error::Io { .. } => e,
+            other => Error::Io {
+                path: name.to_string(),
+                message: other.to_string(),
+            },
+        })
     }
 
     /// Marks the record as synthetic (for labels).
@@ -171,10 +206,12 @@ impl Record {
         if t <= 0.0 {
             return None;
         }
-        let k = (t / self.dt).floor() as usize;
-        if k + 1 >= self.acc.len() {
+        // In floating point first: `t / dt` may exceed any index.
+        let k = (t / self.dt).floor();
+        if !(k + 1.0 < self.acc.len() as f64) {
             return None;
         }
+        let k = k as usize;
         Some((k, t - k as f64 * self.dt))
     }
 
@@ -225,6 +262,20 @@ fn integrate(acc: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
     (v, u)
 }
 
+/// The most samples a two-column record may gain by resampling at its
+/// smallest step, as a multiple of the samples in the file.
+pub const MAX_RESAMPLING: usize = 64;
+
+/// Text of a record file: UTF-8 without its byte-order mark, or, where the
+/// bytes are not UTF-8, Latin-1 (one character per byte).
+fn decode(bytes: &[u8]) -> String {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    match std::str::from_utf8(bytes) {
+        Ok(s) => s.to_string(),
+        Err(_) => bytes.iter().map(|&b| char::from(b)).collect(),
+    }
+}
+
 fn parse_at2(text: &str, name: &str) -> Result<(f64, Vec<f64>)> {
     let lines: Vec<&str> = text.lines().collect();
     if lines.len() < 4 {
@@ -259,7 +310,15 @@ fn parse_at2(text: &str, name: &str) -> Result<(f64, Vec<f64>)> {
         (None, None)
     };
     let (npts, dt) = match (npts, dt) {
-        (Some(n), Some(d)) if n >= 1.0 && n.fract() == 0.0 && d > 0.0 => (n as usize, d),
+        (Some(n), Some(d))
+            if n >= 1.0
+                && n.fract() == 0.0
+                && n <= usize::MAX as f64
+                && d.is_finite()
+                && d > 0.0 =>
+        {
+            (n as usize, d)
+        }
         _ => {
             return Err(parse_error(
                 name,
@@ -268,7 +327,9 @@ fn parse_at2(text: &str, name: &str) -> Result<(f64, Vec<f64>)> {
             ))
         }
     };
-    let mut acc = Vec::with_capacity(npts);
+    // Each sample takes at least two bytes of text: never reserve more
+    // than the file can hold, whatever its header announces.
+    let mut acc = Vec::with_capacity(npts.min(text.len() / 2 + 1));
     for (k, line) in lines.iter().enumerate().skip(4) {
         for word in line.split_whitespace() {
             let v: f64 = word
@@ -352,7 +413,24 @@ fn parse_two_column(text: &str, name: &str) -> Result<(f64, Vec<f64>)> {
         .windows(2)
         .map(|w| w[1] - w[0])
         .fold(f64::INFINITY, f64::min);
-    let n = ((t[t.len() - 1] - t[0]) / dt).round() as usize + 1;
+    let span = t[t.len() - 1] - t[0];
+    let n = (span / dt).round() + 1.0;
+    // Resampling at the smallest step may add samples, but not more than
+    // `MAX_RESAMPLING` times what the file holds.
+    let cap = (MAX_RESAMPLING * t.len()) as f64;
+    if !(n.is_finite() && n <= cap) {
+        return Err(parse_error(
+            name,
+            text.lines().count(),
+            format!(
+                "resampling {} samples over {span} s at their smallest step {dt:e} s would \
+                 make {n:.3e} samples (more than {MAX_RESAMPLING} times the file's): \
+                 resample the record uniformly first",
+                t.len()
+            ),
+        ));
+    }
+    let n = n as usize;
     // Linear resampling at the smallest step, from the first time.
     let mut out = Vec::with_capacity(n);
     let mut j = 0;
