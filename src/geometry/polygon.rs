@@ -40,13 +40,6 @@ impl Polygon {
                 )));
             }
         }
-        let signed = signed_area(&vertices);
-        let scale = bounding_extent(&vertices);
-        if signed.abs() <= 1e-12 * scale * scale {
-            return Err(Error::InvalidGeometry(
-                "the polygon has zero area (collinear vertices)".into(),
-            ));
-        }
         for a in 0..n {
             for b in (a + 1)..n {
                 let adjacent = b == a + 1 || (a == 0 && b == n - 1);
@@ -59,10 +52,17 @@ impl Polygon {
                     )
                 {
                     return Err(Error::InvalidGeometry(format!(
-                        "polygon edges {a} and {b} cross: the polygon must be simple"
+                        "polygon edges {a} and {b} cross: the polygon is self-intersecting"
                     )));
                 }
             }
+        }
+        let signed = signed_area(&vertices);
+        let scale = bounding_extent(&vertices);
+        if signed.abs() <= 1e-12 * scale * scale {
+            return Err(Error::InvalidGeometry(
+                "the polygon has zero area (collinear vertices)".into(),
+            ));
         }
         let mut vertices = vertices;
         if signed < 0.0 {
@@ -275,7 +275,17 @@ mod tests {
             DVec2::new(2.0, 3.0),
         ];
         let e = Polygon::new(bowtie).unwrap_err().to_string();
-        assert!(e.contains("cross"), "{e}");
+        assert!(e.contains("self-intersecting"), "{e}");
+        // A symmetric bowtie has zero signed area: it is still named for
+        // what it is, not called collinear.
+        let symmetric = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let e = Polygon::new(symmetric).unwrap_err().to_string();
+        assert!(e.contains("self-intersecting"), "{e}");
         assert!(Polygon::new(vec![DVec2::ZERO, DVec2::X, DVec2::new(f64::NAN, 1.0)]).is_err());
     }
 }

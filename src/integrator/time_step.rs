@@ -33,7 +33,8 @@ pub struct StabilityLimit {
     pub zeta: f64,
     /// Undamped central-difference limit `2 / ω_max` (s).
     pub undamped: f64,
-    /// Damped limit `(2/ω)(sqrt(1 + ζ²) - ζ)` (s) (docs/physics.md §7).
+    /// Damped limit `(2/ω)(sqrt(1 + ζ²) - ζ) = 2 / (ω (sqrt(1 + ζ²) + ζ))`
+    /// (s), computed in the second form (docs/physics.md §7).
     pub damped: f64,
     /// Force limit `0.25 sqrt(h / |a|max)` (s) for the initial loads
     /// (infinite when nothing accelerates).
@@ -136,7 +137,8 @@ pub fn predict_stability_limit<F: Formulation>(
     let zeta =
         (formulation.stiffness_damping() + beta_av) * omega / 2.0 + mass_damping / (2.0 * omega);
     let undamped = 2.0 / omega;
-    let damped = undamped * ((1.0 + zeta * zeta).sqrt() - zeta);
+    // `(2/ω)(sqrt(1 + ζ²) - ζ)` without its cancellation for large ζ.
+    let damped = 2.0 / (omega * ((1.0 + zeta * zeta).sqrt() + zeta));
     let force = if initial_accel > 0.0 {
         0.25 * (h / initial_accel).sqrt()
     } else {
