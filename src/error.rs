@@ -94,6 +94,11 @@ pub enum Error {
         /// Its value (SI units of the quantity).
         value: f64,
     },
+
+    /// The run was stopped on request (an observer of
+    /// [`crate::Simulation::run_until`] returned it, e.g. on Ctrl-C).
+    #[error("the run was interrupted on request")]
+    Interrupted,
 }
 
 /// Shorthand for `std::result::Result<T, sph_fracture::Error>`.

@@ -79,6 +79,7 @@ impl PrescribedMotion for HarmonicMotion {
 /// relative to the ground, the stiffness part as a viscous stress
 /// `β C : ε̇` inside the formulation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RayleighDamping {
     /// Mass-proportional coefficient `α` (1/s).
     pub alpha: f64,

@@ -17,6 +17,9 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::DVec2;
 
+mod checkpoint;
+pub use checkpoint::{content_digest, CHECKPOINT_FORMAT};
+
 /// Collects the parts of a simulation and checks them together in
 /// [`SimulationBuilder::build`].
 ///
@@ -366,6 +369,10 @@ where
             ));
         }
         particles.validate()?;
+        check_densities(&particles, material.density())?;
+        if let Some((young, poisson)) = self.damage.elastic_constants() {
+            check_damage_constants(&material, young, poisson)?;
+        }
         if let Some(b) = &common.absorbing {
             let n = b.particles.len();
             if b.normals.len() != n || b.length.len() != n {
@@ -450,6 +457,16 @@ where
                     .into(),
             ));
         }
+        if dt <= 0.0 {
+            return Err(Error::invalid(
+                "time step",
+                dt,
+                format!(
+                    "must be positive (the predicted stable limit is {:e} s)",
+                    limit.limit
+                ),
+            ));
+        }
         let speed_limit = material.p_wave_speed();
         let loads = Loads {
             gravity: common.gravity,
@@ -478,8 +495,37 @@ fn screen_limit2(speed_limit: f64) -> f64 {
     speed_limit * speed_limit * (1.0 - 1e-9)
 }
 
-/// Version of the checkpoint layout.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+/// Refuses particles whose density (kg/m³) is not the constitutive model's
+/// `density` to a relative 1e-9: the solver's stiffness and wave speed are
+/// the model's, so a region of another density would move with the wrong
+/// inertia for its stiffness, silently.
+fn check_densities(particles: &Particles, density: f64) -> Result<()> {
+    let off = |rho: f64| (rho - density).abs() > 1e-9 * density;
+    match particles.density.iter().position(|&rho| off(rho)) {
+        Some(i) => Err(Error::IncompatibleParts(format!(
+            "particle {i} has density {} kg/m³ but the constitutive model {density} kg/m³: \
+             one model describes every particle, so give the particles its density",
+            particles.density[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Refuses a damage law whose Young's modulus (Pa) or Poisson's ratio
+/// differ from the constitutive model's by more than a relative 1e-9 (the
+/// law's strain threshold would then stand for another strength).
+fn check_damage_constants<C: Constitutive>(material: &C, young: f64, poisson: f64) -> Result<()> {
+    let (k, g) = (material.bulk_modulus(), material.shear_modulus());
+    let e = 9.0 * k * g / (3.0 * k + g);
+    let nu = (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g));
+    if (e - young).abs() > 1e-9 * e || (nu - poisson).abs() > 1e-9 {
+        return Err(Error::IncompatibleParts(format!(
+            "the damage law assumes E = {young:e} Pa, ν = {poisson} but the constitutive model \
+             has E = {e:e} Pa, ν = {nu}: build both from the same material"
+        )));
+    }
+    Ok(())
+}
 
 /// The simulation a builder with these parts builds.
 pub type Built<Fs, K, C, N, D, I> = Simulation<<Fs as FormulationSpec>::Solver<K, C, N, D>, I>;
@@ -650,89 +696,6 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         self.steps = 0;
         self.system.acc_valid = false;
         Ok(steps)
-    }
-
-    /// Writes everything that evolves (particles, the formulation's state,
-    /// the last accelerations, time and step count) to `path` as JSON with
-    /// exactly round-tripping numbers. [`Simulation::resume`] on a
-    /// simulation built the same way continues bitwise.
-    pub fn write_checkpoint(&self, path: &std::path::Path) -> Result<()> {
-        let value = serde_json::json!({
-            "format": CHECKPOINT_FORMAT,
-            "formulation": self.system.formulation.name(),
-            "integrator": self.integrator.name(),
-            "dt": self.dt,
-            "time": self.system.time,
-            "steps": self.steps,
-            "acc_valid": self.system.acc_valid,
-            "acc": self.system.acc,
-            "reaction": self.system.reaction,
-            "particles": self.system.particles,
-            "state": self.system.formulation.checkpoint(),
-        });
-        let text = serde_json::to_string(&value).map_err(|e| crate::error::io_error(path, e))?;
-        let tmp = path.with_extension("partial");
-        std::fs::write(&tmp, text).map_err(|e| crate::error::io_error(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| crate::error::io_error(path, e))
-    }
-
-    /// Continues from a checkpoint written by
-    /// [`Simulation::write_checkpoint`] for the same scene and parts.
-    ///
-    /// Errors: an unreadable file, another format, formulation, integrator,
-    /// time step or particle count.
-    pub fn resume(&mut self, path: &std::path::Path) -> Result<()> {
-        use crate::formulation::from_checkpoint;
-        let text = std::fs::read_to_string(path).map_err(|e| crate::error::io_error(path, e))?;
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| crate::error::io_error(path, e))?;
-        let field = |k: &str| v.get(k).cloned().unwrap_or(serde_json::Value::Null);
-        let mismatch = |what: &str, found: serde_json::Value, here: String| {
-            Error::IncompatibleParts(format!(
-                "checkpoint `{}` has {what} {found}, this simulation {here}",
-                path.display()
-            ))
-        };
-        if field("format") != serde_json::json!(CHECKPOINT_FORMAT) {
-            return Err(mismatch(
-                "format",
-                field("format"),
-                CHECKPOINT_FORMAT.to_string(),
-            ));
-        }
-        for (k, here) in [
-            ("formulation", self.system.formulation.name()),
-            ("integrator", self.integrator.name()),
-        ] {
-            if field(k) != serde_json::json!(here) {
-                return Err(mismatch(k, field(k), here.to_string()));
-            }
-        }
-        if field("dt") != serde_json::json!(self.dt) {
-            return Err(mismatch(
-                "time step",
-                field("dt"),
-                format!("{:e} s", self.dt),
-            ));
-        }
-        let particles: Particles = from_checkpoint(&v, "particles")?;
-        if particles.len() != self.system.particles.len() {
-            return Err(mismatch(
-                "particles",
-                serde_json::json!(particles.len()),
-                self.system.particles.len().to_string(),
-            ));
-        }
-        self.system
-            .formulation
-            .restore_checkpoint(&field("state"))?;
-        self.system.particles = particles;
-        self.system.acc = from_checkpoint(&v, "acc")?;
-        self.system.reaction = from_checkpoint(&v, "reaction")?;
-        self.system.time = from_checkpoint(&v, "time")?;
-        self.system.acc_valid = from_checkpoint(&v, "acc_valid")?;
-        self.steps = from_checkpoint(&v, "steps")?;
-        Ok(())
     }
 
     /// Total linear momentum (kg·m/s per metre of thickness).

@@ -1,5 +1,7 @@
-//! A resumed run ends bitwise equal to an uninterrupted one, and steps run
-//! in batches between observations equal single steps.
+//! A resumed run ends bitwise equal to an uninterrupted one; a checkpoint
+//! of another run, a damaged one or one with impossible contents is
+//! refused with the reason, never a panic; steps run in batches between
+//! observations equal single steps.
 
 use glam::DVec2;
 use sph_fracture::damage::Kurumatani;
@@ -12,6 +14,7 @@ use sph_fracture::loads::{ConstantVelocity, RayleighDamping};
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::scenes::NotchedPlate;
+use sph_fracture::simulation::content_digest;
 use sph_fracture::{Error, SimulationBuilder};
 
 fn builder<Fs: FormulationSpec>(
@@ -59,12 +62,15 @@ fn resume_equals_uninterrupted<Fs: FormulationSpec>(spec: Fs, name: &str) {
     for _ in 0..steps / 2 {
         first.step().unwrap();
     }
-    first.write_checkpoint(&path).unwrap();
+    first
+        .write_checkpoint(&path, &config(1967), &vec![1.5, 2.5])
+        .unwrap();
     drop(first);
     let mut second = builder(spec.clone(), TimeStep::StableFraction(0.5))
         .build()
         .unwrap();
-    second.resume(&path).unwrap();
+    let run_state: Vec<f64> = second.resume(&path, &config(1967)).unwrap();
+    assert_eq!(run_state, [1.5, 2.5]);
     assert_eq!(second.steps(), steps as u64 / 2);
     for _ in 0..steps / 2 {
         second.step().unwrap();
@@ -86,12 +92,141 @@ fn resume_equals_uninterrupted<Fs: FormulationSpec>(spec: Fs, name: &str) {
     let mut other = builder(spec, TimeStep::StableFraction(0.4))
         .build()
         .unwrap();
-    let e = other.resume(&path).unwrap_err();
+    let e = other
+        .resume::<_, Vec<f64>>(&path, &config(1967))
+        .unwrap_err();
     assert!(
-        matches!(e, Error::IncompatibleParts(_)) && e.to_string().contains("time step"),
+        matches!(e, Error::IncompatibleParts(_)) && e.to_string().contains("time_step"),
         "{e}"
     );
     std::fs::remove_file(&path).ok();
+}
+
+/// A run configuration as an example would store it.
+fn config(seed: u64) -> serde_json::Value {
+    serde_json::json!({"scene": {"dx": 0.02, "material": "concrete"}, "bond_rule": "max", "seed": seed})
+}
+
+/// Rewrites the body of a checkpoint with `edit`, with a header that
+/// matches the new body: what a deliberately edited (or badly produced)
+/// file looks like, so that its contents, not its checksum, are checked.
+fn rewrite(path: &std::path::Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let (header, body) = text.split_once('\n').unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(body).unwrap();
+    edit(&mut v);
+    let body = serde_json::to_string(&v).unwrap();
+    let words: Vec<&str> = header.split(' ').collect();
+    let head = words[..words.len() - 2].join(" ");
+    let new = format!(
+        "{head} {:016x} {}\n{body}",
+        content_digest(body.as_bytes()),
+        body.len()
+    );
+    std::fs::write(path, new).unwrap();
+}
+
+/// An edit of a checkpoint's body.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn foreign_damaged_and_impossible_checkpoints_are_refused() {
+    let dir = std::env::temp_dir().join(format!("sph_ckpt_bad_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("checkpoint.json");
+    let spec = TotalLagrangian::st_venant_kirchhoff();
+    let build = || {
+        builder(spec.clone(), TimeStep::StableFraction(0.5))
+            .build()
+            .unwrap()
+    };
+    let mut sim = build();
+    for _ in 0..200 {
+        sim.step().unwrap();
+    }
+    sim.write_checkpoint(&path, &config(1967), &7u32).unwrap();
+    let original = std::fs::read(&path).unwrap();
+    let refuse = |what: &str, expect: &str| {
+        let mut fresh = build();
+        let before = fresh.particles().clone();
+        let e = fresh
+            .resume::<_, u32>(&path, &config(1967))
+            .expect_err(what)
+            .to_string();
+        assert!(e.contains(expect), "{what}: {e}");
+        assert_eq!(fresh.particles(), &before, "{what}: state changed");
+        assert_eq!(fresh.steps(), 0, "{what}");
+        println!("{what}: {e}");
+    };
+    // Another run: its configuration, first differing field named.
+    let mut fresh = build();
+    let e = fresh
+        .resume::<_, u32>(&path, &config(2024))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`configuration.seed`") && e.contains("2024"),
+        "{e}"
+    );
+    // Another material (the same scene with a stiffer concrete).
+    let scene = NotchedPlate::concrete(31);
+    let mut stiffer = scene.material;
+    stiffer.young_modulus *= 1.01;
+    let mut other = builder(spec.clone(), TimeStep::Fixed(sim.dt()))
+        .material(LinearElastic::plane_strain(stiffer.elastic(scene.density)).unwrap())
+        .damage(Kurumatani::new(stiffer).unwrap())
+        .build()
+        .unwrap();
+    let e = other
+        .resume::<_, u32>(&path, &config(1967))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("wave_speed"), "{e}");
+    // Truncated (a crash of a writer that did not rename) and edited.
+    std::fs::write(&path, &original[..original.len() - 10]).unwrap();
+    refuse("truncated", "truncated");
+    let mut edited = original.clone();
+    let at = edited.len() - 20;
+    edited[at] = if edited[at] == b'1' { b'2' } else { b'1' };
+    std::fs::write(&path, &edited).unwrap();
+    refuse("edited", "checksum");
+    std::fs::write(&path, b"{\"format\": 1}").unwrap();
+    refuse("no header", "header");
+    // Impossible contents behind a valid checksum.
+    let cases: [(&str, &str, Edit); 6] = [
+        ("a mass array one short", "mass", |v| {
+            v["particles"]["mass"].as_array_mut().unwrap().pop();
+        }),
+        ("an acceleration array one short", "accelerations", |v| {
+            v["acc"].as_array_mut().unwrap().pop();
+        }),
+        ("negative mass", "mass", |v| {
+            v["particles"]["mass"][3] = (-1.0).into()
+        }),
+        ("damage above one", "damage", |v| {
+            v["state"]["history"]["damage"][5] = 1.5.into()
+        }),
+        ("unknown flags", "unknown flags", |v| {
+            v["particles"]["flags"][2] = 128.into()
+        }),
+        ("a bond factor above one", "factor", |v| {
+            v["state"]["springs"]["factor"][0] = 2.0.into()
+        }),
+    ];
+    for (what, expect, edit) in cases {
+        std::fs::write(&path, &original).unwrap();
+        rewrite(&path, edit);
+        refuse(what, expect);
+    }
+    // A failed write leaves the previous checkpoint usable: here the
+    // temporary file cannot be created.
+    std::fs::write(&path, &original).unwrap();
+    std::fs::create_dir_all(path.with_extension("partial")).unwrap();
+    assert!(sim.write_checkpoint(&path, &config(1967), &8u32).is_err());
+    let mut fresh = build();
+    assert_eq!(fresh.resume::<_, u32>(&path, &config(1967)).unwrap(), 7);
+    assert_eq!(fresh.steps(), 200);
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

@@ -95,6 +95,54 @@ impl PseudoSprings {
 }
 
 impl PseudoSprings {
+    /// Checks that `self`, read from a file, is a state of `built`'s bonds:
+    /// the same pairs, reference lengths, rule and breaking damage, factors
+    /// in `[0, 1]`, a broken bond's factor zero, and the broken count
+    /// consistent. Errors name the first thing that differs.
+    pub fn check_state_of(&self, built: &PseudoSprings) -> Result<()> {
+        let bad = |what: String| {
+            Err(Error::IncompatibleParts(format!(
+                "the checkpoint's bonds {what}"
+            )))
+        };
+        if self.list != built.list {
+            return bad("join other particle pairs than this simulation's".into());
+        }
+        if self.length != built.length {
+            return bad("have other reference lengths than this simulation's".into());
+        }
+        if self.rule != built.rule || self.critical.to_bits() != built.critical.to_bits() {
+            return bad(format!(
+                "use rule {:?} breaking at {}, this simulation {:?} at {}",
+                self.rule, self.critical, built.rule, built.critical
+            ));
+        }
+        let n = self.length.len();
+        if self.factor.len() != n || self.broken.len() != n {
+            return bad(format!(
+                "hold {} factors and {} broken flags for {n} bonds",
+                self.factor.len(),
+                self.broken.len()
+            ));
+        }
+        if let Some(c) = (0..n).find(|&c| {
+            !(0.0..=1.0).contains(&self.factor[c]) || (self.broken[c] && self.factor[c] != 0.0)
+        }) {
+            return bad(format!(
+                "hold factor {} (broken: {}) at bond {c}; a factor lies in [0, 1], zero once broken",
+                self.factor[c], self.broken[c]
+            ));
+        }
+        let broken = self.broken.iter().filter(|&&b| b).count();
+        if broken != self.broken_count {
+            return bad(format!(
+                "count {} broken bonds but {broken} are marked",
+                self.broken_count
+            ));
+        }
+        Ok(())
+    }
+
     /// Updates the factors from the particles' damage, in parallel by
     /// rows, and sets `touched[i]` to whether any factor of particle `i`'s
     /// bonds changed. With `changed` (`changed[i]`: particle `i`'s damage

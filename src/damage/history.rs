@@ -21,6 +21,37 @@ pub struct DamageHistory {
 }
 
 impl DamageHistory {
+    /// Checks a state read from a file: `n` particles in every array, `κ`
+    /// finite and non-negative, damage in `[0, 1]`, dissipated energy finite
+    /// and non-negative. Errors name the first particle that is not.
+    pub fn check_state(&self, n: usize) -> crate::error::Result<()> {
+        let bad = |what: String| {
+            Err(crate::error::Error::IncompatibleParts(format!(
+                "the checkpoint's damage state {what}"
+            )))
+        };
+        for (name, len) in [
+            ("kappa", self.kappa.len()),
+            ("damage", self.damage.len()),
+            ("dissipated", self.dissipated.len()),
+        ] {
+            if len != n {
+                return bad(format!("has {len} `{name}` entries for {n} particles"));
+            }
+        }
+        for i in 0..n {
+            let (k, d, e) = (self.kappa[i], self.damage[i], self.dissipated[i]);
+            if !(k.is_finite() && k >= 0.0 && (0.0..=1.0).contains(&d) && e.is_finite() && e >= 0.0)
+            {
+                return bad(format!(
+                    "has κ = {k}, D = {d}, dissipated {e} J/m at particle {i}: \
+                     κ and the energy must be finite and non-negative, D in [0, 1]"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Undamaged state for `n` particles with threshold `kappa0`.
     pub fn new(n: usize, kappa0: f64) -> Self {
         Self {

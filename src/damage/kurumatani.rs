@@ -48,6 +48,10 @@ impl Kurumatani {
 impl DamageLaw for Kurumatani {
     const ACTIVE: bool = true;
 
+    fn elastic_constants(&self) -> Option<(f64, f64)> {
+        Some((self.material.young_modulus, self.material.poisson_ratio))
+    }
+
     fn name(&self) -> &'static str {
         "kurumatani"
     }

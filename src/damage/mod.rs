@@ -73,10 +73,20 @@ pub trait DamageLaw: Clone + Send + Sync + std::fmt::Debug {
 
     /// Damage threshold `κ0` (dimensionless).
     fn threshold(&self) -> f64;
+
+    /// Young's modulus (Pa) and Poisson's ratio the law's threshold and
+    /// equivalent strain assume, where it assumes any: the builder refuses
+    /// a law whose constants differ from the constitutive model's (the
+    /// strength would silently be another). `None` (the default) skips the
+    /// check.
+    fn elastic_constants(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// The fracture properties of a quasi-brittle material.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FractureMaterial {
     /// Young's modulus `E` (Pa).
     pub young_modulus: f64,

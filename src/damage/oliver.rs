@@ -34,6 +34,10 @@ impl Oliver {
 impl DamageLaw for Oliver {
     const ACTIVE: bool = true;
 
+    fn elastic_constants(&self) -> Option<(f64, f64)> {
+        Some((self.material.young_modulus, self.material.poisson_ratio))
+    }
+
     fn name(&self) -> &'static str {
         "oliver"
     }

@@ -208,7 +208,7 @@ impl Record {
         }
         // In floating point first: `t / dt` may exceed any index.
         let k = (t / self.dt).floor();
-        if !(k + 1.0 < self.acc.len() as f64) {
+        if k + 1.0 >= self.acc.len() as f64 || k.is_nan() {
             return None;
         }
         let k = k as usize;

@@ -35,7 +35,7 @@ pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
 
 use crate::bonds::{BondDamageRule, PseudoSprings};
 use crate::damage::{DamageHistory, DamageLaw};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
@@ -224,6 +224,24 @@ pub trait Formulation: Send + Sync {
     /// The pseudo-spring bonds, where a damage law is active.
     fn bonds(&self) -> Option<&PseudoSprings> {
         None
+    }
+}
+
+/// Checks the bonds read from a checkpoint against the simulation's own:
+/// both absent, or the same bonds in a valid state.
+pub(crate) fn check_springs_state(
+    read: Option<&PseudoSprings>,
+    built: Option<&PseudoSprings>,
+) -> Result<()> {
+    match (read, built) {
+        (None, None) => Ok(()),
+        (Some(r), Some(b)) => r.check_state_of(b),
+        (Some(_), None) => Err(Error::IncompatibleParts(
+            "the checkpoint has bonds and this simulation none".into(),
+        )),
+        (None, Some(_)) => Err(Error::IncompatibleParts(
+            "the checkpoint has no bonds and this simulation has".into(),
+        )),
     }
 }
 

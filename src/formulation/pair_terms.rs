@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 /// `Π_ij = (-α c̄ μ + β μ²) / ρ̄` with `μ = h v_ij·x_ij / (r² + 0.01 h²)`.
 /// The seed paper's `η1 = 1, η2 = 2` are `alpha` and `beta`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ArtificialViscosity {
     /// Linear coefficient `α` (dimensionless).
     pub alpha: f64,

@@ -1414,15 +1414,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
         let history: DamageHistory = super::from_checkpoint(state, "history")?;
         let springs: Option<PseudoSprings> = super::from_checkpoint(state, "springs")?;
-        if history.damage.len() != self.history.damage.len()
-            || springs.as_ref().map(|s| s.factors().len())
-                != self.springs.as_ref().map(|s| s.factors().len())
-        {
-            return Err(Error::IncompatibleParts(
-                "the checkpoint was written for another scene (particle or bond counts differ)"
-                    .into(),
-            ));
-        }
+        history.check_state(self.history.damage.len())?;
+        super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
         self.history = history;
         self.springs = springs;
         self.stress = OnceLock::new();

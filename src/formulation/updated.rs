@@ -1237,17 +1237,43 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOf
     fn restore_checkpoint(&mut self, st: &serde_json::Value) -> Result<()> {
         use super::from_checkpoint;
         let state: Vec<SymTensor2> = from_checkpoint(st, "state")?;
-        if state.len() != self.state.len() {
-            return Err(Error::IncompatibleParts(
-                "the checkpoint was written for another scene (particle counts differ)".into(),
-            ));
+        let energy: Vec<f64> = from_checkpoint(st, "energy")?;
+        let energy_rate: Vec<f64> = from_checkpoint(st, "energy_rate")?;
+        let xsph: Vec<DVec2> = from_checkpoint(st, "xsph")?;
+        let history: DamageHistory = from_checkpoint(st, "history")?;
+        let springs: Option<PseudoSprings> = from_checkpoint(st, "springs")?;
+        let n = self.state.len();
+        for (name, len, finite) in [
+            ("state", state.len(), state.iter().all(|t| t.is_finite())),
+            ("energy", energy.len(), energy.iter().all(|e| e.is_finite())),
+            (
+                "energy_rate",
+                energy_rate.len(),
+                energy_rate.iter().all(|e| e.is_finite()),
+            ),
+            ("xsph", xsph.len(), xsph.iter().all(|v| v.is_finite())),
+        ] {
+            let expected = match name {
+                "state" => n,
+                "energy" => self.energy.len(),
+                "energy_rate" => self.energy_rate.len(),
+                _ => self.xsph.len(),
+            };
+            if len != expected || !finite {
+                return Err(Error::IncompatibleParts(format!(
+                    "the checkpoint's `{name}` has {len} entries (this simulation {expected}) \
+                     or a non-finite one"
+                )));
+            }
         }
+        history.check_state(self.history.damage.len())?;
+        super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
         self.state = state;
-        self.energy = from_checkpoint(st, "energy")?;
-        self.energy_rate = from_checkpoint(st, "energy_rate")?;
-        self.xsph = from_checkpoint(st, "xsph")?;
-        self.history = from_checkpoint(st, "history")?;
-        self.springs = from_checkpoint(st, "springs")?;
+        self.energy = energy;
+        self.energy_rate = energy_rate;
+        self.xsph = xsph;
+        self.history = history;
+        self.springs = springs;
         Ok(())
     }
 

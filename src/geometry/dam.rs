@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 /// the polygon `(0,0) (base_width,0) (neck_width,neck_height)
 /// (crest_width,height) (0,height)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GravityDamSection {
     /// Height from the base to the crest (m).
     pub height: f64,

@@ -17,6 +17,7 @@ pub enum PlaneCondition {
 
 /// Elastic constants and density of an isotropic material.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ElasticMaterial {
     /// Young's modulus `E` (Pa).
     pub young_modulus: f64,

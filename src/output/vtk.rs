@@ -146,6 +146,29 @@ impl PvdSeries {
         }
     }
 
+    /// A series that continues one whose first frames, at `frame_times`
+    /// (s), were written by an earlier run (a run resumed from a
+    /// checkpoint): the next frame gets the next number, and the index
+    /// lists the earlier frames first.
+    pub fn continuing(dir: &Path, stem: &str, frame_times: &[f64]) -> Self {
+        let mut s = Self::new(dir, stem);
+        s.entries = frame_times
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| (t, s.frame_name(k)))
+            .collect();
+        s
+    }
+
+    /// The times (s) of the frames in the series.
+    pub fn frame_times(&self) -> Vec<f64> {
+        self.entries.iter().map(|e| e.0).collect()
+    }
+
+    fn frame_name(&self, k: usize) -> String {
+        format!("{}_{k:05}.vtu", self.stem)
+    }
+
     /// Writes the next frame at time `t` (s) and rewrites the `.pvd` index,
     /// so that the series is readable even if the run stops early.
     pub fn write_frame(
@@ -154,7 +177,7 @@ impl PvdSeries {
         positions: &[DVec2],
         fields: &[PointField],
     ) -> Result<PathBuf> {
-        let name = format!("{}_{:05}.vtu", self.stem, self.entries.len());
+        let name = self.frame_name(self.entries.len());
         let path = self.dir.join(&name);
         write_vtu(&path, positions, fields)?;
         self.entries.push((t, name));

@@ -19,6 +19,7 @@ pub const FOUNDATION: u32 = 1;
 /// The Koyna dam–foundation scene with the seed paper's numbers
 /// (docs/validation.md, "The Koyna dam"). Every field is documented and can be changed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct KoynaDam {
     /// The dam section (Koyna: 103 m high, 70 m base, neck at 66.5 m).
     pub section: GravityDamSection,
@@ -80,9 +81,40 @@ impl KoynaDam {
         self.concrete.elastic(self.density)
     }
 
+    /// Checks every number of the scene before anything is built: the
+    /// section, spacing, smoothing ratio, foundation size, densities, time
+    /// step and duration finite and positive, and the materials valid.
+    pub fn validate(&self) -> Result<()> {
+        self.section.validate()?;
+        for (name, v) in [
+            ("dx", self.dx),
+            ("h_ratio", self.h_ratio),
+            ("foundation_width", self.foundation_width),
+            ("foundation_depth", self.foundation_depth),
+            ("density", self.density),
+            ("rock density", self.rock.density),
+            ("dt", self.dt),
+            ("duration", self.duration),
+        ] {
+            crate::error::require_positive(name, v)?;
+        }
+        self.concrete.validate()?;
+        Ok(())
+    }
+
+    /// The number of particles of the dam and its foundation at this
+    /// spacing (area over `dx²`, before any is made), to refuse a scene too
+    /// large for the machine before allocating it.
+    pub fn estimated_particles(&self) -> Result<f64> {
+        self.validate()?;
+        let area = self.section.area() + self.foundation_width * self.foundation_depth;
+        Ok(area / (self.dx * self.dx))
+    }
+
     /// The dam alone on a rigid base: particles of the section, the base
     /// row (y = 0) fixed.
     pub fn dam_on_rigid_base(&self) -> Result<Particles> {
+        self.validate()?;
         let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&self.section.polygon()?)?;
         let mut p = Particles::new();
         p.add_sites(&sites, self.density, DAM, ParticleFlags::NONE)?;
@@ -97,6 +129,7 @@ impl KoynaDam {
     /// Dam and foundation on one lattice: the interface row belongs to the
     /// foundation, whose bottom row is driven (base excitation).
     pub fn dam_and_foundation(&self) -> Result<Particles> {
+        self.validate()?;
         let s = &self.section;
         let x0 = 0.5 * (s.base_width - self.foundation_width);
         let x1 = x0 + self.foundation_width;
