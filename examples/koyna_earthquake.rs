@@ -11,6 +11,12 @@ mod common;
 #[path = "common/dam.rs"]
 mod dam;
 
+#[path = "common/dam_report.rs"]
+mod dam_report;
+
+#[path = "common/run_folder.rs"]
+mod run_folder;
+
 fn main() {
     common::main_with(|cli: dam::KoynaCli| dam::run(cli.config()?));
 }

@@ -82,6 +82,11 @@ fn dam_examples_write_everything() {
         "\"max_damage\"",
         "\"config\"",
     ];
+    let keys = [
+        keys.as_slice(),
+        &["\"completed\": true", "\"peak_crest_horizontal_m\""],
+    ]
+    .concat();
     let koyna = run_quick("koyna_earthquake", &files);
     let niwa = run_quick("niwa_sinusoidal", &files);
     for k in keys {
@@ -157,6 +162,27 @@ fn accuracy_vs_speed_writes_its_table_and_charts() {
     );
 }
 
+/// Runs `name --quick --out OUT ARGS`, expecting it to fail; returns
+/// its stderr.
+fn run_failing(name: &str, out: &std::path::Path, extra: &[&str]) -> String {
+    let r = Command::new(example(name))
+        .args(["--quick", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(!r.status.success(), "{name} {extra:?} succeeded");
+    String::from_utf8_lossy(&r.stderr).to_string()
+}
+
+fn frames_in_index(out: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(out.join("dam.pvd")).unwrap();
+    text.lines()
+        .filter_map(|l| l.split("file=\"").nth(1))
+        .map(|f| f.trim_end_matches("\"/>").to_string())
+        .collect()
+}
+
 #[test]
 fn dam_example_resumes_from_its_checkpoint_and_reads_its_config() {
     let out = std::env::temp_dir().join(format!("sph_quick_resume_{}", std::process::id()));
@@ -165,33 +191,161 @@ fn dam_example_resumes_from_its_checkpoint_and_reads_its_config() {
         "niwa_sinusoidal",
         &out,
         &["--checkpoint-every", "1000"],
-        &["checkpoint.json", "checkpoint_run.json"],
+        &["checkpoint.json", "dam.pvd"],
     );
-    let resumed = run_in("niwa_sinusoidal", &out, &["--resume"], &["dam_resumed.pvd"]);
+    let frames = frames_in_index(&out);
+    // A checkpoint of another configuration is refused, naming the field.
+    let e = run_failing(
+        "niwa_sinusoidal",
+        &out,
+        &["--resume", "--bond-rule", "mean"],
+    );
+    assert!(e.contains("bond_rule"), "{e}");
+    let resumed = run_in("niwa_sinusoidal", &out, &["--resume"], &["dam.pvd"]);
     let field = |s: &str, key: &str| -> String {
         let i = s.find(key).unwrap();
         s[i..].lines().next().unwrap().to_string()
     };
-    // The resumed run ends where the whole one did.
+    // The resumed run ends where the whole one did, and its frames continue
+    // the same series: the same index, no second series.
     for key in [
         "\"steps\"",
         "\"peak_crest_displacement_m\"",
         "\"max_damage\"",
+        "\"completed\"",
     ] {
         assert_eq!(field(&whole, key), field(&resumed, key), "{key}");
     }
-    // The configuration in the summary runs again with --config.
-    let v: serde_json::Value = serde_json::from_str(&whole).unwrap();
-    let cfg = out.join("config.json");
-    std::fs::write(&cfg, serde_json::to_string_pretty(&v["config"]).unwrap()).unwrap();
+    assert_eq!(frames_in_index(&out), frames);
+    assert!(whole.contains("\"completed\": true"), "{whole}");
+    // The summary a run wrote is itself a configuration for --config.
+    let summary = out.join("summary.json");
     let out2 = out.join("again");
     let again = run_in(
         "niwa_sinusoidal",
         &out2,
-        &["--config", cfg.to_str().unwrap()],
+        &["--config", summary.to_str().unwrap()],
         &["summary.json"],
     );
     assert_eq!(field(&whole, "\"steps\""), field(&again, "\"steps\""));
+    // A configuration with a key this version does not know is refused.
+    let v: serde_json::Value = serde_json::from_str(&whole).unwrap();
+    let mut cfg = v["config"].clone();
+    cfg["scene"]["dx_typo"] = 0.5.into();
+    let bad = out.join("bad.json");
+    std::fs::write(&bad, cfg.to_string()).unwrap();
+    let e = run_failing(
+        "niwa_sinusoidal",
+        &out.join("bad"),
+        &["--config", bad.to_str().unwrap()],
+    );
+    assert!(e.contains("unknown field `dx_typo`"), "{e}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn dam_example_keeps_other_runs_and_reports_a_run_that_stopped() {
+    let out = std::env::temp_dir().join(format!("sph_quick_folder_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_in("niwa_sinusoidal", &out, &[], &["summary.json"]);
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    // A second run into the same folder is refused...
+    let e = run_failing("niwa_sinusoidal", &out, &[]);
+    assert!(
+        e.contains("another run's files") && e.contains("--overwrite"),
+        "{e}"
+    );
+    // ...unless asked to overwrite, which deletes that run's files only.
+    std::fs::write(out.join("dam_00099.vtu"), "stale frame").unwrap();
+    run_in("niwa_sinusoidal", &out, &["--overwrite"], &["summary.json"]);
+    assert!(
+        !out.join("dam_00099.vtu").exists(),
+        "a stale frame survived"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // A frame that cannot be written stops the run at once, and the run
+    // still leaves its summary, CSV and charts, saying why it stopped.
+    let out3 = out.join("blocked");
+    std::fs::create_dir_all(out3.join("dam_00000.vtu")).unwrap();
+    let e = run_failing("niwa_sinusoidal", &out3, &[]);
+    assert!(e.contains("dam_00000.vtu"), "{e}");
+    let summary = std::fs::read_to_string(out3.join("summary.json")).unwrap();
+    assert!(summary.contains("\"completed\": false"), "{summary}");
+    assert!(summary.contains("dam_00000.vtu"), "{summary}");
+    for f in ["crest_and_base.csv", "crest_displacement.png"] {
+        assert!(out3.join(f).exists(), "{f} missing after an early stop");
+    }
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let t = v["simulated_time_s"].as_f64().unwrap();
+    assert!(
+        t < 0.5 * 0.3,
+        "the run went on to t = {t} s after the failed frame"
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn dam_example_refuses_impossible_runs_before_starting() {
+    let out = std::env::temp_dir().join(format!("sph_quick_refuse_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    for (args, says) in [
+        (&["--duration", "0"][..], "duration"),
+        (&["--duration", "NaN"][..], "duration"),
+        (&["--duration", "1e9"][..], "--max-steps"),
+        (&["--dx", "0.002"][..], "GB"),
+        (&["--dx=-1"][..], "dx"),
+    ] {
+        let t0 = std::time::Instant::now();
+        let e = run_failing("koyna_earthquake", &out, args);
+        assert!(e.contains(says), "{args:?}: {e}");
+        // Refused before the relaxation (which takes seconds even here).
+        assert!(
+            t0.elapsed().as_secs_f64() < 20.0,
+            "{args:?} took {:?}",
+            t0.elapsed()
+        );
+        assert!(
+            !out.join("summary.json").exists(),
+            "{args:?} wrote a summary"
+        );
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[cfg(unix)]
+#[test]
+fn dam_example_interrupted_writes_what_it_did() {
+    use std::io::{BufRead, BufReader};
+    let out = std::env::temp_dir().join(format!("sph_quick_int_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = Command::new(example("niwa_sinusoidal"))
+        .args(["--quick", "--duration", "30", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The handler is in place once the plan is printed.
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    assert!(first.contains("study"), "{first}");
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let rest: Vec<String> = lines.map_while(|l| l.ok()).collect();
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "an interrupted run reported success");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"completed\": false") && summary.contains("interrupted"),
+        "{summary}\n{rest:?}"
+    );
+    assert!(out.join("crest_and_base.csv").exists());
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -4,22 +4,22 @@
 #![allow(dead_code)]
 
 use crate::common::{write_fracture_frame, Progress};
+use crate::dam_report::{print_summary, write_report, HistoryRow, RunRecord};
+use crate::run_folder::{self, FolderUse};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use sph_fracture::bonds::BondDamageRule;
 use sph_fracture::damage::Kurumatani;
-use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent, G};
+use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::PrescribedMotion;
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
-use sph_fracture::output::{
-    ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
-};
-use sph_fracture::scenes::{cluster_labels, KoynaDam, DAM, FOUNDATION};
-use sph_fracture::simulation::DEFAULT_CRITICAL_DAMAGE;
+use sph_fracture::output::PvdSeries;
+use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
+use sph_fracture::simulation::{content_digest, DEFAULT_CRITICAL_DAMAGE};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -34,8 +34,10 @@ pub enum Study {
 }
 
 /// Everything a run needs; written to `summary.json` and readable with
-/// `--config FILE`.
+/// `--config FILE` (a configuration, or the `summary.json` of a run).
+/// Unknown keys are refused.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DamConfig {
     /// The study.
     pub study: Study,
@@ -134,8 +136,16 @@ pub struct DamFlags {
     #[arg(long, value_name = "N")]
     checkpoint_every: Option<u64>,
     /// Continue from OUT/checkpoint.json (same configuration).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "overwrite")]
     resume: bool,
+    /// Delete the files of the run already in OUT first (a new run into
+    /// a folder that holds one is refused without it).
+    #[arg(long)]
+    overwrite: bool,
+    /// Refuse a run of more steps than this (a typo in --duration or
+    /// --dx would otherwise run for days); default 20000000.
+    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
+    max_steps: u64,
     /// Read the whole configuration from a JSON file (as in summary.json).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
@@ -175,9 +185,9 @@ pub struct NiwaCli {
 }
 
 impl KoynaCli {
-    /// The configuration these flags ask for, and whether to resume.
-    pub fn config(self) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
-        let (mut cfg, resume) = self.flags.config(Study::Koyna)?;
+    /// The configuration these flags ask for, and how to start.
+    pub fn config(self) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
+        let (mut cfg, launch) = self.flags.config(Study::Koyna)?;
         if let Some(h) = self.record_h {
             cfg.record_horizontal = Some(h);
         }
@@ -187,13 +197,13 @@ impl KoynaCli {
         if let Some(seed) = self.seed {
             cfg.synthetic_seed = seed;
         }
-        Ok((cfg, resume))
+        Ok((cfg, launch))
     }
 }
 
 impl NiwaCli {
-    /// The configuration these flags ask for, and whether to resume.
-    pub fn config(self) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
+    /// The configuration these flags ask for, and how to start.
+    pub fn config(self) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
         self.flags.config(Study::Niwa)
     }
 }
@@ -201,15 +211,18 @@ impl NiwaCli {
 impl DamFlags {
     /// The seed's configuration of `study` (or the `--config` file's), with
     /// these flags applied.
-    fn config(self, study: Study) -> Result<(DamConfig, bool), Box<dyn std::error::Error>> {
+    fn config(self, study: Study) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
         let mut cfg = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?
-            }
+            Some(path) => read_config(path)?,
             None => DamConfig::seed(study),
         };
+        if cfg.study != study {
+            return Err(format!(
+                "the configuration is of the {:?} study; this example runs the {study:?} study",
+                cfg.study
+            )
+            .into());
+        }
         if self.quick {
             cfg.scene.dx = 2.0;
             cfg.scene.duration = 0.3;
@@ -234,8 +247,44 @@ impl DamFlags {
         if let Some(o) = self.out {
             cfg.out = o;
         }
-        Ok((cfg, self.resume))
+        cfg.scene.validate()?;
+        if cfg.frames == 0 {
+            return Err("--frames must be at least 1".into());
+        }
+        let folder = match (self.resume, self.overwrite) {
+            (true, _) => FolderUse::Resume,
+            (false, true) => FolderUse::Overwrite,
+            (false, false) => FolderUse::New,
+        };
+        Ok((
+            cfg,
+            Launch {
+                folder,
+                max_steps: self.max_steps,
+            },
+        ))
     }
+}
+
+/// How a run starts, besides its configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct Launch {
+    /// New, overwriting or resumed.
+    pub folder: FolderUse,
+    /// The most steps a run may take.
+    pub max_steps: u64,
+}
+
+/// A configuration from `path`: a configuration file, or a run's
+/// `summary.json` (its `config`), unknown keys refused.
+fn read_config(path: &Path) -> Result<DamConfig, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if let Some(c) = v.get_mut("config") {
+        v = c.take();
+    }
+    Ok(serde_json::from_value(v).map_err(|e| format!("{}: {e}", path.display()))?)
 }
 
 /// A ground motion behind a box, so that sinusoids and records share a type.
@@ -287,98 +336,112 @@ fn ground(cfg: &DamConfig) -> sph_fracture::Result<Box<dyn GroundMotion>> {
     })
 }
 
-#[derive(Serialize)]
-struct Summary {
-    study: Study,
-    ground_motion: String,
-    synthetic_record: bool,
-    formulation: String,
-    particles: usize,
-    dam_particles: usize,
-    foundation_particles: usize,
-    steps: u64,
-    relaxation_steps: u64,
-    dt_s: f64,
-    stable_dt_limit_s: f64,
-    wall_time_s: f64,
-    base_reaction_over_weight: f64,
-    first_damage_time_s: Option<f64>,
-    first_damage_xy_m: Option<[f64; 2]>,
-    neck_crack_length_m: f64,
-    base_crack_length_m: f64,
-    /// `[x_min, x_max, y_min, y_max]` of the largest connected neck crack.
-    neck_crack_extent_m: Option<[f64; 4]>,
-    /// The same for the base crack.
-    base_crack_extent_m: Option<[f64; 4]>,
-    max_damage: f64,
-    peak_crest_displacement_m: f64,
-    config: DamConfig,
-}
-
-/// A crack measured from its cracked particles.
-struct Crack {
-    length_m: f64,
-    extent_m: Option<[f64; 4]>,
-}
-
-impl Crack {
-    /// From the reference positions `x` of the cracked particles at
-    /// spacing `dx`; particles closer than 1.5 dx are one crack.
-    fn of(x: &[DVec2], dx: f64) -> Result<Self, Box<dyn std::error::Error>> {
-        let labels = cluster_labels(x, 1.5 * dx)?;
-        let mut size = std::collections::BTreeMap::new();
-        for &l in &labels {
-            *size.entry(l).or_insert(0usize) += 1;
-        }
-        let largest = size
-            .iter()
-            .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)));
-        let extent_m = largest.map(|(&root, _)| {
-            let pts = x
-                .iter()
-                .zip(&labels)
-                .filter(|(_, &l)| l == root)
-                .map(|(p, _)| *p);
-            pts.fold(
-                [
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                ],
-                |e, p| [e[0].min(p.x), e[1].max(p.x), e[2].min(p.y), e[3].max(p.y)],
-            )
-        });
-        Ok(Self {
-            length_m: x.len() as f64 * dx,
-            extent_m,
-        })
-    }
-}
-
-/// What a resumed run needs besides the simulation's own checkpoint.
+/// What a resumed run needs besides the simulation's state; stored in the
+/// checkpoint with it.
 #[derive(Serialize, Deserialize)]
 struct RunState {
-    history: Vec<Vec<f64>>,
+    history: Vec<HistoryRow>,
     first_damage: Option<(f64, [f64; 2])>,
     relax_steps: u64,
     reaction: f64,
-    frames: usize,
+    /// Times (s) of the VTK frames written so far.
+    frame_times: Vec<f64>,
+}
+
+/// Whether `name` is a file a dam run writes into its folder.
+fn is_run_file(name: &str) -> bool {
+    const FIXED: [&str; 9] = [
+        "summary.json",
+        "checkpoint.json",
+        "checkpoint.partial",
+        "crest_and_base.csv",
+        "crest_displacement.png",
+        "base_acceleration.png",
+        "damage.png",
+        "max_principal_stress.png",
+        "min_principal_stress.png",
+    ];
+    let frame = name
+        .strip_prefix("dam_")
+        .and_then(|r| r.strip_suffix(".vtu"));
+    FIXED.contains(&name)
+        || name == "dam.pvd"
+        || frame.is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The configuration a checkpoint must match: everything that shapes the
+/// state (not the output folder, frame count or checkpoint interval), with
+/// a digest of each record file's contents.
+fn checkpoint_identity(cfg: &DamConfig) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
+    let mut v = serde_json::to_value(cfg)?;
+    if let Some(o) = v.as_object_mut() {
+        for k in ["out", "frames", "checkpoint_every"] {
+            o.remove(k);
+        }
+        for (key, file) in [
+            ("record_horizontal_digest", &cfg.record_horizontal),
+            ("record_vertical_digest", &cfg.record_vertical),
+        ] {
+            if let Some(f) = file {
+                let bytes = std::fs::read(f).map_err(|e| format!("{f}: {e}"))?;
+                o.insert(
+                    key.into(),
+                    format!("{:016x}", content_digest(&bytes)).into(),
+                );
+            }
+        }
+    }
+    Ok(v)
+}
+
+/// Bytes of memory a particle of the dam scenes takes (state, neighbour
+/// and bond lists, lane copies), rounded up from the peak resident memory
+/// of the Koyna run: 19.7 MB at 1 m (5 814 particles), 44.0 MB at 0.5 m
+/// (23 007), 1.4 kB a particle between the two.
+const BYTES_PER_PARTICLE: f64 = 2_000.0;
+
+/// Refuses a scene that would not fit in the memory this machine has
+/// free (read from `/proc/meminfo` where there is one), before any
+/// particle is made.
+fn check_memory(scene: &KoynaDam) -> Result<(), Box<dyn std::error::Error>> {
+    let n = scene.estimated_particles()?;
+    let bytes = n * BYTES_PER_PARTICLE;
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        t.lines()
+            .find(|l| l.starts_with("MemAvailable:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|kb| kb.parse::<f64>().ok())
+            .map(|kb| kb * 1024.0)
+    });
+    let limit = available
+        .unwrap_or(f64::INFINITY)
+        .min(u32::MAX as f64 * BYTES_PER_PARTICLE);
+    if bytes > limit {
+        return Err(format!(
+            "dx = {} m makes about {n:.3e} particles, which need about {:.1} GB; \
+             this machine has {:.1} GB free: use a coarser --dx",
+            scene.dx,
+            bytes / 1e9,
+            available.unwrap_or(f64::NAN) / 1e9
+        )
+        .into());
+    }
+    Ok(())
 }
 
 /// Runs a study with its configuration, from the start or from the
 /// output folder's checkpoint.
-pub fn run((cfg, resume): (DamConfig, bool)) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error::Error>> {
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);
             tl.viscosity = Some(cfg.scene.viscosity);
-            simulate(cfg, tl, resume)
+            simulate(cfg, tl, launch)
         }
         "updated-lagrangian" => {
             let mut ul = UpdatedLagrangian::seed();
             ul.viscosity = Some(cfg.scene.viscosity);
-            simulate(cfg, ul, resume)
+            simulate(cfg, ul, launch)
         }
         other => Err(format!("unknown formulation `{other}` (try --help)").into()),
     }
@@ -392,19 +455,13 @@ type Sim<Fs> = Simulation<
 fn simulate<Fs: FormulationSpec>(
     cfg: DamConfig,
     spec: Fs,
-    resume: bool,
+    launch: Launch,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
     let out = PathBuf::from(&cfg.out);
-    ensure_dir(&out)?;
+    let resume = launch.folder == FolderUse::Resume;
     let k = &cfg.scene;
-    let motion = ground(&cfg)?;
-    let synthetic = motion.is_synthetic();
-    let description = motion.describe();
-    let particles = k.dam_and_foundation()?;
-    let n_dam = particles.indices_in_region(DAM).len();
-    let n_rock = particles.indices_in_region(FOUNDATION).len();
-    let weight = particles.total_mass() * 9.81;
+    check_memory(k)?;
     let time_step = match cfg.dt_policy.as_str() {
         "seed" => TimeStep::Fixed(k.dt),
         "stable" => TimeStep::StableFraction(0.5),
@@ -415,6 +472,15 @@ fn simulate<Fs: FormulationSpec>(
         "mean" => BondDamageRule::Mean,
         other => return Err(format!("--bond-rule {other}: use max or mean").into()),
     };
+    let identity = checkpoint_identity(&cfg)?;
+    let motion = ground(&cfg)?;
+    let synthetic = motion.is_synthetic();
+    let description = motion.describe();
+    run_folder::prepare(&out, launch.folder, is_run_file)?;
+    let particles = k.dam_and_foundation()?;
+    let n_dam = particles.indices_in_region(DAM).len();
+    let n_rock = particles.indices_in_region(FOUNDATION).len();
+    let weight = particles.total_mass() * 9.81;
     let mut sim: Sim<Fs> = SimulationBuilder::new()
         .particles(particles)
         .spacing(k.dx)
@@ -430,13 +496,26 @@ fn simulate<Fs: FormulationSpec>(
         .time_step(time_step)
         .prescribed_motion(Ground(motion))
         .build()?;
+    let steps_total = (k.duration / sim.dt()).ceil();
+    if steps_total > launch.max_steps as f64 {
+        return Err(format!(
+            "{} s at dt = {:.3e} s is {steps_total:.3e} steps, more than --max-steps {}: \
+             check --duration and --dx, or raise --max-steps",
+            k.duration,
+            sim.dt(),
+            launch.max_steps
+        )
+        .into());
+    }
+    let steps_total = steps_total as u64;
+    run_folder::watch_interrupt();
     let label = if synthetic {
         "  [SYNTHETIC ground motion]"
     } else {
         ""
     };
     println!(
-        "{:?} study: {} dam + {} foundation particles at dx = {} m, {}, dt = {:.2e} s (stable limit {:.2e} s), {} s{label}",
+        "{:?} study: {} dam + {} foundation particles at dx = {} m, {}, dt = {:.2e} s (stable limit {:.2e} s), {} s, {steps_total} steps{label}",
         cfg.study,
         n_dam,
         n_rock,
@@ -449,12 +528,8 @@ fn simulate<Fs: FormulationSpec>(
     println!("ground motion: {description}");
     let p0 = sim.particles().position.clone();
     let checkpoint = out.join("checkpoint.json");
-    let state_file = out.join("checkpoint_run.json");
-    let mut state = if resume {
-        sim.resume(&checkpoint)?;
-        let text = std::fs::read_to_string(&state_file)
-            .map_err(|e| format!("{}: {e}", state_file.display()))?;
-        let st: RunState = serde_json::from_str(&text)?;
+    let state: RunState = if resume {
+        let st: RunState = sim.resume(&checkpoint, &identity)?;
         println!(
             "resumed from {} at t = {:.4} s, step {}",
             checkpoint.display(),
@@ -482,7 +557,7 @@ fn simulate<Fs: FormulationSpec>(
             first_damage: None,
             relax_steps,
             reaction,
-            frames: 0,
+            frame_times: Vec::new(),
         }
     };
     let (relax_steps, reaction) = (state.relax_steps, state.reaction);
@@ -499,17 +574,16 @@ fn simulate<Fs: FormulationSpec>(
                 .total_cmp(&(p0[b] - DVec2::new(35.0, -30.0)).length())
         })
         .ok_or("no base particle")?;
-    let steps_total = (k.duration / sim.dt()).ceil() as u64;
     // About 4000 samples over the run, and at least one every 1000 steps
-    // so that progress shows from the first second of a long run.
+    // so that progress shows from the first seconds of a long run.
     let every = (steps_total / 4000).clamp(1, 1000);
     let frame_every = (steps_total / cfg.frames.max(1)).max(1);
-    // A resumed run writes a second series, so earlier frames stay.
-    let mut series = PvdSeries::new(&out, if resume { "dam_resumed" } else { "dam" });
-    let mut history: Vec<Vec<f64>> = std::mem::take(&mut state.history);
+    // A resumed run continues the series: the frames before the checkpoint
+    // stay, the next one takes the next number.
+    let mut series = PvdSeries::continuing(&out, "dam", &state.frame_times);
+    let mut history: Vec<HistoryRow> = state.history;
     let mut first_damage: Option<(f64, DVec2)> =
         state.first_damage.map(|(t, x)| (t, DVec2::new(x[0], x[1])));
-    let mut failure: Option<Box<dyn std::error::Error + Send + Sync>> = None;
     let mut progress = Progress::new(
         match cfg.study {
             Study::Niwa => "niwa",
@@ -518,11 +592,11 @@ fn simulate<Fs: FormulationSpec>(
         k.duration,
     );
     let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
-    sim.run_until(k.duration, every, |s| {
+    let outcome = sim.run_until(k.duration, every, |s| {
         let g = ground_ref(s);
         let c = s.particles().position[crest] - p0[crest] - g;
-        let a_base = (s.particles().velocity[base]).x; // recorded as velocity; acceleration below
-        history.push(vec![s.time(), c.x, c.y, g.x, g.y, a_base]);
+        let v_base = s.particles().velocity[base].x; // differentiated in the report
+        history.push([s.time(), c.x, c.y, g.x, g.y, v_base]);
         if first_damage.is_none() {
             if let Some(d) = s.formulation().damage() {
                 if let Some(i) = (0..d.damage.len())
@@ -533,10 +607,10 @@ fn simulate<Fs: FormulationSpec>(
                 }
             }
         }
+        // A frame or checkpoint that cannot be written stops the run now,
+        // not at its end.
         if s.steps() % frame_every < every {
-            if let Err(e) = write_fracture_frame(&mut series, s) {
-                failure = Some(e.into());
-            }
+            write_fracture_frame(&mut series, s)?;
         }
         if cfg.checkpoint_every > 0 && s.steps() % cfg.checkpoint_every < every {
             let run_state = RunState {
@@ -544,192 +618,40 @@ fn simulate<Fs: FormulationSpec>(
                 first_damage: first_damage.map(|(t, x)| (t, [x.x, x.y])),
                 relax_steps,
                 reaction,
-                frames: series.len(),
+                frame_times: series.frame_times(),
             };
-            let written = s
-                .write_checkpoint(&checkpoint)
-                .map_err(|e| e.into())
-                .and_then(|_| {
-                    serde_json::to_string(&run_state)
-                        .map_err(|e| e.into())
-                        .and_then(|t| std::fs::write(&state_file, t).map_err(|e| e.into()))
-                });
-            if let Err(e) = written {
-                failure = Some(e);
-            }
+            s.write_checkpoint(&checkpoint, &identity, &run_state)?;
         }
         progress.update(s.time(), s.steps());
-        Ok(())
-    })?;
-    let wall = progress.finish();
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    write_fracture_frame(&mut series, &sim)?;
-    // Base acceleration from the recorded base velocity.
-    for w in 1..history.len() {
-        let dt = history[w][0] - history[w - 1][0];
-        let a = if dt > 0.0 {
-            (history[w][5] - history[w - 1][5]) / dt
-        } else {
-            0.0
-        };
-        history[w - 1][5] = a / G;
-    }
-    if let Some(last) = history.last_mut() {
-        last[5] = 0.0;
-    }
-    write_csv(
-        &out.join("crest_and_base.csv"),
-        &[
-            "time_s",
-            "crest_dx_m",
-            "crest_dy_m",
-            "ground_dx_m",
-            "ground_dy_m",
-            "base_ax_g",
-        ],
-        &history,
-    )?;
-    let tag = if synthetic { " (SYNTHETIC record)" } else { "" };
-    LineChart {
-        title: format!("Crest displacement relative to the ground{tag}"),
-        x: Axis::linear("time (s)"),
-        y: Axis::linear("displacement (m)"),
-        series: vec![
-            Series::line("horizontal", history.iter().map(|r| (r[0], r[1])).collect()),
-            Series::line("vertical", history.iter().map(|r| (r[0], r[2])).collect()),
-        ],
-    }
-    .write_png(&out.join("crest_displacement.png"), (900, 450))?;
-    LineChart {
-        title: format!("Base acceleration{tag}"),
-        x: Axis::linear("time (s)"),
-        y: Axis::linear("horizontal acceleration (g)"),
-        series: vec![Series::line(
-            "base",
-            history.iter().map(|r| (r[0], r[5])).collect(),
-        )],
-    }
-    .write_png(&out.join("base_acceleration.png"), (900, 450))?;
-    // Maps at the end (the seed's Figs. 3–6).
-    let p = sim.particles();
-    let damage = sim.formulation().damage().ok_or("no damage state")?;
-    let s1: Vec<f64> = sim
-        .stress()
-        .iter()
-        .map(|t| t.principal().max / 1e6)
-        .collect();
-    let s2: Vec<f64> = sim
-        .stress()
-        .iter()
-        .map(|t| t.principal().min / 1e6)
-        .collect();
-    for (file, title, label, values, scale, range) in [
-        (
-            "damage",
-            "Damage",
-            "damage D (-)",
-            &damage.damage,
-            ColourScale::Heat,
-            Some((0.0, 1.0)),
-        ),
-        (
-            "max_principal_stress",
-            "Maximum principal stress",
-            "σ1 (MPa)",
-            &s1,
-            ColourScale::Diverging,
-            None,
-        ),
-        (
-            "min_principal_stress",
-            "Minimum principal stress",
-            "σ2 (MPa)",
-            &s2,
-            ColourScale::Diverging,
-            None,
-        ),
-    ] {
-        let map = FieldMap {
-            title: format!("{title} at t = {:.2} s{tag}", sim.time()),
-            label: label.into(),
-            positions: &p.position,
-            values,
-            dx: k.dx,
-            scale,
-            range,
-        };
-        map.write_png(&out.join(format!("{file}.png")), 900)?;
-    }
-    // Cracks: cracked (D ≥ 0.9) dam particles in the neck band and near the
-    // base. Length = the band's cracked area over its width dx (each cracked
-    // particle a crack-band cell of side dx); extent = the bounding box, in
-    // the reference configuration, of the largest connected crack.
-    let crack = |lo: f64, hi: f64| -> Result<Crack, Box<dyn std::error::Error>> {
-        let x: Vec<DVec2> = (0..p.len())
-            .filter(|&i| {
-                p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi
-            })
-            .map(|i| p0[i])
-            .collect();
-        Crack::of(&x, k.dx)
-    };
-    let neck = k.section.neck_height;
-    let neck_crack = crack(neck - 12.0, neck + 12.0)?;
-    let base_crack = crack(0.0, 15.0)?;
-    let summary = Summary {
-        study: cfg.study,
-        ground_motion: description,
-        synthetic_record: synthetic,
-        formulation: sim.formulation().name().into(),
-        particles: p.len(),
-        dam_particles: n_dam,
-        foundation_particles: n_rock,
-        steps: sim.steps(),
-        relaxation_steps: relax_steps,
-        dt_s: sim.dt(),
-        stable_dt_limit_s: sim.stability_limit().limit,
-        wall_time_s: started.elapsed().as_secs_f64().max(wall),
-        base_reaction_over_weight: reaction,
-        first_damage_time_s: first_damage.map(|f| f.0),
-        first_damage_xy_m: first_damage.map(|f| [f.1.x, f.1.y]),
-        neck_crack_length_m: neck_crack.length_m,
-        base_crack_length_m: base_crack.length_m,
-        neck_crack_extent_m: neck_crack.extent_m,
-        base_crack_extent_m: base_crack.extent_m,
-        max_damage: damage.damage.iter().cloned().fold(0.0, f64::max),
-        peak_crest_displacement_m: history.iter().fold(0.0_f64, |m, r| m.max(r[1].abs())),
-        config: cfg.clone(),
-    };
-    write_json(&out.join("summary.json"), &summary)?;
-    match summary.first_damage_time_s {
-        Some(t) => println!(
-            "first damage at t = {t:.3} s at ({:.1}, {:.1}) m; neck crack {:.1} m, base crack {:.1} m, max damage {:.3}",
-            summary.first_damage_xy_m.unwrap_or_default()[0],
-            summary.first_damage_xy_m.unwrap_or_default()[1],
-            summary.neck_crack_length_m,
-            summary.base_crack_length_m,
-            summary.max_damage
-        ),
-        None => println!("no damage in {:.2} s", sim.time()),
-    }
-    for (name, c) in [
-        ("neck", &summary.neck_crack_extent_m),
-        ("base", &summary.base_crack_extent_m),
-    ] {
-        if let Some(e) = c {
-            println!(
-                "largest {name} crack spans x {:.1} to {:.1} m, y {:.1} to {:.1} m",
-                e[0], e[1], e[2], e[3]
-            );
+        if run_folder::interrupted() {
+            return Err(sph_fracture::Error::Interrupted);
         }
+        Ok(())
+    });
+    progress.finish();
+    let stopped = outcome.err().map(|e| e.to_string());
+    let record = RunRecord {
+        cfg: &cfg,
+        description,
+        synthetic,
+        n_dam,
+        n_rock,
+        relax_steps,
+        reaction,
+        first_damage,
+        history,
+        p0: &p0,
+        wall_time_s: started.elapsed().as_secs_f64(),
+    };
+    let summary = write_report(&out, &sim, &mut series, record, stopped)?;
+    print_summary(&summary, &out, label);
+    match &summary.stopped_because {
+        None => Ok(()),
+        Some(why) => Err(format!(
+            "the run stopped at t = {:.4} s: {why}; what it did is in {} (summary.json says \"completed\": false)",
+            sim.time(),
+            out.display()
+        )
+        .into()),
     }
-    println!(
-        "{} steps in {:.1} s; wrote {}{label}",
-        sim.steps(),
-        summary.wall_time_s,
-        out.display()
-    );
-    Ok(())
 }

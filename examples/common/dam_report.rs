@@ -1,0 +1,365 @@
+//! What a dam run leaves behind, complete or stopped early: the crest and
+//! base histories (CSV and charts), the damage and principal-stress maps,
+//! the last VTK frame and `summary.json`, which says whether the run
+//! completed and, if not, why.
+
+#![allow(dead_code)]
+
+use crate::common::write_fracture_frame;
+use crate::dam::{DamConfig, Study};
+use glam::DVec2;
+use serde::Serialize;
+use sph_fracture::excitation::G;
+use sph_fracture::formulation::Formulation;
+use sph_fracture::integrator::TimeIntegrator;
+use sph_fracture::output::{
+    write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
+};
+use sph_fracture::scenes::{cluster_labels, DAM};
+use sph_fracture::Simulation;
+use std::path::Path;
+
+/// One row of the crest and base history: time (s), crest displacement
+/// relative to the ground (m, x and y), ground displacement (m, x and y),
+/// base velocity (m/s, x; turned into acceleration in g when written).
+pub type HistoryRow = [f64; 6];
+
+/// The numbers of a run, in `summary.json`.
+#[derive(Serialize)]
+pub struct Summary {
+    /// Whether the run reached its duration.
+    pub completed: bool,
+    /// Why it stopped early (`None` when it completed).
+    pub stopped_because: Option<String>,
+    pub study: Study,
+    pub ground_motion: String,
+    pub synthetic_record: bool,
+    pub formulation: String,
+    pub particles: usize,
+    pub dam_particles: usize,
+    pub foundation_particles: usize,
+    pub simulated_time_s: f64,
+    pub steps: u64,
+    pub relaxation_steps: u64,
+    pub dt_s: f64,
+    pub stable_dt_limit_s: f64,
+    pub wall_time_s: f64,
+    pub base_reaction_over_weight: f64,
+    pub first_damage_time_s: Option<f64>,
+    pub first_damage_xy_m: Option<[f64; 2]>,
+    pub neck_crack_length_m: f64,
+    pub base_crack_length_m: f64,
+    /// `[x_min, x_max, y_min, y_max]` of the largest connected neck crack.
+    pub neck_crack_extent_m: Option<[f64; 4]>,
+    /// The same for the base crack.
+    pub base_crack_extent_m: Option<[f64; 4]>,
+    pub max_damage: f64,
+    /// Largest magnitude of the crest displacement relative to the ground
+    /// (m): the vector's length, so a falling crest shows.
+    pub peak_crest_displacement_m: f64,
+    /// Largest |horizontal| and |vertical| parts of it (m).
+    pub peak_crest_horizontal_m: f64,
+    pub peak_crest_vertical_m: f64,
+    /// The crest displacement at the end (m, x and y).
+    pub final_crest_displacement_m: [f64; 2],
+    pub config: DamConfig,
+}
+
+/// What the run knows besides the simulation: counts, probes and
+/// histories.
+pub struct RunRecord<'a> {
+    pub cfg: &'a DamConfig,
+    pub description: String,
+    pub synthetic: bool,
+    pub n_dam: usize,
+    pub n_rock: usize,
+    pub relax_steps: u64,
+    pub reaction: f64,
+    pub first_damage: Option<(f64, DVec2)>,
+    pub history: Vec<HistoryRow>,
+    /// Reference positions (m).
+    pub p0: &'a [DVec2],
+    pub wall_time_s: f64,
+}
+
+/// Writes everything a run leaves behind, into `out`: the last frame, the
+/// CSV, the charts, the maps and `summary.json`. `stopped` is why the run
+/// ended early, if it did.
+pub fn write_report<F: Formulation, I: TimeIntegrator>(
+    out: &Path,
+    sim: &Simulation<F, I>,
+    series: &mut PvdSeries,
+    mut r: RunRecord,
+    stopped: Option<String>,
+) -> Result<Summary, Box<dyn std::error::Error>> {
+    let k = &r.cfg.scene;
+    let history = &mut r.history;
+    // A state that went wrong (non-finite) still gets its CSV and summary,
+    // but no frame or map of it.
+    let finite = sim.particles().position.iter().all(|x| x.is_finite());
+    // The last frame is worth having but not worth the rest: if it cannot
+    // be written, the run is reported as stopped by that.
+    let mut stopped = stopped;
+    if finite {
+        if let Err(e) = write_fracture_frame(series, sim) {
+            let why = format!("the last frame could not be written: {e}");
+            stopped = Some(match stopped {
+                Some(s) => format!("{s}; {why}"),
+                None => why,
+            });
+        }
+    }
+    // Base acceleration from the recorded base velocity.
+    for w in 1..history.len() {
+        let dt = history[w][0] - history[w - 1][0];
+        let a = if dt > 0.0 {
+            (history[w][5] - history[w - 1][5]) / dt
+        } else {
+            0.0
+        };
+        history[w - 1][5] = a / G;
+    }
+    if let Some(last) = history.last_mut() {
+        last[5] = 0.0;
+    }
+    let rows: Vec<Vec<f64>> = history.iter().map(|r| r.to_vec()).collect();
+    write_csv(
+        &out.join("crest_and_base.csv"),
+        &[
+            "time_s",
+            "crest_dx_m",
+            "crest_dy_m",
+            "ground_dx_m",
+            "ground_dy_m",
+            "base_ax_g",
+        ],
+        &rows,
+    )?;
+    let tag = if r.synthetic {
+        " (SYNTHETIC record)"
+    } else {
+        ""
+    };
+    let early = if stopped.is_some() {
+        " [STOPPED EARLY]"
+    } else {
+        ""
+    };
+    LineChart {
+        title: format!("Crest displacement relative to the ground{tag}{early}"),
+        x: Axis::linear("time (s)"),
+        y: Axis::linear("displacement (m)"),
+        series: vec![
+            Series::line("horizontal", history.iter().map(|r| (r[0], r[1])).collect()),
+            Series::line("vertical", history.iter().map(|r| (r[0], r[2])).collect()),
+        ],
+    }
+    .write_png(&out.join("crest_displacement.png"), (900, 450))?;
+    LineChart {
+        title: format!("Base acceleration{tag}{early}"),
+        x: Axis::linear("time (s)"),
+        y: Axis::linear("horizontal acceleration (g)"),
+        series: vec![Series::line(
+            "base",
+            history.iter().map(|r| (r[0], r[5])).collect(),
+        )],
+    }
+    .write_png(&out.join("base_acceleration.png"), (900, 450))?;
+    let p = sim.particles();
+    let damage = sim.formulation().damage().ok_or("no damage state")?;
+    if finite {
+        write_maps(out, sim, &damage.damage, k.dx, &format!("{tag}{early}"))?;
+    }
+    // Cracks: cracked (D ≥ 0.9) dam particles in the neck band and near the
+    // base. Length = the band's cracked area over its width dx (each cracked
+    // particle a crack-band cell of side dx); extent = the bounding box, in
+    // the reference configuration, of the largest connected crack.
+    let p0 = r.p0;
+    let crack = |lo: f64, hi: f64| -> Result<Crack, Box<dyn std::error::Error>> {
+        let x: Vec<DVec2> = (0..p.len())
+            .filter(|&i| {
+                p.region[i] == DAM && damage.damage[i] >= 0.9 && p0[i].y >= lo && p0[i].y < hi
+            })
+            .map(|i| p0[i])
+            .collect();
+        Crack::of(&x, k.dx)
+    };
+    let neck = k.section.neck_height;
+    let neck_crack = crack(neck - 12.0, neck + 12.0)?;
+    let base_crack = crack(0.0, 15.0)?;
+    let peak = |f: &dyn Fn(&HistoryRow) -> f64| history.iter().fold(0.0_f64, |m, r| m.max(f(r)));
+    let last = history.last().map_or([0.0; 2], |r| [r[1], r[2]]);
+    let summary = Summary {
+        completed: stopped.is_none(),
+        stopped_because: stopped,
+        study: r.cfg.study,
+        ground_motion: r.description,
+        synthetic_record: r.synthetic,
+        formulation: sim.formulation().name().into(),
+        particles: p.len(),
+        dam_particles: r.n_dam,
+        foundation_particles: r.n_rock,
+        simulated_time_s: sim.time(),
+        steps: sim.steps(),
+        relaxation_steps: r.relax_steps,
+        dt_s: sim.dt(),
+        stable_dt_limit_s: sim.stability_limit().limit,
+        wall_time_s: r.wall_time_s,
+        base_reaction_over_weight: r.reaction,
+        first_damage_time_s: r.first_damage.map(|f| f.0),
+        first_damage_xy_m: r.first_damage.map(|f| [f.1.x, f.1.y]),
+        neck_crack_length_m: neck_crack.length_m,
+        base_crack_length_m: base_crack.length_m,
+        neck_crack_extent_m: neck_crack.extent_m,
+        base_crack_extent_m: base_crack.extent_m,
+        max_damage: damage.damage.iter().cloned().fold(0.0, f64::max),
+        peak_crest_displacement_m: peak(&|r| r[1].hypot(r[2])),
+        peak_crest_horizontal_m: peak(&|r| r[1].abs()),
+        peak_crest_vertical_m: peak(&|r| r[2].abs()),
+        final_crest_displacement_m: last,
+        config: r.cfg.clone(),
+    };
+    write_json(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// The damage and principal-stress maps at the end (the seed's Figs. 3–6).
+fn write_maps<F: Formulation, I: TimeIntegrator>(
+    out: &Path,
+    sim: &Simulation<F, I>,
+    damage: &[f64],
+    dx: f64,
+    tag: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let p = sim.particles();
+    let s1: Vec<f64> = sim
+        .stress()
+        .iter()
+        .map(|t| t.principal().max / 1e6)
+        .collect();
+    let s2: Vec<f64> = sim
+        .stress()
+        .iter()
+        .map(|t| t.principal().min / 1e6)
+        .collect();
+    let damage = damage.to_vec();
+    for (file, title, label, values, scale, range) in [
+        (
+            "damage",
+            "Damage",
+            "damage D (-)",
+            &damage,
+            ColourScale::Heat,
+            Some((0.0, 1.0)),
+        ),
+        (
+            "max_principal_stress",
+            "Maximum principal stress",
+            "σ1 (MPa)",
+            &s1,
+            ColourScale::Diverging,
+            None,
+        ),
+        (
+            "min_principal_stress",
+            "Minimum principal stress",
+            "σ2 (MPa)",
+            &s2,
+            ColourScale::Diverging,
+            None,
+        ),
+    ] {
+        let map = FieldMap {
+            title: format!("{title} at t = {:.2} s{tag}", sim.time()),
+            label: label.into(),
+            positions: &p.position,
+            values,
+            dx,
+            scale,
+            range,
+        };
+        map.write_png(&out.join(format!("{file}.png")), 900)?;
+    }
+    Ok(())
+}
+
+/// Prints the summary's findings.
+pub fn print_summary(s: &Summary, out: &Path, label: &str) {
+    match s.first_damage_time_s {
+        Some(t) => println!(
+            "first damage at t = {t:.3} s at ({:.1}, {:.1}) m; neck crack {:.1} m, base crack {:.1} m, max damage {:.3}",
+            s.first_damage_xy_m.unwrap_or_default()[0],
+            s.first_damage_xy_m.unwrap_or_default()[1],
+            s.neck_crack_length_m,
+            s.base_crack_length_m,
+            s.max_damage
+        ),
+        None => println!("no damage in {:.2} s", s.simulated_time_s),
+    }
+    for (name, c) in [
+        ("neck", &s.neck_crack_extent_m),
+        ("base", &s.base_crack_extent_m),
+    ] {
+        if let Some(e) = c {
+            println!(
+                "largest {name} crack spans x {:.1} to {:.1} m, y {:.1} to {:.1} m",
+                e[0], e[1], e[2], e[3]
+            );
+        }
+    }
+    println!(
+        "peak crest displacement {:.3} m (horizontal {:.3} m, vertical {:.3} m); at the end ({:.3}, {:.3}) m",
+        s.peak_crest_displacement_m,
+        s.peak_crest_horizontal_m,
+        s.peak_crest_vertical_m,
+        s.final_crest_displacement_m[0],
+        s.final_crest_displacement_m[1]
+    );
+    println!(
+        "{} steps in {:.1} s; wrote {}{label}",
+        s.steps,
+        s.wall_time_s,
+        out.display()
+    );
+}
+
+/// A crack measured from its cracked particles.
+struct Crack {
+    length_m: f64,
+    extent_m: Option<[f64; 4]>,
+}
+
+impl Crack {
+    /// From the reference positions `x` of the cracked particles at
+    /// spacing `dx`; particles closer than 1.5 dx are one crack.
+    fn of(x: &[DVec2], dx: f64) -> Result<Self, Box<dyn std::error::Error>> {
+        let labels = cluster_labels(x, 1.5 * dx)?;
+        let mut size = std::collections::BTreeMap::new();
+        for &l in &labels {
+            *size.entry(l).or_insert(0usize) += 1;
+        }
+        let largest = size
+            .iter()
+            .max_by_key(|(l, n)| (**n, std::cmp::Reverse(**l)));
+        let extent_m = largest.map(|(&root, _)| {
+            let pts = x
+                .iter()
+                .zip(&labels)
+                .filter(|(_, &l)| l == root)
+                .map(|(p, _)| *p);
+            pts.fold(
+                [
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ],
+                |e, p| [e[0].min(p.x), e[1].max(p.x), e[2].min(p.y), e[3].max(p.y)],
+            )
+        });
+        Ok(Self {
+            length_m: x.len() as f64 * dx,
+            extent_m,
+        })
+    }
+}
