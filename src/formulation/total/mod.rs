@@ -1,0 +1,715 @@
+//! Total-Lagrangian SPH: kernel and neighbours fixed in the reference
+//! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
+//! control.
+
+use super::columns::{MatrixChunk, MatrixColumns};
+#[cfg(target_arch = "x86_64")]
+use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
+use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
+#[cfg(target_arch = "x86_64")]
+use super::simd::{F64x4, Mat2x4};
+use super::updated::{invert_or_identity, outer};
+use super::{
+    build_bonds, closure_pair, ArtificialViscosity, DisplacementColumns, Formulation,
+    FormulationSpec, SolverParts,
+};
+use crate::bonds::{BondStore, PseudoSprings};
+use crate::damage::history::grow_damage;
+use crate::damage::{advance_particle, DamageHistory, DamageLaw};
+use crate::error::{Error, Result};
+use crate::kernel::Kernel;
+use crate::material::Constitutive;
+use crate::neighbour::{NeighbourList, NeighbourSearch};
+use crate::parallel::{self, SharedSlice};
+use crate::particles::Particles;
+use crate::tensor::SymTensor2;
+use glam::{DMat2, DVec2};
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, OnceLock};
+
+mod correction;
+mod deformation;
+mod force;
+#[cfg(test)]
+mod tests;
+
+/// Strain measure of the total-Lagrangian formulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StrainMeasure {
+    /// `ε = sym(F) - I`, `P = σ(ε)`: linear, not objective under large
+    /// rotations.
+    Small,
+    /// Green–Lagrange `E = ½ (Fᵀ F - I)`, second Piola–Kirchhoff
+    /// `S = C : E`, `P = F S` (St Venant–Kirchhoff): objective.
+    GreenLagrange,
+}
+
+/// Options of the total-Lagrangian formulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TotalLagrangian {
+    /// Strain measure and stress.
+    pub strain: StrainMeasure,
+    /// Hourglass-control coefficient `C_hg` (dimensionless; 0 turns it off).
+    pub hourglass: f64,
+    /// Monaghan artificial viscosity on the reference pairs (`None`: off).
+    pub viscosity: Option<ArtificialViscosity>,
+    /// Penalty contact between particles that are not reference neighbours
+    /// and come closer than `contact_distance · dx` (`None`: no contact).
+    pub contact_distance: Option<f64>,
+}
+
+impl TotalLagrangian {
+    /// St Venant–Kirchhoff, no hourglass control, viscosity or contact: the
+    /// energy-conserving scheme. Ganzenmüller's hourglass force is not
+    /// derived from an energy; on the oscillating plate `C_hg = 10` removes
+    /// about 6 % of the energy per period (and stiffens the bending, moving
+    /// the H/10 period from +6 % to +1.4 % for that reason). Add it with
+    /// [`TotalLagrangian::with_hourglass`] where zero-energy modes appear.
+    pub fn st_venant_kirchhoff() -> Self {
+        Self {
+            strain: StrainMeasure::GreenLagrange,
+            hourglass: 0.0,
+            viscosity: None,
+            contact_distance: None,
+        }
+    }
+
+    /// Small strain (not objective: large rotations create spurious
+    /// stress; on the oscillating plate it goes unstable within a period).
+    pub fn small_strain() -> Self {
+        Self {
+            strain: StrainMeasure::Small,
+            ..Self::st_venant_kirchhoff()
+        }
+    }
+
+    /// The same options with hourglass coefficient `c`.
+    pub fn with_hourglass(mut self, c: f64) -> Self {
+        self.hourglass = c;
+        self
+    }
+
+    /// The same options with penalty contact below `factor · dx`.
+    pub fn with_contact(mut self, factor: f64) -> Self {
+        self.contact_distance = Some(factor);
+        self
+    }
+}
+
+impl FormulationSpec for TotalLagrangian {
+    type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
+        TotalLagrangianSolver<K, C, S, D>;
+
+    fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
+        self,
+        parts: SolverParts<K, C, S, D>,
+        particles: &Particles,
+    ) -> Result<Self::Solver<K, C, S, D>> {
+        if !(self.hourglass.is_finite() && self.hourglass >= 0.0) {
+            return Err(Error::invalid(
+                "hourglass",
+                self.hourglass,
+                "must be finite and non-negative (0 turns hourglass control off)",
+            ));
+        }
+        if let Some(v) = &self.viscosity {
+            v.validate()?;
+        }
+        if let Some(c) = self.contact_distance {
+            if !(c.is_finite() && c > 0.0 && c * parts.dx < parts.kernel.support_radius()) {
+                return Err(Error::invalid(
+                    "contact_distance",
+                    c,
+                    "must be positive and, times dx, below the kernel support radius",
+                ));
+            }
+        }
+        TotalLagrangianSolver::new(self, parts, particles)
+    }
+}
+
+/// The total-Lagrangian solver for one kernel, material, search and
+/// damage law.
+#[derive(Debug, Clone)]
+pub struct TotalLagrangianSolver<K, C, S, D> {
+    opts: TotalLagrangian,
+    law: D,
+    history: DamageHistory,
+    can_damage: Option<Vec<bool>>,
+    /// Per block of the lane table: whether a particle of it may be
+    /// damaged (`None`: all may), so that the four-lane update skips the
+    /// damage test of blocks that cannot crack (a foundation of elastic
+    /// rock).
+    block_can_damage: Option<Vec<bool>>,
+    springs: Option<PseudoSprings>,
+    kernel: std::marker::PhantomData<K>,
+    material: C,
+    search: S,
+    h: f64,
+    dx: f64,
+    beta: f64,
+    young: f64,
+    /// Bulk sound speed of the material (m/s), for the viscosity.
+    sound_speed: f64,
+    /// P-wave modulus of the material (Pa), for crack closure.
+    p_wave_modulus: f64,
+    /// Reference positions `X` (m), one array with the displacement
+    /// columns' (and the integrator's, see `System::new`).
+    reference: Arc<[DVec2]>,
+    /// Reference neighbours (the pseudo-spring list).
+    neighbours: NeighbourList,
+    /// `∇_i W(X_i - X_j)` per reference pair.
+    grad0: Vec<DVec2>,
+    /// `V0_j f_ij B_iᵀ ∇_i W` per reference pair (corrected gradient times
+    /// the neighbour's volume and the bond factor; m).
+    grad_cv: Vec<DVec2>,
+    /// `V0_j f_ij ∇_i W` per reference pair (m).
+    grad_v: Vec<DVec2>,
+    /// `W(|X_ij|)` per reference pair.
+    w0: Vec<f64>,
+    /// The reference pairs laid out for four-lane sums; its padding pair is
+    /// the last entry of `grad_cv`, `grad_v` and `pair_volume`, kept zero.
+    lanes: LaneTable,
+    /// `grad_v` in the layout of `lanes`.
+    grad_v_lanes: LaneVectors,
+    /// `grad_cv` in the layout of `lanes`.
+    grad_cv_lanes: LaneVectors,
+    b: Vec<DMat2>,
+    f: Vec<DMat2>,
+    /// `P_i B_iᵀ` per particle (Pa): the Piola stress as the pair sums see
+    /// it, entry by entry so that the lane passes load it directly.
+    piola_b: MatrixColumns,
+    /// The current displacements `x - X` (m), entry by entry, for the lane
+    /// passes (left empty where those cannot run): filled by the
+    /// integrator's closing pass where it can, else computed before each
+    /// evaluation.
+    displacement: DisplacementColumns,
+    /// Whether `displacement` holds the particles of the next evaluation
+    /// (set by `return_displacement_columns`, used up by the evaluation).
+    displacement_current: bool,
+    /// Whether a bond of the particle is damaged (factor below 1).
+    damaged_row: Vec<bool>,
+    /// Per reference pair, for the crack closure: `(1 - f_ij) M dx`
+    /// (N/m per unit thickness) and the rest length (m) where the bond is
+    /// weakened (`f_ij < 1`), zero elsewhere and at the padding pair.
+    closure_pairs: Vec<DVec2>,
+    /// `closure_pairs` in the layout of `lanes`.
+    closure_lanes: LaneVectors,
+    /// The slots of `closure_lanes` with a weakened bond in some lane.
+    closure_mask: SlotMask,
+    /// `V0_j f_ij` per reference pair (m²).
+    pair_volume: Vec<f64>,
+    /// Cauchy stress of each particle, computed from `f` and the damage
+    /// when first asked for after a force evaluation (the step itself
+    /// needs only `P`).
+    stress: OnceLock<Vec<SymTensor2>>,
+    /// Whether the last force evaluation's stresses were all finite.
+    stress_finite: bool,
+    contacts: NeighbourList,
+    /// Whether every particle's correction `B` is out of date (before the
+    /// first evaluation and after a restore).
+    stale_all: bool,
+    /// Particles whose correction `B` is out of date (a bond factor of
+    /// theirs changed since it was computed), each listed once.
+    stale_rows: Vec<usize>,
+    /// Whether each particle's damage changed in the last update.
+    damage_changed: Vec<bool>,
+    /// The particles whose damage changed in the last update (scratch).
+    changed_rows: Vec<usize>,
+    /// The lane blocks of the stale rows (scratch).
+    stale_blocks: Vec<usize>,
+    /// The build the lane passes run in, chosen when the solver is made.
+    build: lanes::Build,
+    /// Rows the update and force lane blocks computed (test builds only).
+    #[cfg(test)]
+    lane_rows: [lanes::LaneCount; 2],
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    TotalLagrangianSolver<K, C, S, D>
+{
+    fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
+        let n = p.len();
+        let kernel = parts.kernel;
+        let mut search = parts.search;
+        let mut neighbours = NeighbourList::default();
+        search.search(&p.position, kernel.support_radius(), &mut neighbours)?;
+        // Also checks that the list is a well-formed list of the particles.
+        let lanes = LaneTable::new(&neighbours, n)?;
+        let block_can_damage = parts.can_damage.as_ref().map(|c| {
+            (0..lanes.blocks())
+                .map(|b| {
+                    let rows = b * lanes::LANES..(b + 1) * lanes::LANES;
+                    c.get(rows).is_none_or(|r| r.contains(&true))
+                })
+                .collect()
+        });
+        let (sound_speed, p_wave_modulus) = (
+            parts.material.bulk_sound_speed(),
+            parts.material.p_wave_modulus(),
+        );
+        let x0: Arc<[DVec2]> = p.position.as_slice().into();
+        let mut grad0 = vec![DVec2::ZERO; neighbours.pair_count()];
+        let mut w0 = vec![0.0; neighbours.pair_count()];
+        for i in 0..n {
+            for k in neighbours.offsets[i]..neighbours.offsets[i + 1] {
+                let x_ij = x0[i] - x0[neighbours.indices[k] as usize];
+                grad0[k] = kernel.gradient(x_ij);
+                w0[k] = kernel.value(x_ij.length());
+            }
+        }
+        let springs = if D::ACTIVE || !parts.pre_cracks.is_empty() {
+            Some(build_bonds(
+                parts.bond_rule,
+                parts.critical_damage,
+                &parts.pre_cracks,
+                &neighbours,
+                &x0,
+            )?)
+        } else {
+            None
+        };
+        let (kb, g) = (
+            parts.material.bulk_modulus(),
+            parts.material.shear_modulus(),
+        );
+        let mut s = Self {
+            history: DamageHistory::new(n, parts.damage.threshold()),
+            can_damage: parts.can_damage.clone(),
+            block_can_damage,
+            law: parts.damage,
+            springs,
+            opts,
+            kernel: std::marker::PhantomData,
+            material: parts.material,
+            search,
+            h: kernel.smoothing_length(),
+            dx: parts.dx,
+            beta: parts.stiffness_damping,
+            young: 9.0 * kb * g / (3.0 * kb + g),
+            sound_speed,
+            p_wave_modulus,
+            displacement: DisplacementColumns::new(x0.clone()),
+            displacement_current: false,
+            reference: x0,
+            neighbours,
+            lanes,
+            grad_v_lanes: LaneVectors::default(),
+            grad_cv_lanes: LaneVectors::default(),
+            grad_cv: vec![DVec2::ZERO; grad0.len() + 1],
+            closure_pairs: vec![DVec2::ZERO; grad0.len() + 1],
+            grad_v: vec![DVec2::ZERO; grad0.len() + 1],
+            pair_volume: vec![0.0; grad0.len() + 1],
+            grad0,
+            w0,
+            b: vec![DMat2::IDENTITY; n],
+            f: vec![DMat2::IDENTITY; n],
+            damaged_row: vec![false; n],
+            closure_lanes: LaneVectors::default(),
+            closure_mask: SlotMask::default(),
+            piola_b: MatrixColumns::filled(n, DMat2::ZERO),
+            stress: OnceLock::new(),
+            stress_finite: true,
+            contacts: NeighbourList::default(),
+            stale_all: true,
+            stale_rows: Vec::new(),
+            damage_changed: vec![false; n],
+            changed_rows: Vec::new(),
+            stale_blocks: Vec::new(),
+            build: lanes::Build::detect(),
+            #[cfg(test)]
+            lane_rows: Default::default(),
+        };
+        s.update_correction(p);
+        Ok(s)
+    }
+
+    /// `Σ_j V0_j (f_j - f_i) ⊗ B_iᵀ ∇W_ij` for a vector field `f`.
+    #[inline]
+    fn ref_gradient(&self, field: &[DVec2], i: usize) -> DMat2 {
+        let mut m = DMat2::ZERO;
+        let nl = &self.neighbours;
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            m += outer(field[j] - field[i], self.grad_cv[k]);
+        }
+        m
+    }
+
+    /// Elastic stress for deformation gradient `f` and damage `damage`,
+    /// damping excluded: the Cauchy stress `σ = (1 - D) C : ε` for small
+    /// strain, the second Piola–Kirchhoff stress `S = (1 - D) C : E` for
+    /// Green–Lagrange (Pa).
+    #[inline]
+    fn elastic_stress(&self, strain: &SymTensor2, damage: f64) -> SymTensor2 {
+        // Secant damage: σ = (1 - D) C : ε.
+        let s = self.material.stress(strain);
+        if D::ACTIVE {
+            s * (1.0 - damage)
+        } else {
+            s
+        }
+    }
+
+    /// First Piola–Kirchhoff stress (in-plane, Pa) for a deformation
+    /// gradient `f` with strain `strain` (its [`Self::strain_of`]), its rate
+    /// `f_dot` and damage `damage`; the stiffness damping uses the damaged
+    /// stiffness.
+    #[inline(always)]
+    fn piola_of(&self, f: DMat2, strain: &SymTensor2, f_dot: DMat2, damage: f64) -> DMat2 {
+        let keep = 1.0 - damage;
+        let mut s = self.elastic_stress(strain, damage).to_mat2();
+        if self.beta > 0.0 {
+            let rate = match self.opts.strain {
+                StrainMeasure::Small => SymTensor2::from_mat2_sym(f_dot, 0.0),
+                StrainMeasure::GreenLagrange => {
+                    SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
+                }
+            };
+            s += self.material.stress(&rate).to_mat2() * (self.beta * keep);
+        }
+        match self.opts.strain {
+            StrainMeasure::Small => s,
+            StrainMeasure::GreenLagrange => f * s,
+        }
+    }
+
+    /// Cauchy stress (Pa) for deformation gradient `f` and damage
+    /// `damage`, damping excluded: `σ = F S Fᵀ / J` for Green–Lagrange.
+    #[inline]
+    fn cauchy_of(&self, f: DMat2, damage: f64) -> SymTensor2 {
+        let s = self.elastic_stress(&self.strain_of(f), damage);
+        match self.opts.strain {
+            StrainMeasure::Small => s,
+            StrainMeasure::GreenLagrange => {
+                let j = f.determinant();
+                let sig = f * s.to_mat2() * f.transpose() * (1.0 / j);
+                SymTensor2::from_mat2_sym(sig, s.zz / j)
+            }
+        }
+    }
+
+    /// Internal force density of particle `i` (N/m³ per unit thickness)
+    /// from the products `piola_b` of the Piola stresses with the
+    /// transposed corrections (`P_j B_jᵀ`) and deformation gradients `f` at
+    /// current positions `x`, hourglass control included: `Σ_j V0_j f_ij
+    /// (P_i B_iᵀ + P_j B_jᵀ) ∇W_ij`. `per_pair(k, j)` is called for every
+    /// reference pair `k = (i, j)` in the same pass, for the terms the
+    /// caller adds.
+    #[inline]
+    fn force_of<B: Fn(usize) -> DMat2, P: FnMut(usize, usize)>(
+        &self,
+        x: &[DVec2],
+        piola_b: B,
+        f: &[DMat2],
+        i: usize,
+        mut per_pair: P,
+    ) -> DVec2 {
+        let nl = &self.neighbours;
+        let mut a = DVec2::ZERO;
+        let chg = self.opts.hourglass;
+        let pbi = piola_b(i);
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            add_stress_term(&mut a, pbi + piola_b(j), self.grad_v[k]);
+            per_pair(k, j);
+            if chg > 0.0 {
+                let vw = self.pair_volume[k];
+                let x_ij = x[i] - x[j];
+                let r = x_ij.length();
+                if r > 0.0 {
+                    let big = self.reference[i] - self.reference[j];
+                    let gamma = (f[i] + f[j]) * big * 0.5 - x_ij;
+                    let r0sq = big.length_squared();
+                    let c = chg * self.young * vw * self.w0[k] / (r0sq + 0.01 * self.h * self.h);
+                    a += x_ij * (c * gamma.dot(x_ij) / (r * r));
+                }
+            }
+        }
+        a
+    }
+}
+
+/// `m += a ⊗ g` (`[a g.x | a g.y]`), entry by entry with fused
+/// multiply–adds: the deformation sums' pair term, as the lane passes add
+/// it.
+#[inline(always)]
+fn add_outer(m: &mut DMat2, a: DVec2, g: DVec2) {
+    m.x_axis = DVec2::new(a.x.mul_add(g.x, m.x_axis.x), a.y.mul_add(g.x, m.x_axis.y));
+    m.y_axis = DVec2::new(a.x.mul_add(g.y, m.y_axis.x), a.y.mul_add(g.y, m.y_axis.y));
+}
+
+/// `a += q g`, the force sum's stress term (`q = P_i B_iᵀ + P_j B_jᵀ`, `g`
+/// the pair's `V0_j f_ij ∇W`), as the lane passes add it: each component
+/// first its `q.y_axis` term, then its `q.x_axis` term, each a fused
+/// multiply–add.
+#[inline(always)]
+fn add_stress_term(a: &mut DVec2, q: DMat2, g: DVec2) {
+    let x = q.x_axis.x.mul_add(g.x, q.y_axis.x.mul_add(g.y, a.x));
+    let y = q.x_axis.y.mul_add(g.x, q.y_axis.y.mul_add(g.y, a.y));
+    *a = DVec2::new(x, y);
+}
+
+/// The indices of the `true` entries of `flags`, in order, into `out`: a
+/// block of 64 flags is OR-ed first (a loop the compiler vectorises) and
+/// searched only where one is set, as few are.
+fn set_indices(flags: &[bool], out: &mut Vec<usize>) {
+    out.clear();
+    for (c, block) in flags.chunks(64).enumerate() {
+        if block.iter().fold(false, |any, &f| any | f) {
+            let set = block.iter().enumerate().filter(|&(_, &f)| f);
+            out.extend(set.map(|(r, _)| c * 64 + r));
+        }
+    }
+}
+
+/// The per-particle outputs of [`TotalLagrangianSolver::update_particles`]
+/// for one chunk of rows.
+struct UpdateOut<'a> {
+    f: &'a mut [DMat2],
+    piola_b: MatrixChunk<'a>,
+    kappa: &'a mut [f64],
+    damage: &'a mut [f64],
+    dissipated: &'a mut [f64],
+    changed: &'a mut [bool],
+}
+
+/// The deformation, damage and stress pass as a [`lanes::Rows`] kernel.
+struct UpdateRows<'a, K, C, S, D> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for UpdateRows<'_, K, C, S, D>
+{
+    type Out<'a> = UpdateOut<'a>;
+    type Ret = (usize, bool);
+
+    #[inline(always)]
+    fn rows(&self, first: usize, out: UpdateOut<'_>, build: lanes::Build) -> (usize, bool) {
+        if self.solver.beta > 0.0 {
+            self.solver.update_rows::<true>(self.p, first, out, build)
+        } else {
+            self.solver.update_rows::<false>(self.p, first, out, build)
+        }
+    }
+}
+
+/// The per-pair arrays the correction update writes (or one row's part of
+/// them).
+struct PairWeights<S, V> {
+    /// `V0_j f_ij` (m²).
+    pair_volume: S,
+    /// `V0_j f_ij ∇_i W` (m).
+    grad_v: V,
+    /// `V0_j f_ij B_iᵀ ∇_i W` (m).
+    grad_cv: V,
+    /// The closure terms (see `TotalLagrangianSolver::closure_pairs`).
+    closure: V,
+}
+
+/// The force pass as a [`lanes::Rows`] kernel.
+struct ForceRows<'a, K, C, S, D> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+    p: &'a Particles,
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
+    for ForceRows<'_, K, C, S, D>
+{
+    type Out<'a> = &'a mut [DVec2];
+    type Ret = ();
+
+    #[inline(always)]
+    fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
+        self.solver.force_rows(self.p, first, out, build);
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
+    for TotalLagrangianSolver<K, C, S, D>
+{
+    type Saved = ();
+
+    fn name(&self) -> &'static str {
+        "total-lagrangian"
+    }
+
+    fn compute_rates(&mut self, p: &Particles) -> Result<()> {
+        // The deformation follows from the positions alone, so it is
+        // evaluated with the forces, at the positions they act on; only the
+        // contact list is refreshed here.
+        if let Some(c) = self.opts.contact_distance {
+            self.search
+                .search(&p.position, c * self.dx, &mut self.contacts)?;
+        }
+        Ok(())
+    }
+
+    fn advance(&mut self, _dt: f64, _p: &mut Particles) {}
+
+    fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
+        self.update_correction(p);
+        if self.build.wide() && !std::mem::take(&mut self.displacement_current) {
+            self.displacement.copy_from(p);
+        }
+        if self.update_particles(p) > 0 {
+            self.update_bonds();
+        }
+        let this = &*self;
+        if this.opts.hourglass == 0.0 && this.opts.contact_distance.is_none() {
+            lanes::for_each_chunk(acc, &ForceRows { solver: this, p }, this.build);
+        } else {
+            parallel::fill(acc, |i| this.force_row(p, i));
+        }
+    }
+
+    fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
+        // Only the lane passes read them.
+        let empty = DisplacementColumns::new(self.reference.clone());
+        (self.build.wide()).then(|| std::mem::replace(&mut self.displacement, empty))
+    }
+
+    fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
+        self.displacement = columns;
+        self.displacement_current = current && self.displacement.len() == self.reference.len();
+    }
+
+    fn damage(&self) -> Option<&DamageHistory> {
+        D::ACTIVE.then_some(&self.history)
+    }
+
+    fn bonds(&self) -> Option<&PseudoSprings> {
+        self.springs.as_ref()
+    }
+
+    fn checkpoint(&self) -> serde_json::Value {
+        serde_json::json!({
+            "formulation": "total-lagrangian",
+            "history": self.history,
+            "springs": self.springs,
+        })
+    }
+
+    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
+        let history: DamageHistory = super::from_checkpoint(state, "history")?;
+        let springs: Option<PseudoSprings> = super::from_checkpoint(state, "springs")?;
+        history.check_state(self.history.damage.len())?;
+        super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
+        self.history = history;
+        self.springs = springs;
+        self.stress = OnceLock::new();
+        self.stale_all = true;
+        self.stale_rows.clear();
+        Ok(())
+    }
+
+    fn save(&self, _p: &Particles) {}
+
+    fn restore(&mut self, _s: &(), _p: &mut Particles) {}
+
+    fn stress(&self) -> &[SymTensor2] {
+        self.stress.get_or_init(|| {
+            let mut s = vec![SymTensor2::ZERO; self.f.len()];
+            let damage = &self.history.damage;
+            parallel::fill(&mut s, |i| {
+                self.cauchy_of(self.f[i], if D::ACTIVE { damage[i] } else { 0.0 })
+            });
+            s
+        })
+    }
+
+    fn stress_is_finite(&self) -> Option<bool> {
+        Some(self.stress_finite)
+    }
+
+    fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
+        self.f.iter().map(|f| self.strain_of(*f)).collect()
+    }
+
+    fn strain_energy(&self, p: &Particles) -> f64 {
+        let strain = self.strain(p);
+        parallel::sum_of(p.len(), |i| {
+            p.volume[i] * self.material.energy_density(&strain[i])
+        })
+    }
+
+    fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        let n = p.len();
+        let mut f = vec![DMat2::IDENTITY; n];
+        let mut piola_b = vec![DMat2::ZERO; n];
+        let this = &*self;
+        parallel::fill2(&mut f, &mut piola_b, |i, fi, pbi| {
+            let grad = this.ref_gradient(u, i);
+            *fi = DMat2::IDENTITY + grad;
+            let eps = SymTensor2::from_mat2_sym(grad, 0.0);
+            *pbi = this.material.stress(&eps).to_mat2() * this.b[i].transpose();
+        });
+        let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
+        parallel::fill(acc, |i| {
+            this.force_of(&x, |j| piola_b[j], &f, i, |_, _| ()) * (1.0 / p.density[i])
+        });
+    }
+
+    fn smoothing_length(&self) -> f64 {
+        self.h
+    }
+
+    fn wave_speed(&self) -> f64 {
+        self.material.p_wave_speed()
+    }
+
+    fn viscosity(&self) -> Option<ArtificialViscosity> {
+        self.opts.viscosity
+    }
+
+    fn stiffness_damping(&self) -> f64 {
+        self.beta
+    }
+
+    fn set_stiffness_damping(&mut self, beta: f64) {
+        self.beta = beta;
+    }
+
+    fn neighbours(&self) -> &NeighbourList {
+        &self.neighbours
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
+    TotalLagrangianSolver<K, C, S, D>
+{
+    /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
+    /// without the round-off of subtracting nearly equal positions twice.
+    #[inline]
+    fn ref_gradient_displacement(&self, p: &Particles, i: usize) -> DMat2 {
+        let mut m = DMat2::ZERO;
+        let nl = &self.neighbours;
+        let ui = p.position[i] - self.reference[i];
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let uj = p.position[j] - self.reference[j];
+            add_outer(&mut m, uj - ui, self.grad_cv[k]);
+        }
+        m
+    }
+
+    /// [`Self::ref_gradient_displacement`] and the velocity gradient
+    /// `Σ_j V0_j (v_j - v_i) ⊗ B_iᵀ ∇W_ij` in one pass over the pairs.
+    #[inline]
+    fn displacement_and_velocity_gradients(&self, p: &Particles, i: usize) -> (DMat2, DMat2) {
+        let (mut m, mut mv) = (DMat2::ZERO, DMat2::ZERO);
+        let nl = &self.neighbours;
+        let ui = p.position[i] - self.reference[i];
+        let vi = p.velocity[i];
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let uj = p.position[j] - self.reference[j];
+            let gv = self.grad_cv[k];
+            add_outer(&mut m, uj - ui, gv);
+            add_outer(&mut mv, p.velocity[j] - vi, gv);
+        }
+        (m, mv)
+    }
+}

@@ -1,0 +1,306 @@
+//! Unit tests of the total-Lagrangian solver: lanes against rows, sparse
+//! updates against full ones, malformed input.
+
+use super::super::test_block::{concrete_block, concrete_parts};
+use super::*;
+use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
+use crate::kernel::CubicSpline;
+use crate::material::LinearElastic;
+use crate::neighbour::CellGrid;
+
+/// A 41 × 23 block, moved and shaken smoothly, with a pre-crack so that
+/// some rows are damaged and take the row-by-row path.
+fn solver(
+    ratio: f64,
+    beta: f64,
+) -> (
+    TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+    Particles,
+) {
+    solver_with(ratio, beta, TotalLagrangian::st_venant_kirchhoff(), None)
+}
+
+/// [`solver`] with the formulation's options `spec` (viscosity added)
+/// and the particles that may damage.
+fn solver_with(
+    ratio: f64,
+    beta: f64,
+    mut spec: TotalLagrangian,
+    can_damage: Option<Vec<bool>>,
+) -> (
+    TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
+    Particles,
+) {
+    let dx = 0.5;
+    let mut p = concrete_block(dx, DVec2::new(20.5, 11.5));
+    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
+        .unwrap()
+        .with_band_width(dx)
+        .unwrap();
+    let parts = SolverParts {
+        pre_cracks: vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))],
+        can_damage,
+        ..concrete_parts(dx, ratio, CellGrid::new(), law, beta)
+    };
+    spec.viscosity = Some(ArtificialViscosity::seed());
+    let s = spec.into_solver(parts, &p).unwrap();
+    for i in 0..p.len() {
+        let x = p.position[i];
+        p.position[i] += DVec2::new(
+            2e-4 * (x.y * 0.7).sin() + 5e-4 * (x.x * 0.5).sin(),
+            1e-4 * (x.x * 0.3).cos(),
+        );
+        p.velocity[i] = DVec2::new(1e-2 * (x.x * 1.3 + x.y).sin(), 1e-2 * (x.y * 2.1).cos());
+    }
+    (s, p)
+}
+
+#[test]
+fn set_indices_lists_the_set_flags_in_order() {
+    let mut flags = vec![false; 200];
+    for i in [0, 63, 64, 130, 199] {
+        flags[i] = true;
+    }
+    let mut out = vec![7];
+    set_indices(&flags, &mut out);
+    assert_eq!(out, [0, 63, 64, 130, 199]);
+    set_indices(&[false; 5], &mut out);
+    assert!(out.is_empty());
+    set_indices(&[], &mut out);
+    assert!(out.is_empty());
+}
+
+#[test]
+fn bond_and_correction_updates_of_the_changed_rows_match_a_full_update() {
+    let (mut s, mut p) = solver(0.9, 3e-4);
+    let initial = s.springs.clone().unwrap();
+    let broken0 = initial.broken_fraction();
+    let shift: Vec<DVec2> = (0..p.len())
+        .map(|i| p.position[i] - s.reference[i])
+        .collect();
+    let mut acc = vec![DVec2::ZERO; p.len()];
+    let (mut sparse, mut damaged) = (0, 0);
+    // The motion grows from one evaluation to the next, and damage
+    // with it.
+    for m in 0..8 {
+        for i in 0..p.len() {
+            p.position[i] = s.reference[i] + shift[i] * (1.0 + 0.4 * m as f64);
+        }
+        s.accelerations(&p, &mut acc);
+        damaged += usize::from(s.damage_changed.contains(&true));
+        sparse += usize::from(!s.stale_all && !s.stale_rows.is_empty());
+    }
+    s.update_correction(&p);
+    assert!(damaged > 3 && sparse > 3, "{damaged} {sparse}");
+    // The bonds, updated row by row around the changed particles, are
+    // those of a full update from the final damage (damage only grows).
+    let mut full = initial;
+    full.update(&s.history.damage);
+    let springs = s.springs.as_ref().unwrap();
+    assert!(springs.factors().iter().any(|&f| f > 0.0 && f < 1.0));
+    assert!(springs.broken_fraction() > broken0);
+    assert_eq!(springs, &full);
+    // The corrections, recomputed for the listed rows, are those of a
+    // recomputation of every row.
+    let bits = |m: &[DMat2]| {
+        m.iter()
+            .map(|m| m.to_cols_array().map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    let vbits = |v: &[DVec2]| {
+        v.iter()
+            .map(|v| v.to_array().map(f64::to_bits))
+            .collect::<Vec<_>>()
+    };
+    type Solver = TotalLagrangianSolver<CubicSpline, LinearElastic, CellGrid, Kurumatani>;
+    let state = |s: &Solver| {
+        let volumes: Vec<u64> = s.pair_volume.iter().map(|v| v.to_bits()).collect();
+        let pairs = (vbits(&s.grad_v), vbits(&s.grad_cv), vbits(&s.closure_pairs));
+        let lanes = (
+            s.grad_v_lanes.clone(),
+            s.grad_cv_lanes.clone(),
+            s.closure_lanes.clone(),
+            s.closure_mask.clone(),
+        );
+        (bits(&s.b), volumes, s.damaged_row.clone(), pairs, lanes)
+    };
+    let before = state(&s);
+    s.stale_all = true;
+    s.update_correction(&p);
+    let after = state(&s);
+    assert!(before == after);
+}
+
+#[test]
+fn lane_passes_are_bitwise_the_row_by_row_ones() {
+    // Every build of the lane passes (where the processor has it).
+    for build in lanes::Build::every() {
+        lane_passes_in(build);
+    }
+}
+
+fn lane_passes_in(build: lanes::Build) {
+    let n = solver(0.9, 0.0).1.len();
+    // Every third particle of the first half may damage; the blocks of
+    // the second half skip the damage test.
+    let some: Vec<bool> = (0..n).map(|i| i % 3 == 0 && i < n / 2).collect();
+    let small = TotalLagrangian::small_strain();
+    let svk = TotalLagrangian::st_venant_kirchhoff;
+    for (ratio, beta, spec, can_damage) in [
+        (0.9, 3e-4, svk(), None),
+        (1.3, 3e-4, svk(), None),
+        (0.9, 0.0, svk(), None),
+        (0.9, 3e-4, small.clone(), None),
+        (1.3, 0.0, small, Some(some)),
+    ] {
+        let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
+        s.build = build;
+        assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
+        if let Some(c) = &s.block_can_damage {
+            assert!(c.contains(&true) && c.contains(&false));
+        }
+        let before = s.history.clone();
+        let mut acc = vec![DVec2::ZERO; p.len()];
+        s.accelerations(&p, &mut acc);
+        // Both lane passes ran, on most rows (a failed precondition
+        // would fall back to the row path with the same results).
+        if build.wide() {
+            let [update, force] = [0, 1].map(|k| s.lane_rows[k].get());
+            assert!(
+                update > p.len() / 2 && force > p.len() / 4,
+                "{update} {force}"
+            );
+        }
+        // The motion damages some particles in this evaluation.
+        assert!(s.damage_changed.contains(&true));
+        for i in 0..p.len() {
+            // The deformation pass, row by row, with the damage it left.
+            let (g, mut g_dot) = s.displacement_and_velocity_gradients(&p, i);
+            if beta == 0.0 {
+                g_dot = DMat2::ZERO;
+            }
+            let f = DMat2::IDENTITY + g;
+            // The damage update, particle by particle, from the history
+            // before the pass.
+            let (mut k, mut d, mut w) = (before.kappa[i], before.damage[i], before.dissipated[i]);
+            if s.can_damage.as_ref().is_none_or(|c| c[i]) {
+                let (law, m) = (&s.law, &s.material);
+                advance_particle(law, m, &s.strain_of(f), p.volume[i], &mut k, &mut d, &mut w);
+            }
+            let h = &s.history;
+            assert_eq!(
+                [h.kappa[i], h.damage[i], h.dissipated[i]].map(f64::to_bits),
+                [k, d, w].map(f64::to_bits),
+                "damage of particle {i}"
+            );
+            let pk = s.piola_of(f, &s.strain_of(f), g_dot, s.history.damage[i]);
+            let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
+            assert_eq!(bits(s.f[i]), bits(f), "F of particle {i}");
+            assert_eq!(
+                bits(s.piola_b.get(i)),
+                bits(pk * s.b[i].transpose()),
+                "P of particle {i}"
+            );
+        }
+        let rows: Vec<DVec2> = (0..p.len()).map(|i| s.force_row(&p, i)).collect();
+        assert!(rows.iter().any(|a| a.length() > 0.0));
+        // The pre-crack's faces are pressed together in places (a
+        // closure to compute) and pulled apart in others (slots the
+        // lane pass skips).
+        let closing = |i: usize| s.closure_of(&p, i) != DVec2::ZERO;
+        assert!((0..p.len()).any(closing));
+        assert!((0..p.len()).any(|i| s.damaged_row[i] && !closing(i)));
+        for (i, (a, b)) in acc.iter().zip(&rows).enumerate() {
+            assert_eq!(
+                a.to_array().map(f64::to_bits),
+                b.to_array().map(f64::to_bits),
+                "particle {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cauchy_stress_on_request_follows_the_last_evaluation() {
+    let (mut s, p0) = solver(0.9, 3e-4);
+    let e = 5e-5; // below the damage threshold f_t / E = 1.03e-4
+    let mut p = p0.clone();
+    p.velocity.fill(DVec2::ZERO);
+    for (x, x0) in p.position.iter_mut().zip(s.reference.iter()) {
+        *x = DVec2::new((1.0 + e) * x0.x, x0.y);
+    }
+    let mut acc = vec![DVec2::ZERO; p.len()];
+    s.accelerations(&p, &mut acc);
+    assert_eq!(s.stress_is_finite(), Some(true));
+    // Uniform stretch of St Venant–Kirchhoff: S = C : E, σ = F S Fᵀ / J.
+    let c = FractureMaterial::koyna_concrete();
+    let (ym, nu) = (c.young_modulus, c.poisson_ratio);
+    let (lambda, g) = (
+        ym * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+        ym / (2.0 * (1.0 + nu)),
+    );
+    let exx = 0.5 * ((1.0 + e) * (1.0 + e) - 1.0);
+    let (sxx, syy) = ((lambda + 2.0 * g) * exx, lambda * exx);
+    let i = (0..p.len())
+        .min_by(|&a, &b| {
+            let d = |k: usize| s.reference[k].distance(DVec2::new(16.0, 3.0));
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let sigma = s.stress()[i];
+    assert!((sigma.xx - (1.0 + e) * sxx).abs() < 1e-9 * sxx, "{sigma:?}");
+    assert!((sigma.yy - syy / (1.0 + e)).abs() < 1e-9 * sxx, "{sigma:?}");
+    assert!(sigma.xy.abs() < 1e-9 * sxx, "{sigma:?}");
+    // A second evaluation replaces the stress asked for after the first.
+    let first = s.stress().to_vec();
+    s.accelerations(&p0, &mut acc);
+    let second = s.stress().to_vec();
+    let (mut fresh, _) = solver(0.9, 3e-4);
+    fresh.accelerations(&p0, &mut acc);
+    assert_ne!(first, second);
+    assert_eq!(second, fresh.stress());
+}
+
+/// A search that gives every particle the next one as its neighbour,
+/// the last one an index past the end.
+#[derive(Debug)]
+struct PastTheEnd;
+
+impl NeighbourSearch for PastTheEnd {
+    fn search(&mut self, x: &[DVec2], _radius: f64, list: &mut NeighbourList) -> Result<()> {
+        list.offsets = (0..=x.len()).collect();
+        list.indices = (1..=x.len() as u32).collect();
+        Ok(())
+    }
+}
+
+#[test]
+fn the_integrator_shares_the_reference_of_the_displacement_columns() {
+    // So that the closing pass can fill them (it fills them only then):
+    // particles at the solver's reference positions share them, moved
+    // ones do not.
+    for at_reference in [true, false] {
+        let (s, mut p) = solver(1.0, 0.0);
+        if at_reference {
+            p.position = s.reference.to_vec();
+        }
+        let mut sys = crate::integrator::System::new(p, s, Default::default());
+        if let Some(c) = sys.formulation.lend_displacement_columns() {
+            assert_eq!(Arc::ptr_eq(c.reference(), &sys.reference), at_reference);
+            sys.formulation.return_displacement_columns(c, false);
+        } else {
+            assert!(
+                !sys.formulation.build.wide(),
+                "the lane passes keep columns"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
+    let (_, p) = solver(0.9, 0.0);
+    let parts = concrete_parts(0.5, 0.9, PastTheEnd, NoDamage, 0.0);
+    let r = TotalLagrangian::st_venant_kirchhoff().into_solver(parts, &p);
+    assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
+}
