@@ -1,6 +1,7 @@
 //! Every part a simulation is built from can be written outside the crate:
 //! this file implements a kernel, a constitutive model, an equation of
-//! state, a damage law, a neighbour search and a time integrator of its own,
+//! state, a damage law, a bond store, a neighbour search and a time
+//! integrator of its own,
 //! using only the public API, runs a simulation with each, and checks a
 //! physical answer against the built-in part or a known value.
 //!
@@ -8,6 +9,7 @@
 //! the oscillating plate of Gray, Monaghan & Swift (2001), whose plane-strain
 //! continuum value is 0.2552 s.
 
+use sph_fracture::bonds::{BondDamageRule, BondStore};
 use sph_fracture::damage::{DamageLaw, FractureMaterial, Kurumatani, D_MAX};
 use sph_fracture::formulation::{
     Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
@@ -243,6 +245,119 @@ impl TimeIntegrator for SymplecticEuler {
         sys.evaluate_forces(t0 + dt);
         sys.set_time(t0 + dt);
         Ok(())
+    }
+}
+
+/// Pseudo-springs written from their definition, serially: one bond per
+/// reference pair, `f_ij = 1 - D_ij` with `D_ij` from the two particles'
+/// damage by the rule, broken for good at the critical damage.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct MySprings {
+    list: NeighbourList,
+    length: Vec<f64>,
+    factor: Vec<f64>,
+    broken: Vec<bool>,
+    rule: BondDamageRule,
+    critical: f64,
+}
+
+impl BondStore for MySprings {
+    fn from_pairs(
+        list: &NeighbourList,
+        x0: &[DVec2],
+        rule: BondDamageRule,
+        critical: f64,
+    ) -> Result<Self> {
+        let mut length = Vec::with_capacity(list.pair_count());
+        for i in 0..list.len() {
+            for &j in list.neighbours(i) {
+                length.push((x0[i] - x0[j as usize]).length());
+            }
+        }
+        let n = length.len();
+        Ok(Self {
+            list: list.clone(),
+            length,
+            factor: vec![1.0; n],
+            broken: vec![false; n],
+            rule,
+            critical,
+        })
+    }
+
+    fn bonds(&self) -> &NeighbourList {
+        &self.list
+    }
+
+    fn factors(&self) -> &[f64] {
+        &self.factor
+    }
+
+    fn is_broken(&self, c: usize) -> bool {
+        self.broken[c]
+    }
+
+    fn reference_length(&self, c: usize) -> f64 {
+        self.length[c]
+    }
+
+    fn cut(&mut self, x0: &[DVec2], a: DVec2, b: DVec2) -> usize {
+        // Strictly crossing segments: the pair's and the cut's ends lie on
+        // opposite sides of each other's line.
+        let crosses = |p: DVec2, q: DVec2| {
+            let side = |u: DVec2, v: DVec2, w: DVec2| (v - u).perp_dot(w - u);
+            side(p, q, a) * side(p, q, b) < 0.0 && side(a, b, p) * side(a, b, q) < 0.0
+        };
+        let mut n = 0;
+        for i in 0..self.list.len() {
+            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
+                let j = self.list.indices[c] as usize;
+                if !self.broken[c] && crosses(x0[i], x0[j]) {
+                    self.broken[c] = true;
+                    self.factor[c] = 0.0;
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+
+    fn update_rows(
+        &mut self,
+        damage: &[f64],
+        _changed: Option<&[bool]>,
+        touched: &mut [bool],
+    ) -> usize {
+        let mut broke = 0;
+        for i in 0..self.list.len() {
+            touched[i] = false;
+            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
+                if self.broken[c] {
+                    continue;
+                }
+                let j = self.list.indices[c] as usize;
+                let d = match self.rule {
+                    BondDamageRule::Max => damage[i].max(damage[j]),
+                    BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
+                };
+                let f = if d >= self.critical {
+                    self.broken[c] = true;
+                    broke += 1;
+                    0.0
+                } else {
+                    1.0 - d
+                };
+                if f != self.factor[c] {
+                    self.factor[c] = f;
+                    touched[i] = true;
+                }
+            }
+        }
+        broke
+    }
+
+    fn broken_fraction(&self) -> f64 {
+        self.broken.iter().filter(|&&b| b).count() as f64 / self.broken.len().max(1) as f64
     }
 }
 
@@ -504,4 +619,66 @@ fn a_users_damage_law_cracks_the_notched_plate_from_its_notch() {
             .unwrap(),
     );
     assert!(tip_k > 0.9);
+}
+
+/// Damage, positions and broken fraction of the notched plate pulled for
+/// 6 ms with the total-Lagrangian `spec` and bond `rule`.
+fn cracked_with<BS: BondStore>(
+    scene: &NotchedPlate,
+    rule: BondDamageRule,
+    spec: TotalLagrangian<BS>,
+) -> (Vec<f64>, Vec<DVec2>, f64) {
+    let (a, b) = scene.notch();
+    let mut sim = SimulationBuilder::new()
+        .particles(scene.particles().unwrap())
+        .spacing(scene.dx)
+        .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(scene.material.elastic(scene.density)).unwrap())
+        .formulation(spec)
+        .damage(Kurumatani::new(scene.material).unwrap())
+        .bonds(rule, D_MAX)
+        .pre_crack(a, b)
+        .prescribed_motion(sph_fracture::loads::ConstantVelocity {
+            velocity: DVec2::new(0.0, scene.pull_speed),
+        })
+        .build()
+        .unwrap();
+    sim.run_until(0.006, 1000, |_| Ok(())).unwrap();
+    let d = sim.formulation().damage().unwrap().damage.clone();
+    let broken = sim.formulation().bonds().unwrap().broken_fraction();
+    (d, sim.particles().position.clone(), broken)
+}
+
+#[test]
+fn a_users_bond_store_cracks_the_notched_plate_as_the_builtin_one() {
+    // The same rule written by a user: the same crack, to the bit, for
+    // both bond rules; the solver's bonds are of the user's type.
+    let scene = NotchedPlate::concrete(21);
+    let (a, b) = scene.notch();
+    for rule in [BondDamageRule::Max, BondDamageRule::Mean] {
+        let builtin = cracked_with(&scene, rule, TotalLagrangian::st_venant_kirchhoff());
+        let spec = TotalLagrangian::st_venant_kirchhoff().with_bond_store::<MySprings>();
+        let mine = cracked_with(&scene, rule, spec);
+        assert!(builtin.0.iter().any(|&d| d > 0.9), "{rule:?}: no crack");
+        assert!(builtin.2 > 0.0, "{rule:?}: no broken bond");
+        assert_eq!(builtin.0, mine.0, "{rule:?}: damage differs");
+        assert_eq!(builtin.1, mine.1, "{rule:?}: positions differ");
+        assert_eq!(builtin.2, mine.2, "{rule:?}: broken fraction differs");
+    }
+    // The type says which store the solver holds.
+    let spec = UpdatedLagrangian::seed().with_bond_store::<MySprings>();
+    let sim = SimulationBuilder::new()
+        .particles(scene.particles().unwrap())
+        .spacing(scene.dx)
+        .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(scene.material.elastic(scene.density)).unwrap())
+        .formulation(spec)
+        .damage(Kurumatani::new(scene.material).unwrap())
+        .pre_crack(a, b)
+        .build()
+        .unwrap();
+    let bonds: &MySprings = sim.formulation().bonds().unwrap();
+    assert!(bonds.broken_fraction() > 0.0, "the pre-cut notch");
 }

@@ -70,11 +70,6 @@ impl PseudoSprings {
         self.rule
     }
 
-    /// Factors of all bonds, in CSR order.
-    pub fn factors(&self) -> &[f64] {
-        &self.factor
-    }
-
     /// Breaks every bond that crosses the segment from `a` to `b` (m) in the
     /// reference configuration `x0`: a pre-cut crack or notch.
     pub fn cut(&mut self, x0: &[DVec2], a: DVec2, b: DVec2) -> usize {
@@ -279,8 +274,21 @@ fn segments_cross(p1: DVec2, p2: DVec2, q1: DVec2, q2: DVec2) -> bool {
 }
 
 impl BondStore for PseudoSprings {
+    fn from_pairs(
+        list: &NeighbourList,
+        x0: &[DVec2],
+        rule: BondDamageRule,
+        critical: f64,
+    ) -> Result<Self> {
+        PseudoSprings::new(list, x0, rule, critical)
+    }
+
     fn bonds(&self) -> &NeighbourList {
         &self.list
+    }
+
+    fn factors(&self) -> &[f64] {
+        &self.factor
     }
 
     #[inline]
@@ -296,9 +304,26 @@ impl BondStore for PseudoSprings {
         self.length[c]
     }
 
-    fn update(&mut self, damage: &[f64]) -> usize {
-        let mut touched = vec![false; self.list.len()];
-        self.update_rows(damage, None, &mut touched)
+    fn cut(&mut self, x0: &[DVec2], a: DVec2, b: DVec2) -> usize {
+        PseudoSprings::cut(self, x0, a, b)
+    }
+
+    fn update_rows(
+        &mut self,
+        damage: &[f64],
+        changed: Option<&[bool]>,
+        touched: &mut [bool],
+    ) -> usize {
+        PseudoSprings::update_rows(self, damage, changed, touched)
+    }
+
+    fn update_around(
+        &mut self,
+        damage: &[f64],
+        changed: &[usize],
+        touched: &mut Vec<usize>,
+    ) -> usize {
+        PseudoSprings::update_around(self, damage, changed, touched)
     }
 
     fn broken_fraction(&self) -> f64 {
@@ -309,17 +334,8 @@ impl BondStore for PseudoSprings {
         }
     }
 
-    fn broken_pairs(&self, reference: &[DVec2]) -> Vec<(u32, u32, DVec2)> {
-        let mut out = Vec::new();
-        for i in 0..self.list.len() {
-            for c in self.list.offsets[i]..self.list.offsets[i + 1] {
-                let j = self.list.indices[c];
-                if self.broken[c] && (i as u32) < j {
-                    out.push((i as u32, j, 0.5 * (reference[i] + reference[j as usize])));
-                }
-            }
-        }
-        out
+    fn check_state_of(&self, built: &Self) -> Result<()> {
+        PseudoSprings::check_state_of(self, built)
     }
 }
 

@@ -33,7 +33,7 @@ pub use pair_terms::{ArtificialStress, ArtificialViscosity};
 pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
 pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
 
-use crate::bonds::{BondDamageRule, PseudoSprings};
+use crate::bonds::{BondDamageRule, BondStore};
 use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
@@ -114,6 +114,10 @@ pub trait FormulationSpec: Clone + std::fmt::Debug {
 pub trait Formulation: Send + Sync {
     /// A copy of the internal state, for multi-stage integrators.
     type Saved: Clone + Send + Sync;
+
+    /// The bond store of a damaging solver ([`crate::bonds::PseudoSprings`]
+    /// unless chosen otherwise).
+    type Bonds: BondStore;
 
     /// Short name for reports (`"updated-lagrangian"`, ...).
     fn name(&self) -> &'static str;
@@ -221,18 +225,15 @@ pub trait Formulation: Send + Sync {
         None
     }
 
-    /// The pseudo-spring bonds, where a damage law is active.
-    fn bonds(&self) -> Option<&PseudoSprings> {
+    /// The bonds, where a damage law is active (or cracks are pre-cut).
+    fn bonds(&self) -> Option<&Self::Bonds> {
         None
     }
 }
 
 /// Checks the bonds read from a checkpoint against the simulation's own:
 /// both absent, or the same bonds in a valid state.
-pub(crate) fn check_springs_state(
-    read: Option<&PseudoSprings>,
-    built: Option<&PseudoSprings>,
-) -> Result<()> {
+pub(crate) fn check_springs_state<B: BondStore>(read: Option<&B>, built: Option<&B>) -> Result<()> {
     match (read, built) {
         (None, None) => Ok(()),
         (Some(r), Some(b)) => r.check_state_of(b),
@@ -262,14 +263,14 @@ pub(crate) fn from_checkpoint<T: serde::de::DeserializeOwned>(
 
 /// The bond store of a damaging solver: the reference neighbours frozen
 /// into pseudo-springs, with the pre-cut cracks applied.
-pub(crate) fn build_bonds(
+pub(crate) fn build_bonds<B: BondStore>(
     rule: BondDamageRule,
     critical_damage: f64,
     pre_cracks: &[(DVec2, DVec2)],
     list: &NeighbourList,
     x0: &[DVec2],
-) -> Result<PseudoSprings> {
-    let mut springs = PseudoSprings::new(list, x0, rule, critical_damage)?;
+) -> Result<B> {
+    let mut springs = B::from_pairs(list, x0, rule, critical_damage)?;
     for (a, b) in pre_cracks {
         springs.cut(x0, *a, *b);
     }
@@ -284,15 +285,14 @@ pub(crate) fn build_bonds(
 /// compression and never interpenetrate. Tension is never transmitted.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn closure_acceleration(
-    springs: &PseudoSprings,
+pub(crate) fn closure_acceleration<B: BondStore>(
+    springs: &B,
     i: usize,
     x: &[DVec2],
     mass_i: f64,
     modulus: f64,
     dx: f64,
 ) -> DVec2 {
-    use crate::bonds::BondStore;
     let list = springs.bonds();
     let mut a = DVec2::ZERO;
     for c in list.offsets[i]..list.offsets[i + 1] {

@@ -4,8 +4,8 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
 {
     /// Interaction factor of reference pair `k` (1 without bonds).
     #[inline]

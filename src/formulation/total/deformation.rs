@@ -4,8 +4,8 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
 {
     /// Deformation gradient, its rate, damage (when active), Piola and
     /// stress of every particle, in one parallel pass; returns the number

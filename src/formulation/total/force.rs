@@ -4,8 +4,8 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
 {
     /// Acceleration (m/s²) of particle `i` from the internal force, the
     /// viscosity, crack closure and contact, row by row.

@@ -25,6 +25,7 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
 use std::sync::{Arc, OnceLock};
 
 mod correction;
@@ -44,9 +45,11 @@ pub enum StrainMeasure {
     GreenLagrange,
 }
 
-/// Options of the total-Lagrangian formulation.
+/// Options of the total-Lagrangian formulation; `BS` is the bond store a
+/// damaging run uses ([`PseudoSprings`] unless set with
+/// [`TotalLagrangian::with_bond_store`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TotalLagrangian {
+pub struct TotalLagrangian<BS = PseudoSprings> {
     /// Strain measure and stress.
     pub strain: StrainMeasure,
     /// Hourglass-control coefficient `C_hg` (dimensionless; 0 turns it off).
@@ -56,9 +59,12 @@ pub struct TotalLagrangian {
     /// Penalty contact between particles that are not reference neighbours
     /// and come closer than `contact_distance · dx` (`None`: no contact).
     pub contact_distance: Option<f64>,
+    /// The bond store's type.
+    #[serde(skip)]
+    bond_store: PhantomData<fn() -> BS>,
 }
 
-impl TotalLagrangian {
+impl TotalLagrangian<PseudoSprings> {
     /// St Venant–Kirchhoff, no hourglass control, viscosity or contact: the
     /// energy-conserving scheme. Ganzenmüller's hourglass force is not
     /// derived from an energy; on the oscillating plate `C_hg = 10` removes
@@ -71,6 +77,7 @@ impl TotalLagrangian {
             hourglass: 0.0,
             viscosity: None,
             contact_distance: None,
+            bond_store: PhantomData,
         }
     }
 
@@ -80,6 +87,20 @@ impl TotalLagrangian {
         Self {
             strain: StrainMeasure::Small,
             ..Self::st_venant_kirchhoff()
+        }
+    }
+}
+
+impl<BS: BondStore> TotalLagrangian<BS> {
+    /// The same options with bonds of type `B2` (a [`BondStore`] of the
+    /// user's) instead.
+    pub fn with_bond_store<B2: BondStore>(self) -> TotalLagrangian<B2> {
+        TotalLagrangian {
+            strain: self.strain,
+            hourglass: self.hourglass,
+            viscosity: self.viscosity,
+            contact_distance: self.contact_distance,
+            bond_store: PhantomData,
         }
     }
 
@@ -96,9 +117,9 @@ impl TotalLagrangian {
     }
 }
 
-impl FormulationSpec for TotalLagrangian {
+impl<BS: BondStore> FormulationSpec for TotalLagrangian<BS> {
     type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
-        TotalLagrangianSolver<K, C, S, D>;
+        TotalLagrangianSolver<K, C, S, D, BS>;
 
     fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
@@ -131,8 +152,8 @@ impl FormulationSpec for TotalLagrangian {
 /// The total-Lagrangian solver for one kernel, material, search and
 /// damage law.
 #[derive(Debug, Clone)]
-pub struct TotalLagrangianSolver<K, C, S, D> {
-    opts: TotalLagrangian,
+pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
+    opts: TotalLagrangian<BS>,
     law: D,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
@@ -141,7 +162,7 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     /// damage test of blocks that cannot crack (a foundation of elastic
     /// rock).
     block_can_damage: Option<Vec<bool>>,
-    springs: Option<PseudoSprings>,
+    springs: Option<BS>,
     kernel: std::marker::PhantomData<K>,
     material: C,
     search: S,
@@ -225,10 +246,14 @@ pub struct TotalLagrangianSolver<K, C, S, D> {
     lane_rows: [lanes::LaneCount; 2],
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
 {
-    fn new(opts: TotalLagrangian, parts: SolverParts<K, C, S, D>, p: &Particles) -> Result<Self> {
+    fn new(
+        opts: TotalLagrangian<BS>,
+        parts: SolverParts<K, C, S, D>,
+        p: &Particles,
+    ) -> Result<Self> {
         let n = p.len();
         let kernel = parts.kernel;
         let mut search = parts.search;
@@ -475,13 +500,13 @@ struct UpdateOut<'a> {
 }
 
 /// The deformation, damage and stress pass as a [`lanes::Rows`] kernel.
-struct UpdateRows<'a, K, C, S, D> {
-    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+struct UpdateRows<'a, K, C, S, D, BS> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D, BS>,
     p: &'a Particles,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
-    for UpdateRows<'_, K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> lanes::Rows
+    for UpdateRows<'_, K, C, S, D, BS>
 {
     type Out<'a> = UpdateOut<'a>;
     type Ret = (usize, bool);
@@ -510,13 +535,13 @@ struct PairWeights<S, V> {
 }
 
 /// The force pass as a [`lanes::Rows`] kernel.
-struct ForceRows<'a, K, C, S, D> {
-    solver: &'a TotalLagrangianSolver<K, C, S, D>,
+struct ForceRows<'a, K, C, S, D, BS> {
+    solver: &'a TotalLagrangianSolver<K, C, S, D, BS>,
     p: &'a Particles,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
-    for ForceRows<'_, K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> lanes::Rows
+    for ForceRows<'_, K, C, S, D, BS>
 {
     type Out<'a> = &'a mut [DVec2];
     type Ret = ();
@@ -527,10 +552,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> lanes::Rows
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
-    for TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> Formulation
+    for TotalLagrangianSolver<K, C, S, D, BS>
 {
     type Saved = ();
+    type Bonds = BS;
 
     fn name(&self) -> &'static str {
         "total-lagrangian"
@@ -580,7 +606,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
         D::ACTIVE.then_some(&self.history)
     }
 
-    fn bonds(&self) -> Option<&PseudoSprings> {
+    fn bonds(&self) -> Option<&BS> {
         self.springs.as_ref()
     }
 
@@ -594,7 +620,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
 
     fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
         let history: DamageHistory = super::from_checkpoint(state, "history")?;
-        let springs: Option<PseudoSprings> = super::from_checkpoint(state, "springs")?;
+        let springs: Option<BS> = super::from_checkpoint(state, "springs")?;
         history.check_state(self.history.damage.len())?;
         super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
         self.history = history;
@@ -677,8 +703,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> Formulation
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>
-    TotalLagrangianSolver<K, C, S, D>
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
 {
     /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
     /// without the round-off of subtracting nearly equal positions twice.

@@ -3,10 +3,17 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> Formulation
-    for UpdatedLagrangianSolver<K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > Formulation for UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
     type Saved = UlSaved;
+    type Bonds = BS;
 
     fn name(&self) -> &'static str {
         "updated-lagrangian"
@@ -206,7 +213,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOf
         D::ACTIVE.then_some(&self.history)
     }
 
-    fn bonds(&self) -> Option<&PseudoSprings> {
+    fn bonds(&self) -> Option<&BS> {
         self.springs.as_ref()
     }
 
@@ -229,7 +236,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOf
         let energy_rate: Vec<f64> = from_checkpoint(st, "energy_rate")?;
         let xsph: Vec<DVec2> = from_checkpoint(st, "xsph")?;
         let history: DamageHistory = from_checkpoint(st, "history")?;
-        let springs: Option<PseudoSprings> = from_checkpoint(st, "springs")?;
+        let springs: Option<BS> = from_checkpoint(st, "springs")?;
         let n = self.state.len();
         for (name, len, finite) in [
             ("state", state.len(), state.iter().all(|t| t.is_finite())),

@@ -4,8 +4,14 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState>
-    UpdatedLagrangianSolver<K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
     /// Whether the force pass sums each row in four interleaved partial
     /// sums ([`Self::force_row`]): without kernel correction and the energy

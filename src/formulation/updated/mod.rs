@@ -18,6 +18,7 @@ use crate::particles::Particles;
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
 use std::ops::Range;
 use std::sync::OnceLock;
 
@@ -47,7 +48,7 @@ pub enum UlStress {
 /// Options of the updated-Lagrangian formulation, with the equation of
 /// state `E` that [`UlStress::EosDeviator`] takes its pressure from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct UpdatedLagrangian<E = LinearEos> {
+pub struct UpdatedLagrangian<E = LinearEos, BS = PseudoSprings> {
     /// Stress model.
     pub stress: UlStress,
     /// Monaghan artificial viscosity (`None`: off).
@@ -79,9 +80,12 @@ pub struct UpdatedLagrangian<E = LinearEos> {
     /// material's. The artificial viscosity uses its sound speed at the
     /// reference density.
     pub equation_of_state: Option<E>,
+    /// The bond store's type (see [`UpdatedLagrangian::with_bond_store`]).
+    #[serde(skip)]
+    bond_store: PhantomData<fn() -> BS>,
 }
 
-impl UpdatedLagrangian<LinearEos> {
+impl UpdatedLagrangian<LinearEos, PseudoSprings> {
     /// The seed paper's scheme: total strain with Hooke's law, Monaghan
     /// viscosity `η1 = 1, η2 = 2`, artificial stress `ε = 0.3, n = 4`, no
     /// kernel correction, no XSPH.
@@ -95,6 +99,7 @@ impl UpdatedLagrangian<LinearEos> {
             energy_equation: false,
             neighbour_skin: DEFAULT_SKIN,
             equation_of_state: None,
+            bond_store: PhantomData,
         }
     }
 
@@ -114,14 +119,15 @@ impl UpdatedLagrangian<LinearEos> {
             energy_equation: false,
             neighbour_skin: DEFAULT_SKIN,
             equation_of_state: None,
+            bond_store: PhantomData,
         }
     }
 }
 
-impl<E: EquationOfState> UpdatedLagrangian<E> {
+impl<E: EquationOfState, BS: BondStore> UpdatedLagrangian<E, BS> {
     /// The same options with the pressure of `eos` (used by
     /// [`UlStress::EosDeviator`]).
-    pub fn with_equation_of_state<E2: EquationOfState>(self, eos: E2) -> UpdatedLagrangian<E2> {
+    pub fn with_equation_of_state<E2: EquationOfState>(self, eos: E2) -> UpdatedLagrangian<E2, BS> {
         UpdatedLagrangian {
             stress: self.stress,
             viscosity: self.viscosity,
@@ -131,6 +137,23 @@ impl<E: EquationOfState> UpdatedLagrangian<E> {
             energy_equation: self.energy_equation,
             neighbour_skin: self.neighbour_skin,
             equation_of_state: Some(eos),
+            bond_store: PhantomData,
+        }
+    }
+
+    /// The same options with bonds of type `B2` (a [`BondStore`] of the
+    /// user's) instead of [`PseudoSprings`].
+    pub fn with_bond_store<B2: BondStore>(self) -> UpdatedLagrangian<E, B2> {
+        UpdatedLagrangian {
+            stress: self.stress,
+            viscosity: self.viscosity,
+            artificial_stress: self.artificial_stress,
+            kernel_correction: self.kernel_correction,
+            xsph: self.xsph,
+            energy_equation: self.energy_equation,
+            neighbour_skin: self.neighbour_skin,
+            equation_of_state: self.equation_of_state,
+            bond_store: PhantomData,
         }
     }
 
@@ -147,9 +170,9 @@ impl<E: EquationOfState> UpdatedLagrangian<E> {
     }
 }
 
-impl<E: EquationOfState> FormulationSpec for UpdatedLagrangian<E> {
+impl<E: EquationOfState, BS: BondStore> FormulationSpec for UpdatedLagrangian<E, BS> {
     type Solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw> =
-        UpdatedLagrangianSolver<K, C, S, D, E>;
+        UpdatedLagrangianSolver<K, C, S, D, E, BS>;
 
     fn into_solver<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw>(
         self,
@@ -197,14 +220,14 @@ impl<E: EquationOfState> FormulationSpec for UpdatedLagrangian<E> {
 /// damage law. With damage (or pre-cut cracks) the neighbours are the
 /// pseudo-springs of the initial configuration, never searched again.
 #[derive(Debug, Clone)]
-pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos> {
-    opts: UpdatedLagrangian<E>,
+pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos, BS = PseudoSprings> {
+    opts: UpdatedLagrangian<E, BS>,
     /// The equation of state of [`UlStress::EosDeviator`].
     eos: E,
     law: D,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
-    springs: Option<PseudoSprings>,
+    springs: Option<BS>,
     dx: f64,
     kernel: K,
     material: C,
@@ -262,11 +285,17 @@ pub struct UlSaved {
     density: Vec<f64>,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState>
-    UpdatedLagrangianSolver<K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
     fn new(
-        opts: UpdatedLagrangian<E>,
+        opts: UpdatedLagrangian<E, BS>,
         mut parts: SolverParts<K, C, S, D>,
         p: &Particles,
     ) -> Result<Self> {
@@ -488,13 +517,19 @@ pub(crate) fn invert_or_identity(m: DMat2) -> DMat2 {
 }
 
 /// The force pass as a [`lanes::Rows`] kernel.
-struct ForceRows<'a, K, C, S, D, E> {
-    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E>,
+struct ForceRows<'a, K, C, S, D, E, BS> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E, BS>,
     p: &'a Particles,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> lanes::Rows
-    for ForceRows<'_, K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > lanes::Rows for ForceRows<'_, K, C, S, D, E, BS>
 {
     type Out<'a> = &'a mut [DVec2];
     type Ret = ();
@@ -600,15 +635,21 @@ struct RatesOut<'a> {
 /// The rates pass as a [`lanes::Rows`] kernel: with `pack`, each row's
 /// pairs are packed first ([`UpdatedLagrangianSolver::pack_row`]) and
 /// their ends written; without, the rows are read as they are.
-struct RatesRows<'a, K, C, S, D, E> {
-    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E>,
+struct RatesRows<'a, K, C, S, D, E, BS> {
+    solver: &'a UpdatedLagrangianSolver<K, C, S, D, E, BS>,
     p: &'a Particles,
     rows: &'a SharedRows<'a>,
     pack: bool,
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState> lanes::Rows
-    for RatesRows<'_, K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > lanes::Rows for RatesRows<'_, K, C, S, D, E, BS>
 {
     type Out<'a> = RatesOut<'a>;
     type Ret = ();

@@ -4,8 +4,14 @@
 
 use super::*;
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, E: EquationOfState>
-    UpdatedLagrangianSolver<K, C, S, D, E>
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
     /// Kernel values and gradients of every neighbour pair at the current
     /// positions, computed once and read by every pair loop of the step.
