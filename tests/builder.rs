@@ -272,3 +272,53 @@ fn incompatible_options_are_refused() {
     ul.xsph = Some(2.0);
     assert!(complete().formulation(ul).build().is_err());
 }
+
+#[test]
+fn particles_of_another_density_than_the_material_are_refused() {
+    // One constitutive model describes every particle: a region of another
+    // density would move with the wrong inertia for its stiffness.
+    let mut p = block(0.1);
+    p.density[7] = 2000.0;
+    let e = SimulationBuilder::new()
+        .particles(p)
+        .spacing(0.1)
+        .kernel(kernel(0.13))
+        .neighbour_search(CellGrid::new())
+        .material(rock())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, Error::IncompatibleParts(_)), "{e}");
+    assert!(
+        e.to_string().contains("particle 7") && e.to_string().contains("density"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_damage_law_of_another_material_is_refused() {
+    use sph_fracture::damage::{FractureMaterial, Kurumatani};
+    // The law's strain threshold f_t / E stands for the strength only with
+    // the model's E.
+    let concrete = FractureMaterial::koyna_concrete();
+    let model = |m: FractureMaterial| LinearElastic::plane_strain(m.elastic(1000.0)).unwrap();
+    let build = |law_material: FractureMaterial| {
+        SimulationBuilder::new()
+            .particles(block(0.1))
+            .spacing(0.1)
+            .kernel(kernel(0.13))
+            .neighbour_search(CellGrid::new())
+            .material(model(concrete))
+            .formulation(TotalLagrangian::st_venant_kirchhoff())
+            .damage(Kurumatani::new(law_material).unwrap())
+            .build()
+    };
+    assert!(build(concrete).is_ok());
+    let mut stiffer = concrete;
+    stiffer.young_modulus *= 1.1;
+    let e = build(stiffer).unwrap_err();
+    assert!(e.to_string().contains("damage law assumes E"), "{e}");
+    let mut other_nu = concrete;
+    other_nu.poisson_ratio = 0.3;
+    assert!(build(other_nu).is_err());
+}

@@ -395,3 +395,26 @@ fn command_lines_are_checked() {
     refused("koyna_earthquake", &["--dx", "half"], "--dx");
     refused("koyna_earthquake", &["--dt", "tiny"], "possible values");
 }
+
+#[test]
+fn a_long_run_shows_progress_from_its_first_seconds() {
+    // About 94 000 steps at 2 m, a few seconds: a plain progress line
+    // (stderr is a pipe) after the first second, not only at the end.
+    let out = std::env::temp_dir().join(format!("sph_quick_progress_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let r = Command::new(example("niwa_sinusoidal"))
+        .args(["--quick", "--duration", "10", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("niwa:")).collect();
+    assert!(!lines.is_empty(), "no progress line: {err}");
+    assert!(
+        lines[0].contains('%') && lines[0].contains("ETA"),
+        "{}",
+        lines[0]
+    );
+    std::fs::remove_dir_all(&out).ok();
+}

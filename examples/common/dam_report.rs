@@ -168,7 +168,15 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     let p = sim.particles();
     let damage = sim.formulation().damage().ok_or("no damage state")?;
     if finite {
-        write_maps(out, sim, &damage.damage, k.dx, &format!("{tag}{early}"))?;
+        // Maps of a state that went wrong may fail to draw: say so in the
+        // summary rather than lose it.
+        if let Err(e) = write_maps(out, sim, &damage.damage, k.dx, &format!("{tag}{early}")) {
+            let why = format!("the maps could not be drawn: {e}");
+            stopped = Some(match stopped {
+                Some(s) => format!("{s}; {why}"),
+                None => why,
+            });
+        }
     }
     // Cracks: cracked (D ≥ 0.9) dam particles in the neck band and near the
     // base. Length = the band's cracked area over its width dx (each cracked
