@@ -128,22 +128,18 @@ impl<E: EquationOfState, BS: BondStore> UpdatedLagrangian<E, BS> {
     /// The same options with the pressure of `eos` (used by
     /// [`UlStress::EosDeviator`]).
     pub fn with_equation_of_state<E2: EquationOfState>(self, eos: E2) -> UpdatedLagrangian<E2, BS> {
-        UpdatedLagrangian {
-            stress: self.stress,
-            viscosity: self.viscosity,
-            artificial_stress: self.artificial_stress,
-            kernel_correction: self.kernel_correction,
-            xsph: self.xsph,
-            energy_equation: self.energy_equation,
-            neighbour_skin: self.neighbour_skin,
-            equation_of_state: Some(eos),
-            bond_store: PhantomData,
-        }
+        self.retyped(Some(eos))
     }
 
     /// The same options with bonds of type `B2` (a [`BondStore`] of the
     /// user's) instead of [`PseudoSprings`].
-    pub fn with_bond_store<B2: BondStore>(self) -> UpdatedLagrangian<E, B2> {
+    pub fn with_bond_store<B2: BondStore>(mut self) -> UpdatedLagrangian<E, B2> {
+        let eos = self.equation_of_state.take();
+        self.retyped(eos)
+    }
+
+    /// The same options with another equation of state and bond store type.
+    fn retyped<E2, B2>(self, equation_of_state: Option<E2>) -> UpdatedLagrangian<E2, B2> {
         UpdatedLagrangian {
             stress: self.stress,
             viscosity: self.viscosity,
@@ -152,7 +148,7 @@ impl<E: EquationOfState, BS: BondStore> UpdatedLagrangian<E, BS> {
             xsph: self.xsph,
             energy_equation: self.energy_equation,
             neighbour_skin: self.neighbour_skin,
-            equation_of_state: self.equation_of_state,
+            equation_of_state,
             bond_store: PhantomData,
         }
     }
