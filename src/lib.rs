@@ -27,6 +27,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod bonds;
+pub(crate) mod columns;
 pub mod damage;
 pub mod error;
 pub mod excitation;
@@ -41,6 +42,8 @@ pub mod output;
 pub(crate) mod parallel;
 pub mod particles;
 pub mod scenes;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod simd;
 pub mod simulation;
 pub mod tensor;
 

@@ -8,7 +8,7 @@
 //! with `#[target_feature(enable = "avx2,fma")]`, and it may only run on a
 //! processor that has AVX2 and FMA.
 
-use super::columns::MatrixChunk;
+use crate::columns::MatrixChunk;
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 
@@ -409,8 +409,8 @@ impl Mat2x4 {
 
 #[cfg(test)]
 mod tests {
-    use super::super::columns::MatrixColumns;
     use super::*;
+    use crate::columns::MatrixColumns;
     use crate::tensor::SymTensor2;
 
     fn mats(seed: f64) -> Vec<DMat2> {

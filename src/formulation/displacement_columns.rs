@@ -8,7 +8,7 @@
 //! positions anyway, so it writes the displacements too, while the rows
 //! are in cache, and the formulation skips its pass.
 
-use super::columns::VectorColumns;
+use crate::columns::VectorColumns;
 use crate::parallel::{self, SharedSlice};
 use crate::particles::Particles;
 use glam::DVec2;

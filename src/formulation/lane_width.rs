@@ -14,9 +14,9 @@
 //! must call lane methods directly, not from a closure, which would be
 //! compiled without those instructions.
 
-use super::columns::VectorColumns;
 use super::lanes::{LaneTable, LaneVectors, Slots, LANES};
-use super::simd::{lane_arithmetic, F64x4, Vec2x4};
+use crate::columns::VectorColumns;
+use crate::simd::{lane_arithmetic, F64x4, Vec2x4};
 use glam::DVec2;
 use std::arch::x86_64::*;
 use std::ops::{Add, AddAssign, Div, Mul, Sub};

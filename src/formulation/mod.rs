@@ -15,14 +15,11 @@
 //! chooses) plus the kernel, constitutive model and neighbour search into a
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
-mod columns;
 mod displacement_columns;
 #[cfg(target_arch = "x86_64")]
 mod lane_width;
 mod lanes;
 mod pair_terms;
-#[cfg(target_arch = "x86_64")]
-pub(crate) mod simd;
 #[cfg(test)]
 mod test_block;
 mod total;

@@ -100,7 +100,7 @@ impl CubicSpline {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn groups_avx2(&self, x: &mut [DVec2], w: &mut [f64]) -> usize {
-        use crate::formulation::simd::{F64x4, Vec2x4};
+        use crate::simd::{F64x4, Vec2x4};
         let splat = F64x4::splat;
         let (one, two, zero) = (splat(1.0), splat(2.0), F64x4::zero());
         let (inv_h, norm) = (splat(self.inv_h), splat(self.norm));

@@ -231,7 +231,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         out: &mut UpdateOut<'_>,
         r: usize,
     ) -> (usize, bool) {
-        use crate::formulation::simd::F64x4;
+        use crate::simd::F64x4;
         const L: usize = lanes::LANES;
         #[cfg(test)]
         self.lane_rows[0].add(L);

@@ -2,18 +2,16 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
-use super::columns::{MatrixChunk, MatrixColumns};
 #[cfg(target_arch = "x86_64")]
 use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
 use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
-#[cfg(target_arch = "x86_64")]
-use super::simd::{F64x4, Mat2x4};
 use super::updated::{invert_or_identity, outer};
 use super::{
     build_bonds, closure_pair, ArtificialViscosity, DisplacementColumns, Formulation,
     FormulationSpec, SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
+use crate::columns::{MatrixChunk, MatrixColumns};
 use crate::damage::history::grow_damage;
 use crate::damage::{advance_particle, DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
@@ -22,6 +20,8 @@ use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
 use crate::parallel::{self, SharedSlice};
 use crate::particles::Particles;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::{F64x4, Mat2x4};
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};

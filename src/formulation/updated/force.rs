@@ -137,7 +137,7 @@ impl<
         i: usize,
         pairs: std::ops::Range<usize>,
     ) -> [DVec2; 4] {
-        use crate::formulation::simd::{F64x4, Vec2x4};
+        use crate::simd::{F64x4, Vec2x4};
         let nl = &self.neighbours;
         let splat = F64x4::splat;
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
@@ -315,7 +315,7 @@ impl<
         row: &RowPairs<'_>,
         groups: usize,
     ) -> [RateSums; 4] {
-        use crate::formulation::simd::{F64x4, Vec2x4};
+        use crate::simd::{F64x4, Vec2x4};
         let splat = F64x4::splat;
         let (vi, rho_i) = (p.velocity[i], p.density[i]);
         let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
