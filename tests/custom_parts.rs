@@ -567,22 +567,34 @@ fn a_users_damage_law_dissipates_the_fracture_energy() {
     }
 }
 
-/// Notch-tip damage and the largest damage far from the notch's line after
-/// pulling the notched plate for 8 ms with `law`.
-fn notched_plate_damage<L: DamageLaw>(scene: &NotchedPlate, law: L) -> (f64, f64) {
+/// The notched plate (cubic spline at `h = 0.9 dx`, cell grid, plane
+/// strain, the notch pre-cut) with `spec` and damage `law`, its top pulled
+/// at the scene's speed.
+fn pulled_notched_plate<Fs: FormulationSpec, L: DamageLaw>(
+    scene: &NotchedPlate,
+    spec: Fs,
+    law: L,
+) -> SimulationBuilder<CubicSpline, CellGrid, LinearElastic, Fs, Leapfrog, L> {
     let (a, b) = scene.notch();
-    let mut sim = SimulationBuilder::new()
+    SimulationBuilder::new()
         .particles(scene.particles().unwrap())
         .spacing(scene.dx)
         .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
         .neighbour_search(CellGrid::new())
         .material(LinearElastic::plane_strain(scene.material.elastic(scene.density)).unwrap())
-        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .formulation(spec)
         .damage(law)
         .pre_crack(a, b)
         .prescribed_motion(sph_fracture::loads::ConstantVelocity {
             velocity: DVec2::new(0.0, scene.pull_speed),
         })
+}
+
+/// Notch-tip damage and the largest damage far from the notch's line after
+/// pulling the notched plate for 8 ms with `law`.
+fn notched_plate_damage<L: DamageLaw>(scene: &NotchedPlate, law: L) -> (f64, f64) {
+    let b = scene.notch().1;
+    let mut sim = pulled_notched_plate(scene, TotalLagrangian::st_venant_kirchhoff(), law)
         .build()
         .unwrap();
     sim.run_until(0.008, 1000, |_| Ok(())).unwrap();
@@ -628,20 +640,8 @@ fn cracked_with<BS: BondStore>(
     rule: BondDamageRule,
     spec: TotalLagrangian<BS>,
 ) -> (Vec<f64>, Vec<DVec2>, f64) {
-    let (a, b) = scene.notch();
-    let mut sim = SimulationBuilder::new()
-        .particles(scene.particles().unwrap())
-        .spacing(scene.dx)
-        .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
-        .neighbour_search(CellGrid::new())
-        .material(LinearElastic::plane_strain(scene.material.elastic(scene.density)).unwrap())
-        .formulation(spec)
-        .damage(Kurumatani::new(scene.material).unwrap())
+    let mut sim = pulled_notched_plate(scene, spec, Kurumatani::new(scene.material).unwrap())
         .bonds(rule, D_MAX)
-        .pre_crack(a, b)
-        .prescribed_motion(sph_fracture::loads::ConstantVelocity {
-            velocity: DVec2::new(0.0, scene.pull_speed),
-        })
         .build()
         .unwrap();
     sim.run_until(0.006, 1000, |_| Ok(())).unwrap();
@@ -655,7 +655,6 @@ fn a_users_bond_store_cracks_the_notched_plate_as_the_builtin_one() {
     // The same rule written by a user: the same crack, to the bit, for
     // both bond rules; the solver's bonds are of the user's type.
     let scene = NotchedPlate::concrete(21);
-    let (a, b) = scene.notch();
     for rule in [BondDamageRule::Max, BondDamageRule::Mean] {
         let builtin = cracked_with(&scene, rule, TotalLagrangian::st_venant_kirchhoff());
         let spec = TotalLagrangian::st_venant_kirchhoff().with_bond_store::<MySprings>();
@@ -668,15 +667,7 @@ fn a_users_bond_store_cracks_the_notched_plate_as_the_builtin_one() {
     }
     // The type says which store the solver holds.
     let spec = UpdatedLagrangian::seed().with_bond_store::<MySprings>();
-    let sim = SimulationBuilder::new()
-        .particles(scene.particles().unwrap())
-        .spacing(scene.dx)
-        .kernel(CubicSpline::new(0.9 * scene.dx, Dimension::Two).unwrap())
-        .neighbour_search(CellGrid::new())
-        .material(LinearElastic::plane_strain(scene.material.elastic(scene.density)).unwrap())
-        .formulation(spec)
-        .damage(Kurumatani::new(scene.material).unwrap())
-        .pre_crack(a, b)
+    let sim = pulled_notched_plate(&scene, spec, Kurumatani::new(scene.material).unwrap())
         .build()
         .unwrap();
     let bonds: &MySprings = sim.formulation().bonds().unwrap();
