@@ -31,11 +31,6 @@ const MAGIC: &str = "sph-fracture checkpoint";
 /// (a record's digest in its configuration). It detects truncation and
 /// accidental edits, not deliberate forgery.
 pub fn content_digest(bytes: &[u8]) -> u64 {
-    fnv1a64(bytes)
-}
-
-/// FNV-1a, 64 bits.
-fn fnv1a64(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })
@@ -182,7 +177,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         let body = serde_json::to_string(&body).map_err(|e| io_error(path, e))?;
         let header = format!(
             "{MAGIC} {CHECKPOINT_FORMAT} fnv1a64 {:016x} {}\n",
-            fnv1a64(body.as_bytes()),
+            content_digest(body.as_bytes()),
             body.len()
         );
         let tmp = path.with_extension("partial");
@@ -246,7 +241,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
                 w[3]
             )));
         }
-        if w[2] != format!("{:016x}", fnv1a64(body)) {
+        if w[2] != format!("{:016x}", content_digest(body)) {
             return Err(bad(
                 "its checksum does not match its contents: the file is damaged or edited".into(),
             ));
@@ -315,7 +310,7 @@ mod tests {
     #[test]
     fn checksum_is_fnv1a() {
         // The published FNV-1a test vectors.
-        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(content_digest(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(content_digest(b"a"), 0xaf63_dc4c_8601_ec8c);
     }
 }
