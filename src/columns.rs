@@ -43,8 +43,15 @@ impl MatrixColumns {
         }
     }
 
+    /// The matrices `m`, entry by entry.
+    pub(crate) fn from_matrices(m: &[DMat2]) -> Self {
+        Self {
+            e: [0, 1, 2, 3].map(|k| m.iter().map(|m| m.to_cols_array()[k]).collect()),
+        }
+    }
+
     /// Entry `i`.
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn get(&self, i: usize) -> DMat2 {
         let e = &self.e;
         DMat2::from_cols_array(&[e[0][i], e[1][i], e[2][i], e[3][i]])
@@ -83,17 +90,6 @@ pub(crate) struct MatrixChunk<'a> {
     pub e: [&'a mut [f64]; 4],
 }
 
-impl MatrixChunk<'_> {
-    /// Sets entry `r` of the chunk.
-    #[inline(always)]
-    pub(crate) fn set(&mut self, r: usize, m: DMat2) {
-        let v = m.to_cols_array();
-        for (e, v) in self.e.iter_mut().zip(v) {
-            e[r] = v;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,9 +103,15 @@ mod tests {
         let at = |i: usize| DMat2::from_cols_array(&[1.0, 2.0, 3.0, 4.0].map(|e| e * i as f64));
         m.par_chunks_mut(64).enumerate().for_each(|(c, mut chunk)| {
             for r in 0..chunk.e[0].len() {
-                chunk.set(r, at(64 * c + r));
+                let v = at(64 * c + r).to_cols_array();
+                for (e, v) in chunk.e.iter_mut().zip(v) {
+                    e[r] = v;
+                }
             }
         });
         assert!((0..1000).all(|i| m.get(i) == at(i)));
+        let from: Vec<DMat2> = (0..10).map(at).collect();
+        let c = MatrixColumns::from_matrices(&from);
+        assert!((0..10).all(|i| c.get(i) == from[i]));
     }
 }

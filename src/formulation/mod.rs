@@ -16,6 +16,7 @@
 //! *solver* ([`Formulation`]) compiled for exactly those parts.
 
 mod displacement_columns;
+mod lane_rows;
 #[cfg(target_arch = "x86_64")]
 mod lane_width;
 mod lanes;

@@ -1,5 +1,5 @@
 //! The total-Lagrangian deformation pass: deformation gradient, damage
-//! and stress of every particle (row by row and in lanes), and the bond
+//! and stress of every particle, written once over lanes, and the bond
 //! update that follows damage.
 
 use super::*;
@@ -72,10 +72,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     }
 
     /// [`Self::update_particles`] for rows `first..` (as many as `out`
-    /// holds): `F - I` and `Ḟ` (with `DAMP`) of full blocks four lanes at a
-    /// time with `wide` (AVX2), of the others row by row; then each row's
-    /// damage and stress. Returns how many particles' damage changed and
-    /// whether every `P` and `F` is finite with `det F ≠ 0`.
+    /// holds): in a wide `build`, full blocks four lanes at a time, the
+    /// other rows one lane each. Returns how many particles' damage
+    /// changed and whether every `P` and `F` is finite with `det F ≠ 0`.
     #[inline(always)]
     pub(super) fn update_rows<const DAMP: bool>(
         &self,
@@ -95,75 +94,59 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 // Four lanes: eight (two blocks at once) gained nothing here,
                 // where the per-row stress update outweighs the pair sums.
                 let rows = Quads::new(&self.lanes, &self.grad_cv_lanes, i0 / lanes::LANES);
-                let (m, n) = self.deformation_lanes::<_, DAMP>(p, i0, rows);
-                let grads = (Mat2x4::from_entries(m), Mat2x4::from_entries(n));
-                let (ch, ok) = self.stress_block::<DAMP>(p, i0, grads, &mut out, r);
+                let (ch, ok) = self.update_lanes::<_, DAMP>(p, i0, rows, &mut out, r);
                 count += ch;
                 finite &= ok;
                 r += lanes::LANES;
                 continue;
             }
             let _ = wide;
-            let (g, g_dot) = if DAMP {
-                self.displacement_and_velocity_gradients(p, i0)
-            } else {
-                (self.ref_gradient_displacement(p, i0), DMat2::ZERO)
-            };
-            let (ch, ok) = self.update_row(p, i0, g, g_dot, &mut out, r);
-            count += usize::from(ch);
+            let rows = Row::new(&self.neighbours, &self.grad_cv, i0);
+            let (ch, ok) = self.update_lanes::<_, DAMP>(p, i0, rows, &mut out, r);
+            count += ch;
             finite &= ok;
             r += 1;
         }
         (count, finite)
     }
 
-    /// Damage and Piola stress of particle `i` (row `r` of `out`) from
-    /// `F - I = g` and `Ḟ = g_dot`; returns whether its damage changed and
-    /// whether `P` and `F` are finite with `det F ≠ 0`.
-    #[inline(always)]
-    pub(super) fn update_row(
-        &self,
-        p: &Particles,
-        i: usize,
-        g: DMat2,
-        g_dot: DMat2,
-        out: &mut UpdateOut<'_>,
-        r: usize,
-    ) -> (bool, bool) {
-        // F is kept in a local and stored once: reading it back through
-        // the output made the compiler reload it with loads that straddle
-        // its two stores, which stalls store forwarding.
-        let f = DMat2::IDENTITY + g;
-        out.f[r] = f;
-        let strain = self.strain_of(f);
-        let mut changed = false;
-        if D::ACTIVE && self.can_damage.as_ref().is_none_or(|c| c[i]) {
-            changed = advance_particle(
-                &self.law,
-                &self.material,
-                &strain,
-                p.volume[i],
-                &mut out.kappa[r],
-                &mut out.damage[r],
-                &mut out.dissipated[r],
-            );
-        }
-        out.changed[r] = changed;
-        let d = if D::ACTIVE { out.damage[r] } else { 0.0 };
-        let pk = self.piola_of(f, &strain, g_dot, d);
-        out.piola_b.set(r, pk * self.b[i].transpose());
-        (
-            changed,
-            pk.is_finite() && f.is_finite() && f.determinant() != 0.0,
-        )
+    /// Whether the particle arrays and the displacement columns have the
+    /// length the lane table was built for, which the unchecked loads of
+    /// the wide passes rely on, and the particles are few enough for the
+    /// gathers of vectors (below 2³⁰: their indices are doubled as `i32`).
+    #[inline]
+    pub(super) fn lanes_fit(&self, p: &Particles) -> bool {
+        let n = self.reference.len();
+        n < 1 << 30
+            && p.position.len() == n
+            && p.velocity.len() == n
+            && p.density.len() == n
+            && self.displacement.len() == n
     }
 
-    /// `F - I` and `Ḟ` ([`Self::displacement_and_velocity_gradients`], `Ḟ`
-    /// zero unless `DAMP`) of the rows `i0..` of `rows` (one block of four,
-    /// or two as eight lanes), one lane per row, term for term: the
-    /// entries `[xx, xy, yx, yy]` of each. AVX2 only (AVX-512F for eight
-    /// lanes).
-    #[cfg(target_arch = "x86_64")]
+    /// Deformation gradient, damage and Piola stress of the rows `i0..` of
+    /// `rows`, one lane per row (rows `r..` of `out`). Returns how many of
+    /// the particles' damage changed, and whether every `P` and `F` is
+    /// finite with `det F ≠ 0`.
+    #[inline(always)]
+    fn update_lanes<R: LaneRows, const DAMP: bool>(
+        &self,
+        p: &Particles,
+        i0: usize,
+        rows: R,
+        out: &mut UpdateOut<'_>,
+        r: usize,
+    ) -> (usize, bool) {
+        let (m, n) = self.deformation_lanes::<_, DAMP>(p, i0, rows);
+        let grads = (LaneMat2::from_entries(m), LaneMat2::from_entries(n));
+        self.stress_lanes::<_, DAMP>(p, i0, grads, out, r)
+    }
+
+    /// `F - I = Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` (with `u = x - X`,
+    /// which avoids the round-off of subtracting nearly equal positions
+    /// twice) and, if `DAMP`, `Ḟ = Σ_j V0_j (v_j - v_i) ⊗ B_iᵀ ∇W_ij` (zero
+    /// otherwise) of the rows `i0..` of `rows`, one lane per row: the
+    /// entries `[xx, xy, yx, yy]` of each.
     #[inline(always)]
     pub(super) fn deformation_lanes<R: LaneRows, const DAMP: bool>(
         &self,
@@ -174,9 +157,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         type V<R> = <R as LaneRows>::V;
         let (u, v) = (self.displacement.columns(), &p.velocity[..]);
         debug_assert!(i0 + V::<R>::N <= u.len());
-        // SAFETY: rows `i0..i0 + N` are full blocks of rows below the
-        // particle count, the length of the columns and of the velocities
-        // (checked by `lanes_fit`).
+        // SAFETY: rows `i0..i0 + N` are below the particle count, the
+        // length of the columns and of the velocities (`lanes_fit`; the
+        // one-lane loads check their bounds).
         let (uix, uiy, (vix, viy)) = unsafe {
             (
                 V::<R>::load_unchecked(&u.x, i0),
@@ -189,15 +172,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         for s in 0..rows.len() {
             // SAFETY: `s < len()`.
             let (j, gx, gy) = unsafe { rows.slot(s) };
-            // SAFETY: every neighbour in the lane table is below the
-            // particle count, the length of every column (checked by
-            // `lanes_fit`).
+            // SAFETY: every neighbour is below the particle count, the
+            // length of every column (`lanes_fit`).
             let ((ujx, ujy), (vjx, vjy)) = unsafe {
                 let vj = if DAMP { j.load_pairs(v) } else { (z, z) };
                 (j.load_columns(u), vj)
             };
-            // `add_outer`: [a g.x | a g.y] with a = u_j - u_i, added
-            // entry by entry with fused multiply–adds.
+            // a ⊗ g = [a g.x | a g.y] with a = u_j - u_i, added entry by
+            // entry with fused multiply–adds.
             let (ax, ay) = (ujx - uix, ujy - uiy);
             m[0] = ax.mul_add(gx, m[0]);
             m[1] = ay.mul_add(gx, m[1]);
@@ -214,57 +196,61 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         (m, n)
     }
 
-    /// [`Self::update_row`] for the four rows `i0..i0 + 4` (rows `r..r +
-    /// 4` of `out`) from their `F - I = g` and `Ḟ = g_dot` (zero unless
-    /// `DAMP`), one lane per row: the same operations in the same order.
-    /// The damage law runs lane by lane; the material's stress is taken
-    /// lane by lane too, through [`Self::stress_lanes`]. Returns how many
-    /// of the four particles' damage changed, and whether every `P` and
-    /// `F` is finite with `det F ≠ 0`. AVX2 only.
-    #[cfg(target_arch = "x86_64")]
+    /// Damage and Piola stress of the rows `i0..i0 + N` (rows `r..r + N`
+    /// of `out`) from their `F - I = g` and `Ḟ = g_dot` (zero unless
+    /// `DAMP`), one lane per row: `F = I + g`; the strain (small, or
+    /// Green–Lagrange `E = ½ (Fᵀ F - I)`); the damage update where the
+    /// strain raises the history; `S = (1 - D) [C : ε + β C : ε̇]`
+    /// (secant damage, with the damaged stiffness in the damping); `P = S`
+    /// or `F S`; stored as `P Bᵀ`. Returns how many of the particles'
+    /// damage changed, and whether every `P` and `F` is finite with
+    /// `det F ≠ 0`.
     #[inline(always)]
-    pub(super) fn stress_block<const DAMP: bool>(
+    fn stress_lanes<V: Lanes, const DAMP: bool>(
         &self,
         p: &Particles,
         i0: usize,
-        (g, g_dot): (Mat2x4, Mat2x4),
+        (g, g_dot): (LaneMat2<V>, LaneMat2<V>),
         out: &mut UpdateOut<'_>,
         r: usize,
     ) -> (usize, bool) {
-        use crate::simd::F64x4;
-        const L: usize = lanes::LANES;
+        let n = V::N;
         #[cfg(test)]
-        self.lane_rows[0].add(L);
-        let eye = Mat2x4::identity();
+        if n > 1 {
+            self.lane_rows[0].add(n);
+        }
+        let eye = LaneMat2::identity();
         let f = eye.add(&g);
-        out.f[r..r + L].copy_from_slice(&f.to_array());
+        // F is kept in a local and stored once: reading it back through
+        // the output made the compiler reload it with loads that straddle
+        // its stores, which stalls store forwarding.
+        f.store(&mut out.f[r..r + n]);
         let green = matches!(self.opts.strain, StrainMeasure::GreenLagrange);
         let strain = if green {
             f.transpose()
                 .mul(&f)
                 .sub(&eye)
-                .scale(F64x4::splat(0.5))
+                .scale(V::splat(0.5))
                 .symmetric_part()
         } else {
             f.sub(&eye).symmetric_part()
         };
         let mut count = 0;
+        out.changed[r..r + n].fill(false);
+        let one = V::splat(1.0);
         // A block none of whose particles may be damaged skips the test
         // (which would pass to no effect there).
-        let damageable = (self.block_can_damage.as_ref()).is_none_or(|c| c[i0 / L]);
-        let keep = if D::ACTIVE && !damageable {
-            out.changed[r..r + L].fill(false);
-            F64x4::splat(1.0) - F64x4::load(&out.damage[r..])
-        } else if D::ACTIVE {
-            // advance_particle for the four: its test for the four at once,
-            // then the update where the test passes.
-            let e = strain.map(F64x4::to_array);
+        let damageable = match &self.block_can_damage {
+            Some(c) if n == lanes::LANES => c[i0 / lanes::LANES],
+            _ => true,
+        };
+        let keep = if D::ACTIVE && damageable {
+            // The damage test for the rows at once, then the update where
+            // it passes.
+            let e = strain.map(lanes_of);
             let strain_of = |l: usize| SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
-            let full = self.material.full_strain_x4(e);
-            let kappa: [f64; L] = std::array::from_fn(|l| out.kappa[r + l]);
-            let grows = self.law.exceeds_x4(full, kappa);
-            out.changed[r..r + L].fill(false);
-            for l in (0..L).filter(|&l| grows[l]) {
+            let grows = self.grows::<V>(e, &out.kappa[r..r + n]);
+            for l in (0..n).filter(|&l| grows[l]) {
                 let (i, row) = (i0 + l, r + l);
                 if self.can_damage.as_ref().is_none_or(|c| c[i]) {
                     let changed = grow_damage(
@@ -280,16 +266,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     count += usize::from(changed);
                 }
             }
-            F64x4::splat(1.0) - F64x4::load(&out.damage[r..])
+            // SAFETY: `r + N <= out.damage.len()`, as for `out.f` above.
+            one - unsafe { V::load_unchecked(out.damage, r) }
+        } else if D::ACTIVE {
+            // SAFETY: as above.
+            one - unsafe { V::load_unchecked(out.damage, r) }
         } else {
-            out.changed[r..r + L].fill(false);
-            F64x4::splat(1.0) - F64x4::zero()
+            one - V::zero()
         };
-        let [sxx, syy, sxy] = self.stress_lanes(strain);
+        let [sxx, syy, sxy] = self.material_stress(strain);
         let mut s = if D::ACTIVE {
-            Mat2x4::symmetric(sxx * keep, syy * keep, sxy * keep)
+            LaneMat2::symmetric(sxx * keep, syy * keep, sxy * keep)
         } else {
-            Mat2x4::symmetric(sxx, syy, sxy)
+            LaneMat2::symmetric(sxx, syy, sxy)
         };
         if DAMP {
             let rate = if green {
@@ -297,28 +286,69 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             } else {
                 g_dot.symmetric_part()
             };
-            let [rxx, ryy, rxy] = self.stress_lanes(rate);
-            let bk = F64x4::splat(self.beta) * keep;
-            s = s.add(&Mat2x4::symmetric(rxx, ryy, rxy).scale(bk));
+            let [rxx, ryy, rxy] = self.material_stress(rate);
+            let bk = V::splat(self.beta) * keep;
+            s = s.add(&LaneMat2::symmetric(rxx, ryy, rxy).scale(bk));
         }
         let pk = if green { f.mul(&s) } else { s };
-        let bt = Mat2x4::load(&self.b[i0..]).transpose();
+        // SAFETY: rows `i0..i0 + N` are below the particle count, the
+        // length of `b` (the one-lane load checks it).
+        let bt = unsafe { LaneMat2::<V>::load_unchecked(&self.b, i0) }.transpose();
         pk.mul(&bt).store_columns(&mut out.piola_b, r);
-        let finite = F64x4::all_finite(&pk.entries())
-            && F64x4::all_finite(&f.entries())
+        let finite = V::all_finite(&pk.entries())
+            && V::all_finite(&f.entries())
             && f.determinant().all_non_zero();
         (count, finite)
     }
 
+    /// Whether each lane's in-plane strain (`[xx, yy, xy]`, lane by lane;
+    /// `zz` from the plane condition) raises its history `kappa`:
+    /// `DamageLaw::exceeds` of the material's full strain, four at a time
+    /// through the `_x4` forms where there are four lanes.
+    #[inline(always)]
+    fn grows<V: Lanes>(&self, e: [[f64; 8]; 3], kappa: &[f64]) -> [bool; 8] {
+        let mut out = [false; 8];
+        if V::N == 4 {
+            let four = e.map(|c| [c[0], c[1], c[2], c[3]]);
+            let full = self.material.full_strain_x4(four);
+            let k = [kappa[0], kappa[1], kappa[2], kappa[3]];
+            out[..4].copy_from_slice(&self.law.exceeds_x4(full, k));
+        } else {
+            for l in 0..V::N {
+                let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
+                out[l] = self
+                    .law
+                    .exceeds(&self.material.full_strain(&strain), kappa[l]);
+            }
+        }
+        out
+    }
+
     /// The material's in-plane stress `[xx, yy, xy]` (Pa) for in-plane
     /// strains `[xx, yy, xy]` with `zz = 0`, one lane per strain, each
-    /// exactly `Constitutive::stress` of its strain
-    /// ([`Constitutive::in_plane_stress_x4`]).
-    #[cfg(target_arch = "x86_64")]
+    /// exactly `Constitutive::stress` of its strain (four at a time
+    /// through [`Constitutive::in_plane_stress_x4`] where there are four
+    /// lanes).
     #[inline(always)]
-    pub(super) fn stress_lanes(&self, e: [F64x4; 3]) -> [F64x4; 3] {
-        let s = self.material.in_plane_stress_x4(e.map(F64x4::to_array));
-        s.map(|c| F64x4::load(&c))
+    fn material_stress<V: Lanes>(&self, e: [V; 3]) -> [V; 3] {
+        let e = e.map(lanes_of);
+        if V::N == 4 {
+            let s = (self.material).in_plane_stress_x4(e.map(|c| [c[0], c[1], c[2], c[3]]));
+            s.map(|c| V::from_fn(|l| c[l]))
+        } else {
+            let s: [SymTensor2; 8] = std::array::from_fn(|l| {
+                let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
+                match l < V::N {
+                    true => self.material.stress(&strain),
+                    false => SymTensor2::new(0.0, 0.0, 0.0, 0.0),
+                }
+            });
+            [
+                V::from_fn(|l| s[l].xx),
+                V::from_fn(|l| s[l].yy),
+                V::from_fn(|l| s[l].xy),
+            ]
+        }
     }
 
     /// The strain measure of deformation gradient `f`.
@@ -364,4 +394,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     pub(super) fn is_reference_pair(&self, i: usize, j: u32) -> bool {
         self.neighbours.neighbours(i).binary_search(&j).is_ok()
     }
+}
+
+/// The lanes of `v`, the first `N` of eight entries.
+#[inline(always)]
+fn lanes_of<V: Lanes>(v: V) -> [f64; 8] {
+    let mut out = [0.0; 8];
+    v.store(&mut out);
+    out
 }

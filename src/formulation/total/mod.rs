@@ -2,26 +2,26 @@
 //! configuration (SPHinXsys, LAMMPS TLSPH), with Ganzenmüller hourglass
 //! control.
 
+use super::lane_rows::{LaneRows, Neighbours, Row};
 #[cfg(target_arch = "x86_64")]
-use super::lane_width::{LaneRows, Lanes, Neighbours, Octets, Quads};
+use super::lane_width::{Octets, Quads};
 use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
 use super::updated::{invert_or_identity, outer};
 use super::{
-    build_bonds, closure_pair, ArtificialViscosity, DisplacementColumns, Formulation,
-    FormulationSpec, SolverParts,
+    build_bonds, ArtificialViscosity, DisplacementColumns, Formulation, FormulationSpec,
+    SolverParts,
 };
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::columns::{MatrixChunk, MatrixColumns};
 use crate::damage::history::grow_damage;
-use crate::damage::{advance_particle, DamageHistory, DamageLaw};
+use crate::damage::{DamageHistory, DamageLaw};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
 use crate::parallel::{self, SharedSlice};
 use crate::particles::Particles;
-#[cfg(target_arch = "x86_64")]
-use crate::simd::{F64x4, Mat2x4};
+use crate::simd::{LaneMat2, Lanes};
 use crate::tensor::SymTensor2;
 use glam::{DMat2, DVec2};
 use serde::{Deserialize, Serialize};
@@ -210,6 +210,11 @@ pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
     displacement_current: bool,
     /// Whether a bond of the particle is damaged (factor below 1).
     damaged_row: Vec<bool>,
+    /// Hourglass control and contact per particle (N/m³ per unit
+    /// thickness), computed before the force pass where either is on.
+    extra_force: Vec<DVec2>,
+    /// Whether `extra_force` is computed and added.
+    has_extra_force: bool,
     /// Per reference pair, for the crack closure: `(1 - f_ij) M dx`
     /// (N/m per unit thickness) and the rest length (m) where the bond is
     /// weakened (`f_ij < 1`), zero elsewhere and at the padding pair.
@@ -255,6 +260,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         p: &Particles,
     ) -> Result<Self> {
         let n = p.len();
+        let has_extra_force = opts.hourglass > 0.0 || opts.contact_distance.is_some();
         let kernel = parts.kernel;
         let mut search = parts.search;
         let mut neighbours = NeighbourList::default();
@@ -330,6 +336,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             b: vec![DMat2::IDENTITY; n],
             f: vec![DMat2::IDENTITY; n],
             damaged_row: vec![false; n],
+            has_extra_force,
+            extra_force: Vec::new(),
             closure_lanes: LaneVectors::default(),
             closure_mask: SlotMask::default(),
             piola_b: MatrixColumns::filled(n, DMat2::ZERO),
@@ -376,29 +384,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         }
     }
 
-    /// First Piola–Kirchhoff stress (in-plane, Pa) for a deformation
-    /// gradient `f` with strain `strain` (its [`Self::strain_of`]), its rate
-    /// `f_dot` and damage `damage`; the stiffness damping uses the damaged
-    /// stiffness.
-    #[inline(always)]
-    fn piola_of(&self, f: DMat2, strain: &SymTensor2, f_dot: DMat2, damage: f64) -> DMat2 {
-        let keep = 1.0 - damage;
-        let mut s = self.elastic_stress(strain, damage).to_mat2();
-        if self.beta > 0.0 {
-            let rate = match self.opts.strain {
-                StrainMeasure::Small => SymTensor2::from_mat2_sym(f_dot, 0.0),
-                StrainMeasure::GreenLagrange => {
-                    SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
-                }
-            };
-            s += self.material.stress(&rate).to_mat2() * (self.beta * keep);
-        }
-        match self.opts.strain {
-            StrainMeasure::Small => s,
-            StrainMeasure::GreenLagrange => f * s,
-        }
-    }
-
     /// Cauchy stress (Pa) for deformation gradient `f` and damage
     /// `damage`, damping excluded: `σ = F S Fᵀ / J` for Green–Lagrange.
     #[inline]
@@ -413,66 +398,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             }
         }
     }
-
-    /// Internal force density of particle `i` (N/m³ per unit thickness)
-    /// from the products `piola_b` of the Piola stresses with the
-    /// transposed corrections (`P_j B_jᵀ`) and deformation gradients `f` at
-    /// current positions `x`, hourglass control included: `Σ_j V0_j f_ij
-    /// (P_i B_iᵀ + P_j B_jᵀ) ∇W_ij`. `per_pair(k, j)` is called for every
-    /// reference pair `k = (i, j)` in the same pass, for the terms the
-    /// caller adds.
-    #[inline]
-    fn force_of<B: Fn(usize) -> DMat2, P: FnMut(usize, usize)>(
-        &self,
-        x: &[DVec2],
-        piola_b: B,
-        f: &[DMat2],
-        i: usize,
-        mut per_pair: P,
-    ) -> DVec2 {
-        let nl = &self.neighbours;
-        let mut a = DVec2::ZERO;
-        let chg = self.opts.hourglass;
-        let pbi = piola_b(i);
-        for k in nl.offsets[i]..nl.offsets[i + 1] {
-            let j = nl.indices[k] as usize;
-            add_stress_term(&mut a, pbi + piola_b(j), self.grad_v[k]);
-            per_pair(k, j);
-            if chg > 0.0 {
-                let vw = self.pair_volume[k];
-                let x_ij = x[i] - x[j];
-                let r = x_ij.length();
-                if r > 0.0 {
-                    let big = self.reference[i] - self.reference[j];
-                    let gamma = (f[i] + f[j]) * big * 0.5 - x_ij;
-                    let r0sq = big.length_squared();
-                    let c = chg * self.young * vw * self.w0[k] / (r0sq + 0.01 * self.h * self.h);
-                    a += x_ij * (c * gamma.dot(x_ij) / (r * r));
-                }
-            }
-        }
-        a
-    }
-}
-
-/// `m += a ⊗ g` (`[a g.x | a g.y]`), entry by entry with fused
-/// multiply–adds: the deformation sums' pair term, as the lane passes add
-/// it.
-#[inline(always)]
-fn add_outer(m: &mut DMat2, a: DVec2, g: DVec2) {
-    m.x_axis = DVec2::new(a.x.mul_add(g.x, m.x_axis.x), a.y.mul_add(g.x, m.x_axis.y));
-    m.y_axis = DVec2::new(a.x.mul_add(g.y, m.y_axis.x), a.y.mul_add(g.y, m.y_axis.y));
-}
-
-/// `a += q g`, the force sum's stress term (`q = P_i B_iᵀ + P_j B_jᵀ`, `g`
-/// the pair's `V0_j f_ij ∇W`), as the lane passes add it: each component
-/// first its `q.y_axis` term, then its `q.x_axis` term, each a fused
-/// multiply–add.
-#[inline(always)]
-fn add_stress_term(a: &mut DVec2, q: DMat2, g: DVec2) {
-    let x = q.x_axis.x.mul_add(g.x, q.y_axis.x.mul_add(g.y, a.x));
-    let y = q.x_axis.y.mul_add(g.x, q.y_axis.y.mul_add(g.y, a.y));
-    *a = DVec2::new(x, y);
 }
 
 /// The indices of the `true` entries of `flags`, in order, into `out`: a
@@ -537,7 +462,7 @@ struct PairWeights<S, V> {
 /// The force pass as a [`lanes::Rows`] kernel.
 struct ForceRows<'a, K, C, S, D, BS> {
     solver: &'a TotalLagrangianSolver<K, C, S, D, BS>,
-    p: &'a Particles,
+    input: force::ForceInput<'a>,
 }
 
 impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> lanes::Rows
@@ -548,7 +473,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
 
     #[inline(always)]
     fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
-        self.solver.force_rows(self.p, first, out, build);
+        self.solver.force_rows(&self.input, first, out, build);
     }
 }
 
@@ -577,24 +502,36 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         self.update_correction(p);
-        if self.build.wide() && !std::mem::take(&mut self.displacement_current) {
+        if !std::mem::take(&mut self.displacement_current) {
             self.displacement.copy_from(p);
         }
         if self.update_particles(p) > 0 {
             self.update_bonds();
         }
-        let this = &*self;
-        if this.opts.hourglass == 0.0 && this.opts.contact_distance.is_none() {
-            lanes::for_each_chunk(acc, &ForceRows { solver: this, p }, this.build);
-        } else {
-            parallel::fill(acc, |i| this.force_row(p, i));
+        if self.has_extra_force {
+            let mut extra = std::mem::take(&mut self.extra_force);
+            extra.resize(p.len(), DVec2::ZERO);
+            let this = &*self;
+            parallel::fill(&mut extra, |i| {
+                this.extra_force_of(&p.position, &this.f, &p.volume, i, true)
+            });
+            self.extra_force = extra;
         }
+        let this = &*self;
+        let input = this.force_input(p);
+        lanes::for_each_chunk(
+            acc,
+            &ForceRows {
+                solver: this,
+                input,
+            },
+            this.build,
+        );
     }
 
     fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
-        // Only the lane passes read them.
         let empty = DisplacementColumns::new(self.reference.clone());
-        (self.build.wide()).then(|| std::mem::replace(&mut self.displacement, empty))
+        Some(std::mem::replace(&mut self.displacement, empty))
     }
 
     fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
@@ -662,6 +599,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     }
 
     fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        // The force pass at positions `X + u`, at rest, with the small-strain
+        // stress of `u` and the hourglass control (no viscosity, closure or
+        // contact).
         let n = p.len();
         let mut f = vec![DMat2::IDENTITY; n];
         let mut piola_b = vec![DMat2::ZERO; n];
@@ -673,9 +613,32 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             *pbi = this.material.stress(&eps).to_mat2() * this.b[i].transpose();
         });
         let x: Vec<DVec2> = (0..n).map(|i| this.reference[i] + u[i]).collect();
-        parallel::fill(acc, |i| {
-            this.force_of(&x, |j| piola_b[j], &f, i, |_, _| ()) * (1.0 / p.density[i])
-        });
+        let piola_b = MatrixColumns::from_matrices(&piola_b);
+        let extra: Vec<DVec2> = match this.opts.hourglass > 0.0 {
+            true => (0..n)
+                .map(|i| this.extra_force_of(&x, &f, &p.volume, i, false))
+                .collect(),
+            false => Vec::new(),
+        };
+        let (rest, intact) = (vec![DVec2::ZERO; n], vec![false; n]);
+        let input = force::ForceInput {
+            piola_b: &piola_b,
+            x: &x,
+            v: &rest,
+            rho: &p.density,
+            mass: &p.mass,
+            damaged: &intact,
+            viscosity: None,
+            extra: (!extra.is_empty()).then_some(&extra[..]),
+        };
+        lanes::for_each_chunk(
+            acc,
+            &ForceRows {
+                solver: this,
+                input,
+            },
+            this.build,
+        );
     }
 
     fn smoothing_length(&self) -> f64 {
@@ -700,42 +663,5 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
 
     fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
-    }
-}
-
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
-    TotalLagrangianSolver<K, C, S, D, BS>
-{
-    /// `Σ_j V0_j (u_j - u_i) ⊗ B_iᵀ ∇W_ij` with `u = x - X`: `F - I`
-    /// without the round-off of subtracting nearly equal positions twice.
-    #[inline]
-    fn ref_gradient_displacement(&self, p: &Particles, i: usize) -> DMat2 {
-        let mut m = DMat2::ZERO;
-        let nl = &self.neighbours;
-        let ui = p.position[i] - self.reference[i];
-        for k in nl.offsets[i]..nl.offsets[i + 1] {
-            let j = nl.indices[k] as usize;
-            let uj = p.position[j] - self.reference[j];
-            add_outer(&mut m, uj - ui, self.grad_cv[k]);
-        }
-        m
-    }
-
-    /// [`Self::ref_gradient_displacement`] and the velocity gradient
-    /// `Σ_j V0_j (v_j - v_i) ⊗ B_iᵀ ∇W_ij` in one pass over the pairs.
-    #[inline]
-    fn displacement_and_velocity_gradients(&self, p: &Particles, i: usize) -> (DMat2, DMat2) {
-        let (mut m, mut mv) = (DMat2::ZERO, DMat2::ZERO);
-        let nl = &self.neighbours;
-        let ui = p.position[i] - self.reference[i];
-        let vi = p.velocity[i];
-        for k in nl.offsets[i]..nl.offsets[i + 1] {
-            let j = nl.indices[k] as usize;
-            let uj = p.position[j] - self.reference[j];
-            let gv = self.grad_cv[k];
-            add_outer(&mut m, uj - ui, gv);
-            add_outer(&mut mv, p.velocity[j] - vi, gv);
-        }
-        (m, mv)
     }
 }

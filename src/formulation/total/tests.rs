@@ -1,5 +1,6 @@
-//! Unit tests of the total-Lagrangian solver: lanes against rows, sparse
-//! updates against full ones, malformed input.
+//! Unit tests of the total-Lagrangian solver: every lane width against a
+//! plain glam transcription of the equations, sparse updates against full
+//! ones, malformed input.
 
 use super::super::test_block::{concrete_block, concrete_parts};
 use super::*;
@@ -7,6 +8,103 @@ use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
 use crate::kernel::CubicSpline;
 use crate::material::LinearElastic;
 use crate::neighbour::CellGrid;
+
+/// The solver's equations transcribed particle by particle with glam, as
+/// an independent reference for the lane passes (with the same fused
+/// multiply–adds, so that the results agree bit for bit).
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore>
+    TotalLagrangianSolver<K, C, S, D, BS>
+{
+    /// `F - I` and `Ḟ` of particle `i`: `Σ_j (a_j - a_i) ⊗ (V0_j f_ij
+    /// B_iᵀ ∇W_ij)` of the displacements and of the velocities.
+    fn reference_gradients(&self, p: &Particles, i: usize) -> (DMat2, DMat2) {
+        // m += a ⊗ g entry by entry with fused multiply–adds.
+        let add_outer = |m: &mut DMat2, a: DVec2, g: DVec2| {
+            m.x_axis = DVec2::new(a.x.mul_add(g.x, m.x_axis.x), a.y.mul_add(g.x, m.x_axis.y));
+            m.y_axis = DVec2::new(a.x.mul_add(g.y, m.y_axis.x), a.y.mul_add(g.y, m.y_axis.y));
+        };
+        let (mut m, mut mv) = (DMat2::ZERO, DMat2::ZERO);
+        let nl = &self.neighbours;
+        let ui = p.position[i] - self.reference[i];
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let uj = p.position[j] - self.reference[j];
+            add_outer(&mut m, uj - ui, self.grad_cv[k]);
+            add_outer(&mut mv, p.velocity[j] - p.velocity[i], self.grad_cv[k]);
+        }
+        (m, mv)
+    }
+
+    /// First Piola–Kirchhoff stress for `F = f`, `Ḟ = f_dot` and damage
+    /// `damage`: `S = (1 - D) C : ε + β (1 - D) C : ε̇`, `P = S` or `F S`.
+    fn reference_piola(&self, f: DMat2, f_dot: DMat2, damage: f64) -> DMat2 {
+        let keep = 1.0 - damage;
+        let mut s = (self.material.stress(&self.strain_of(f)) * keep).to_mat2();
+        if self.beta > 0.0 {
+            let rate = match self.opts.strain {
+                StrainMeasure::Small => SymTensor2::from_mat2_sym(f_dot, 0.0),
+                StrainMeasure::GreenLagrange => {
+                    SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
+                }
+            };
+            s += self.material.stress(&rate).to_mat2() * (self.beta * keep);
+        }
+        match self.opts.strain {
+            StrainMeasure::Small => s,
+            StrainMeasure::GreenLagrange => f * s,
+        }
+    }
+
+    /// The crack closure of particle `i`, `(0.5 / m_i) ρ_i Σ` of
+    /// `closure_pair` over its weakened bonds.
+    fn reference_closure(&self, p: &Particles, i: usize) -> DVec2 {
+        let (Some(springs), true) = (&self.springs, self.damaged_row[i]) else {
+            return DVec2::ZERO;
+        };
+        let nl = &self.neighbours;
+        let mut close = DVec2::ZERO;
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let w = self.weight(k);
+            if w < 1.0 {
+                let x_ij = p.position[i] - p.position[nl.indices[k] as usize];
+                let r0 = springs.reference_length(k);
+                let m = self.p_wave_modulus;
+                close += super::super::closure_pair(x_ij, w, r0, m, self.dx);
+            }
+        }
+        close * (0.5 / p.mass[i]) * p.density[i]
+    }
+
+    /// Acceleration of particle `i` from the stress, the viscosity and the
+    /// crack closure (no hourglass control or contact).
+    fn reference_force(&self, p: &Particles, i: usize) -> DVec2 {
+        let nl = &self.neighbours;
+        let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
+        let (mut a, mut visc) = (DVec2::ZERO, DVec2::ZERO);
+        let pbi = self.piola_b.get(i);
+        for k in nl.offsets[i]..nl.offsets[i + 1] {
+            let j = nl.indices[k] as usize;
+            let (q, g) = (pbi + self.piola_b.get(j), self.grad_v[k]);
+            // a += q g: each component its y_axis term, then its x_axis
+            // term, each a fused multiply–add.
+            let x = q.x_axis.x.mul_add(g.x, q.y_axis.x.mul_add(g.y, a.x));
+            let y = q.x_axis.y.mul_add(g.x, q.y_axis.y.mul_add(g.y, a.y));
+            a = DVec2::new(x, y);
+            if let Some(av) = self.opts.viscosity {
+                let rho_bar = 0.5 * (rho_i + p.density[j]);
+                let x_ij = xi - p.position[j];
+                let pi = av.pi_fused(vi - p.velocity[j], x_ij, self.h, self.sound_speed, rho_bar);
+                if pi != 0.0 {
+                    let s = pi * p.density[j];
+                    visc = DVec2::new(g.x.mul_add(s, visc.x), g.y.mul_add(s, visc.y));
+                }
+            }
+        }
+        a -= visc * rho_i;
+        a += self.reference_closure(p, i);
+        a * (1.0 / rho_i)
+    }
+}
 
 /// A 41 × 23 block, moved and shaken smoothly, with a pre-crack so that
 /// some rows are damaged and take the row-by-row path.
@@ -175,7 +273,7 @@ fn lane_passes_in(build: lanes::Build) {
         assert!(s.damage_changed.contains(&true));
         for i in 0..p.len() {
             // The deformation pass, row by row, with the damage it left.
-            let (g, mut g_dot) = s.displacement_and_velocity_gradients(&p, i);
+            let (g, mut g_dot) = s.reference_gradients(&p, i);
             if beta == 0.0 {
                 g_dot = DMat2::ZERO;
             }
@@ -185,7 +283,8 @@ fn lane_passes_in(build: lanes::Build) {
             let (mut k, mut d, mut w) = (before.kappa[i], before.damage[i], before.dissipated[i]);
             if s.can_damage.as_ref().is_none_or(|c| c[i]) {
                 let (law, m) = (&s.law, &s.material);
-                advance_particle(law, m, &s.strain_of(f), p.volume[i], &mut k, &mut d, &mut w);
+                let e = s.strain_of(f);
+                crate::damage::advance_particle(law, m, &e, p.volume[i], &mut k, &mut d, &mut w);
             }
             let h = &s.history;
             assert_eq!(
@@ -193,7 +292,7 @@ fn lane_passes_in(build: lanes::Build) {
                 [k, d, w].map(f64::to_bits),
                 "damage of particle {i}"
             );
-            let pk = s.piola_of(f, &s.strain_of(f), g_dot, s.history.damage[i]);
+            let pk = s.reference_piola(f, g_dot, s.history.damage[i]);
             let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
             assert_eq!(bits(s.f[i]), bits(f), "F of particle {i}");
             assert_eq!(
@@ -202,12 +301,12 @@ fn lane_passes_in(build: lanes::Build) {
                 "P of particle {i}"
             );
         }
-        let rows: Vec<DVec2> = (0..p.len()).map(|i| s.force_row(&p, i)).collect();
+        let rows: Vec<DVec2> = (0..p.len()).map(|i| s.reference_force(&p, i)).collect();
         assert!(rows.iter().any(|a| a.length() > 0.0));
         // The pre-crack's faces are pressed together in places (a
         // closure to compute) and pulled apart in others (slots the
         // lane pass skips).
-        let closing = |i: usize| s.closure_of(&p, i) != DVec2::ZERO;
+        let closing = |i: usize| s.reference_closure(&p, i) != DVec2::ZERO;
         assert!((0..p.len()).any(closing));
         assert!((0..p.len()).any(|i| s.damaged_row[i] && !closing(i)));
         for (i, (a, b)) in acc.iter().zip(&rows).enumerate() {

@@ -8,7 +8,7 @@
 //! with `#[target_feature(enable = "avx2,fma")]`, and it may only run on a
 //! processor that has AVX2 and FMA.
 
-use crate::columns::MatrixChunk;
+use super::Lanes;
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 
@@ -248,179 +248,109 @@ impl Vec2x4 {
     }
 }
 
-/// Four 2×2 matrices, one per lane, entry by entry (`xx` is
-/// `x_axis.x`, `xy` is `x_axis.y`, and so on, as glam stores them).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Mat2x4 {
-    /// `x_axis.x`.
-    pub xx: F64x4,
-    /// `x_axis.y`.
-    pub xy: F64x4,
-    /// `y_axis.x`.
-    pub yx: F64x4,
-    /// `y_axis.y`.
-    pub yy: F64x4,
-}
+impl Lanes for F64x4 {
+    const N: usize = 4;
 
-impl Mat2x4 {
-    /// From four matrices, each as glam lays it out in memory.
     #[inline(always)]
-    fn from_glam_layout(m: [__m256d; 4]) -> Self {
+    fn splat(x: f64) -> Self {
+        F64x4::splat(x)
+    }
+
+    #[inline(always)]
+    fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
+        F64x4::from_fn(f)
+    }
+
+    #[inline(always)]
+    unsafe fn load_mat2s_unchecked(m: &[DMat2], i: usize) -> [Self; 4] {
+        debug_assert!(i + 4 <= m.len());
+        // SAFETY: the caller's contract: `m[i..i + 4]`, 16 values.
         unsafe {
-            // (a0 a1 c0 c1), (b0 b1 d0 d1), (a2 a3 c2 c3), (b2 b3 d2 d3).
-            let l01 = _mm256_unpacklo_pd(m[0], m[1]);
-            let h01 = _mm256_unpackhi_pd(m[0], m[1]);
-            let l23 = _mm256_unpacklo_pd(m[2], m[3]);
-            let h23 = _mm256_unpackhi_pd(m[2], m[3]);
-            Self {
-                xx: F64x4(_mm256_permute2f128_pd::<0x20>(l01, l23)),
-                xy: F64x4(_mm256_permute2f128_pd::<0x20>(h01, h23)),
-                yx: F64x4(_mm256_permute2f128_pd::<0x31>(l01, l23)),
-                yy: F64x4(_mm256_permute2f128_pd::<0x31>(h01, h23)),
-            }
+            let p = m.as_ptr().add(i) as *const f64;
+            // (a0 a1 c0 c1), (b0 b1 d0 d1), (a2 a3 c2 c3), (b2 b3 d2 d3)
+            // for matrices a, b, c, d as glam lays them out.
+            let e: [__m256d; 4] = std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l)));
+            let l01 = _mm256_unpacklo_pd(e[0], e[1]);
+            let h01 = _mm256_unpackhi_pd(e[0], e[1]);
+            let l23 = _mm256_unpacklo_pd(e[2], e[3]);
+            let h23 = _mm256_unpackhi_pd(e[2], e[3]);
+            [
+                F64x4(_mm256_permute2f128_pd::<0x20>(l01, l23)),
+                F64x4(_mm256_permute2f128_pd::<0x20>(h01, h23)),
+                F64x4(_mm256_permute2f128_pd::<0x31>(l01, l23)),
+                F64x4(_mm256_permute2f128_pd::<0x31>(h01, h23)),
+            ]
         }
     }
 
-    /// From the entries `[xx, xy, yx, yy]`.
     #[inline(always)]
-    pub(crate) fn from_entries([xx, xy, yx, yy]: [F64x4; 4]) -> Self {
-        Self { xx, xy, yx, yy }
+    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+        // SAFETY: the caller's contract.
+        unsafe { F64x4::load_unchecked(v, i) }
     }
 
-    /// `m[0..4]`, four consecutive matrices.
     #[inline(always)]
-    pub(crate) fn load(m: &[DMat2]) -> Self {
-        assert!(m.len() >= 4);
-        unsafe {
-            let p = m.as_ptr() as *const f64;
-            Self::from_glam_layout(std::array::from_fn(|l| _mm256_loadu_pd(p.add(4 * l))))
-        }
+    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+        debug_assert!(i + 4 <= v.len());
+        // SAFETY: the caller's contract.
+        let p = Vec2x4::load(unsafe { v.get_unchecked(i..i + 4) });
+        (p.x, p.y)
     }
 
-    /// The identity in every lane.
     #[inline(always)]
-    pub(crate) fn identity() -> Self {
-        let (one, zero) = (F64x4::splat(1.0), F64x4::zero());
-        Self {
-            xx: one,
-            xy: zero,
-            yx: zero,
-            yy: one,
-        }
+    fn store(self, out: &mut [f64]) {
+        F64x4::store(self, out)
     }
 
-    /// The symmetric matrix with diagonal `xx`, `yy` and off-diagonal `xy`
-    /// in every lane, as `SymTensor2::to_mat2` builds it.
     #[inline(always)]
-    pub(crate) fn symmetric(xx: F64x4, yy: F64x4, xy: F64x4) -> Self {
-        Self { xx, xy, yx: xy, yy }
+    fn store_pairs(x: Self, y: Self, out: &mut [DVec2]) {
+        Vec2x4 { x, y }.store(out)
     }
 
-    /// `self + o`, entry by entry (glam's `+`).
     #[inline(always)]
-    pub(crate) fn add(&self, o: &Self) -> Self {
-        Self {
-            xx: self.xx + o.xx,
-            xy: self.xy + o.xy,
-            yx: self.yx + o.yx,
-            yy: self.yy + o.yy,
-        }
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        F64x4::mul_add(self, b, c)
     }
 
-    /// `self - o`, entry by entry (glam's `-`).
     #[inline(always)]
-    pub(crate) fn sub(&self, o: &Self) -> Self {
-        Self {
-            xx: self.xx - o.xx,
-            xy: self.xy - o.xy,
-            yx: self.yx - o.yx,
-            yy: self.yy - o.yy,
-        }
+    fn mul_sub(self, b: Self, c: Self) -> Self {
+        F64x4::mul_sub(self, b, c)
     }
 
-    /// `self · s` with a scalar per lane (glam's `* f64`).
     #[inline(always)]
-    pub(crate) fn scale(&self, s: F64x4) -> Self {
-        Self {
-            xx: self.xx * s,
-            xy: self.xy * s,
-            yx: self.yx * s,
-            yy: self.yy * s,
-        }
+    fn zero_where_non_negative(self, value: Self) -> Self {
+        F64x4::zero_where_non_negative(self, value)
     }
 
-    /// The transpose.
     #[inline(always)]
-    pub(crate) fn transpose(&self) -> Self {
-        Self {
-            xx: self.xx,
-            xy: self.yx,
-            yx: self.xy,
-            yy: self.yy,
-        }
+    fn sqrt(self) -> Self {
+        F64x4::sqrt(self)
     }
 
-    /// The matrix product `self · o`, rounded as glam's: each column of
-    /// the product is `self.x_axis o.c.x + self.y_axis o.c.y`.
     #[inline(always)]
-    pub(crate) fn mul(&self, o: &Self) -> Self {
-        Self {
-            xx: self.xx * o.xx + self.yx * o.xy,
-            xy: self.xy * o.xx + self.yy * o.xy,
-            yx: self.xx * o.yx + self.yx * o.yy,
-            yy: self.xy * o.yx + self.yy * o.yy,
-        }
+    fn where_below(self, bound: Self, then: Self, otherwise: Self) -> Self {
+        F64x4::where_below(self, bound, then, otherwise)
     }
 
-    /// The symmetric part as `SymTensor2::from_mat2_sym` takes it:
-    /// `[xx, yy, 0.5 (y_axis.x + x_axis.y)]`.
     #[inline(always)]
-    pub(crate) fn symmetric_part(&self) -> [F64x4; 3] {
-        [self.xx, self.yy, F64x4::splat(0.5) * (self.yx + self.xy)]
+    fn any_below(self, bound: Self) -> bool {
+        F64x4::any_below(self, bound)
     }
 
-    /// The determinant, rounded as glam's.
     #[inline(always)]
-    pub(crate) fn determinant(&self) -> F64x4 {
-        self.xx * self.yy - self.xy * self.yx
+    fn all_non_zero(self) -> bool {
+        F64x4::all_non_zero(self)
     }
 
-    /// The four entries, in glam's order.
     #[inline(always)]
-    pub(crate) fn entries(&self) -> [F64x4; 4] {
-        [self.xx, self.xy, self.yx, self.yy]
-    }
-
-    /// The four matrices.
-    #[inline(always)]
-    pub(crate) fn to_array(self) -> [DMat2; 4] {
-        let e = self.entries().map(F64x4::to_array);
-        std::array::from_fn(|l| DMat2::from_cols_array(&[e[0][l], e[1][l], e[2][l], e[3][l]]))
-    }
-
-    /// Stores the four matrices in entries `r..r + 4` of `out`.
-    #[inline(always)]
-    pub(crate) fn store_columns(&self, out: &mut MatrixChunk<'_>, r: usize) {
-        for (e, v) in out.e.iter_mut().zip(self.entries()) {
-            v.store(&mut e[r..]);
-        }
+    fn all_finite(values: &[Self]) -> bool {
+        F64x4::all_finite(values)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::columns::MatrixColumns;
-    use crate::tensor::SymTensor2;
-
-    fn mats(seed: f64) -> Vec<DMat2> {
-        (0..6)
-            .map(|i| {
-                let k = seed + i as f64;
-                DMat2::from_cols_array(&[1.1 * k, -0.3 * k + 0.7, 0.25 * k * k, 2.0 - k])
-            })
-            .collect()
-    }
 
     #[target_feature(enable = "avx2,fma")]
     fn check_layouts() {
@@ -432,48 +362,8 @@ mod tests {
         let b = unsafe { Vec2x4::gather_unchecked(&v, [1, 2, 3, 4]) }.to_array();
         assert_eq!(a, [v[1], v[2], v[3], v[4]]);
         assert_eq!(a, b);
-        let m = mats(0.0);
-        let lm = Mat2x4::load(&m[1..]);
-        assert_eq!(lm.to_array(), [m[1], m[2], m[3], m[4]]);
-        let o = mats(3.5);
-
-        // Matrix arithmetic rounds as glam's, bit for bit.
-        let ol = Mat2x4::load(&o[1..]);
-        let k = F64x4::from_fn(|l| 0.5 + l as f64 / 3.0);
-        let (kk, e) = (k.to_array(), Mat2x4::identity().to_array());
-        let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
-        for l in 0..4 {
-            let (a, b) = (m[1 + l], o[1 + l]);
-            let check =
-                |lanes: Mat2x4, glam: DMat2| assert_eq!(bits(lanes.to_array()[l]), bits(glam));
-            check(lm.add(&ol), a + b);
-            check(lm.sub(&ol), a - b);
-            check(lm.mul(&ol), a * b);
-            check(lm.transpose().mul(&ol), a.transpose() * b);
-            check(lm.scale(k), a * kk[l]);
-            assert_eq!(e[l], DMat2::IDENTITY);
-            let sym = lm.symmetric_part().map(F64x4::to_array);
-            let t = SymTensor2::from_mat2_sym(a, 0.0);
-            assert_eq!([sym[0][l], sym[1][l], sym[2][l]], [t.xx, t.yy, t.xy]);
-            let full =
-                Mat2x4::symmetric(F64x4::splat(t.xx), F64x4::splat(t.yy), F64x4::splat(t.xy));
-            check(full, t.to_mat2());
-            assert_eq!(
-                lm.determinant().to_array()[l].to_bits(),
-                a.determinant().to_bits()
-            );
-        }
-        let mut out = MatrixColumns::filled(6, DMat2::ZERO);
-        let mut chunks: Vec<_> = {
-            use rayon::prelude::*;
-            out.par_chunks_mut(6).collect()
-        };
-        lm.store_columns(&mut chunks[0], 2);
-        drop(chunks);
-        assert_eq!(
-            [out.get(2), out.get(3), out.get(4), out.get(5)],
-            lm.to_array()
-        );
+        // Matrices in four lanes round as glam's, bit for bit.
+        crate::simd::mat2::tests::check::<F64x4>();
 
         let x = F64x4::from_fn(|l| [-1.0, 0.0, 2.0, f64::NAN][l]);
         let z = x.zero_where_non_negative(F64x4::splat(5.0)).to_array();
