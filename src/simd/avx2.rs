@@ -318,6 +318,11 @@ impl Lanes for F64x4 {
     }
 
     #[inline(always)]
+    fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        F64x4::neg_mul_add(self, b, c)
+    }
+
+    #[inline(always)]
     fn zero_where_non_negative(self, value: Self) -> Self {
         F64x4::zero_where_non_negative(self, value)
     }

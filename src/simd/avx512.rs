@@ -157,6 +157,11 @@ impl Lanes for F64x8 {
     }
 
     #[inline(always)]
+    fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        unsafe { Self(_mm512_fnmadd_pd(self.0, b.0, c.0)) }
+    }
+
+    #[inline(always)]
     fn store_pairs(x: Self, y: Self, out: &mut [DVec2]) {
         assert!(out.len() >= 8);
         unsafe {

@@ -94,6 +94,10 @@ pub(crate) trait Lanes:
     /// `-c`.
     fn mul_sub(self, b: Self, c: Self) -> Self;
 
+    /// `c - self · b` with one rounding, lane by lane: `f64::mul_add` of
+    /// `-self`.
+    fn neg_mul_add(self, b: Self, c: Self) -> Self;
+
     /// Lane by lane: `0` where `self >= 0` (ordered, so NaN fails the
     /// test), `value` elsewhere.
     fn zero_where_non_negative(self, value: Self) -> Self;

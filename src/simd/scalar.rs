@@ -55,6 +55,11 @@ impl Lanes for f64 {
     }
 
     #[inline(always)]
+    fn neg_mul_add(self, b: Self, c: Self) -> Self {
+        f64::mul_add(-self, b, c)
+    }
+
+    #[inline(always)]
     fn zero_where_non_negative(self, value: Self) -> Self {
         if self >= 0.0 {
             0.0
@@ -103,6 +108,11 @@ mod tests {
         assert_eq!(Lanes::mul_add(a, b, c), a.mul_add(b, c));
         assert_ne!(Lanes::mul_add(a, b, c), a * b + c);
         assert_eq!(Lanes::mul_sub(a, b, -c), a.mul_add(b, c));
+        assert_eq!(Lanes::neg_mul_add(a, b, -c), (-a).mul_add(b, -c));
+        assert_eq!(
+            Lanes::neg_mul_add(0.0, 1.0, -0.0).to_bits(),
+            (-0.0f64).to_bits()
+        );
         assert_eq!((-1.0f64).zero_where_non_negative(5.0), 5.0);
         assert_eq!(f64::NAN.zero_where_non_negative(5.0), 5.0);
         assert_eq!(0.0f64.zero_where_non_negative(5.0), 0.0);

@@ -247,7 +247,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let keep = if D::ACTIVE && damageable {
             // The damage test for the rows at once, then the update where
             // it passes.
-            let e = strain.map(lanes_of);
+            let e = [
+                lanes_of(strain[0]),
+                lanes_of(strain[1]),
+                lanes_of(strain[2]),
+            ];
             let strain_of = |l: usize| SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
             let grows = self.grows::<V>(e, &out.kappa[r..r + n]);
             for l in (0..n).filter(|&l| grows[l]) {
@@ -331,10 +335,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// lanes).
     #[inline(always)]
     fn material_stress<V: Lanes>(&self, e: [V; 3]) -> [V; 3] {
-        let e = e.map(lanes_of);
+        // Entry by entry, not through `map`, whose closure would be
+        // compiled without the wide build's instructions.
+        let e = [lanes_of(e[0]), lanes_of(e[1]), lanes_of(e[2])];
         if V::N == 4 {
             let s = (self.material).in_plane_stress_x4(e.map(|c| [c[0], c[1], c[2], c[3]]));
-            s.map(|c| V::from_fn(|l| c[l]))
+            [
+                V::from_fn(|l| s[0][l]),
+                V::from_fn(|l| s[1][l]),
+                V::from_fn(|l| s[2][l]),
+            ]
         } else {
             let s: [SymTensor2; 8] = std::array::from_fn(|l| {
                 let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);

@@ -1,8 +1,28 @@
 //! The updated-Lagrangian pair sums: the momentum equation (stress,
 //! viscosity, artificial stress) and the rates (velocity gradient,
-//! continuity, XSPH), row by row and in lanes, and the damage update.
+//! continuity, XSPH), each written once over lanes of pairs, and the
+//! damage update.
 
 use super::*;
+use crate::simd::Lanes;
+
+/// Lanes `v[j[l]]` (or their field `f`) of the neighbours `j` of a group
+/// of pairs, without bounds checks for wide lanes (the caller's contract:
+/// every `j[l] < v.len()`, from `check_list` and `lanes_fit`); one lane
+/// checks its bound.
+macro_rules! gather {
+    ($V:ty, $v:expr, $j:expr $(, $f:ident)?) => {
+        <$V>::from_fn(|l| {
+            let e = if <$V>::N == 1 {
+                $v[$j[0]]
+            } else {
+                // SAFETY: the caller's contract (see the macro).
+                unsafe { *$v.get_unchecked($j[l]) }
+            };
+            e $(.$f)?
+        })
+    };
+}
 
 impl<
         K: Kernel,
@@ -75,25 +95,11 @@ impl<
         (pi, t)
     }
 
-    /// Adds pair `c` of row `i`'s share of the acceleration (m/s²),
-    /// `m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`,
-    /// without kernel correction, to `sum`, with fused multiply–adds as
-    /// [`Self::force_groups`] computes it.
-    #[inline(always)]
-    pub(super) fn add_force_term(&self, p: &Particles, i: usize, c: usize, sum: &mut DVec2) {
-        let j = self.neighbours.indices[c] as usize;
-        let g = self.pair_grad[c];
-        let force =
-            dot_vec::<true>(&self.stress_total[i], g) + dot_vec::<true>(&self.stress_total[j], g);
-        let (_, t) = self.viscous_and_artificial::<true>(p, (i, j, c), force);
-        let mw = p.mass[j] * self.weight(c);
-        *sum = DVec2::new(t.x.mul_add(mw, sum.x), t.y.mul_add(mw, sum.y));
-    }
-
     /// Row `i`'s pair sum as four partial sums, pair `k` of the row into
-    /// sum `k mod 4`, then `(s0 + s1) + (s2 + s3)`; with `wide` (AVX2) the
-    /// full groups of four pairs run one pair per lane, with the same
-    /// operations in the same order, so both give the same bits.
+    /// sum `k mod 4`, then `(s0 + s1) + (s2 + s3)`, plus the crack
+    /// closure: with `wide` (AVX2) the full groups of four pairs run one
+    /// pair per lane, the rest one pair at a time, through the same
+    /// [`Self::force_lanes`], so both give the same bits.
     #[inline(always)]
     pub(super) fn force_row(&self, p: &Particles, i: usize, wide: bool) -> DVec2 {
         let Range { start, end } = self.row(i);
@@ -101,13 +107,17 @@ impl<
         let mut sums = [DVec2::ZERO; 4];
         #[cfg(target_arch = "x86_64")]
         if wide {
+            use crate::simd::F64x4;
             first = start + (end - start) / 4 * 4;
-            sums = self.force_groups(p, i, start..first);
+            let mut acc = [(F64x4::zero(), F64x4::zero())];
+            self.force_lanes::<F64x4, 1>(p, i, start..first, &mut acc);
+            let (x, y) = (acc[0].0.to_array(), acc[0].1.to_array());
+            sums = std::array::from_fn(|l| DVec2::new(x[l], y[l]));
         }
         let _ = wide;
-        for (k, c) in (first..end).enumerate() {
-            self.add_force_term(p, i, c, &mut sums[k % 4]);
-        }
+        let mut acc = sums.map(|s| (s.x, s.y));
+        self.force_lanes::<f64, 4>(p, i, first..end, &mut acc);
+        let sums = acc.map(|(x, y)| DVec2::new(x, y));
         let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
         match &self.springs {
             Some(springs) => {
@@ -124,22 +134,25 @@ impl<
         }
     }
 
-    /// [`Self::add_force_term`] summed over `pairs` of row `i`, a whole number
-    /// of groups of four, pair `4g + l` into lane `l`: the same operations
-    /// in the same order, one pair per lane. AVX2 only, and only where
-    /// [`Self::lanes_fit`] holds: the neighbours' data are read without
-    /// bounds checks.
-    #[cfg(target_arch = "x86_64")]
+    /// Adds row `i`'s share of the acceleration (m/s²) from the pairs
+    /// `pairs`, `Σ m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j))
+    /// ∇_i W_ij` without kernel correction, to the partial sums `acc`: a
+    /// whole number of groups of `N` pairs, pair `c + l` of a group into
+    /// lane `l`, group `g` into `acc[g mod M]`. Each
+    /// product that is added is rounded with the sum (a fused
+    /// multiply–add), so every width gives the same bits for the same
+    /// pairs. Wide lanes read the neighbours' data without bounds checks,
+    /// so they run only where [`Self::lanes_fit`] holds; one lane checks.
     #[inline(always)]
-    pub(super) fn force_groups(
+    pub(super) fn force_lanes<V: Lanes, const M: usize>(
         &self,
         p: &Particles,
         i: usize,
-        pairs: std::ops::Range<usize>,
-    ) -> [DVec2; 4] {
-        use crate::simd::{F64x4, Vec2x4};
+        pairs: Range<usize>,
+        acc: &mut [(V, V); M],
+    ) {
         let nl = &self.neighbours;
-        let splat = F64x4::splat;
+        let splat = V::splat;
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
         let (si, ri) = (self.stress_total[i], self.art[i]);
         let (sxx, syy, sxy) = (splat(si.xx), splat(si.yy), splat(si.xy));
@@ -155,41 +168,35 @@ impl<
         });
         let asr = self.opts.artificial_stress;
         let inv_w_dx = splat(self.inv_w_dx);
-        /// Lanes `f(j[0]), …, f(j[3])`.
-        #[inline(always)]
-        fn lanes_at(j: [usize; 4], f: impl Fn(usize) -> f64) -> F64x4 {
-            F64x4::from_fn(|l| f(j[l]))
-        }
-        let (mut ax, mut ay) = (F64x4::zero(), F64x4::zero());
-        for c in pairs.step_by(4) {
-            let j: [usize; 4] = std::array::from_fn(|l| nl.indices[c + l] as usize);
-            // Per-particle data at the neighbours, read unchecked.
-            // SAFETY: every index of the list is below its particle count
-            // (`check_list` at each search), which is the length of every
-            // array read here (`lanes_fit`, checked by the caller).
-            let (st, art) = (&self.stress_total, &self.art);
-            let get = |v: &[SymTensor2], k: usize| unsafe { *v.get_unchecked(k) };
-            // SAFETY: as above.
-            let scalar = |v: &[f64]| unsafe { F64x4::gather_unchecked(v, j) };
-            let g = Vec2x4::load(&self.pair_grad[c..c + 4]);
-            let sjxx = lanes_at(j, |k| get(st, k).xx);
-            let sjyy = lanes_at(j, |k| get(st, k).yy);
-            let sjxy = lanes_at(j, |k| get(st, k).xy);
-            let fx = sxy.mul_add(g.y, sxx * g.x) + sjxy.mul_add(g.y, sjxx * g.x);
-            let fy = syy.mul_add(g.y, sxy * g.x) + sjyy.mul_add(g.y, sjxy * g.x);
-            let mut pi = F64x4::zero();
+        let (st, art) = (&self.stress_total[..], &self.art[..]);
+        let mut group = 0;
+        for c in pairs.step_by(V::N) {
+            let mut j = [0usize; 8];
+            for (l, j) in j.iter_mut().enumerate().take(V::N) {
+                *j = nl.indices[c + l] as usize;
+            }
+            // Every `gather!` below: every index of the list is below its
+            // particle count (`check_list` at each search), the length of
+            // every array read (`lanes_fit`, which the caller checks for
+            // wide lanes; one lane checks its bounds).
+            // SAFETY: `c + N <= pairs.end`, within the pair arrays.
+            let (gx, gy) = unsafe { V::load_pairs_unchecked(&self.pair_grad, c) };
+            let sjxx = gather!(V, st, j, xx);
+            let sjyy = gather!(V, st, j, yy);
+            let sjxy = gather!(V, st, j, xy);
+            let fx = sxy.mul_add(gy, sxx * gx) + sjxy.mul_add(gy, sjxx * gx);
+            let fy = syy.mul_add(gy, sxy * gx) + sjyy.mul_add(gy, sjxy * gx);
+            let mut pi = V::zero();
             if visc.is_some() {
-                // SAFETY: as above.
-                let (xj, vj) = unsafe {
-                    (
-                        Vec2x4::gather_unchecked(&p.position, j),
-                        Vec2x4::gather_unchecked(&p.velocity, j),
-                    )
-                };
-                let rho_j = scalar(&p.density);
-                let (x, y) = (xix - xj.x, xiy - xj.y);
-                let (u, v) = (vix - vj.x, viy - vj.y);
-                let rho_bar = half * (rho_i + rho_j);
+                let (x, y) = (
+                    xix - gather!(V, p.position, j, x),
+                    xiy - gather!(V, p.position, j, y),
+                );
+                let (u, v) = (
+                    vix - gather!(V, p.velocity, j, x),
+                    viy - gather!(V, p.velocity, j, y),
+                );
+                let rho_bar = half * (rho_i + gather!(V, p.density, j));
                 // ArtificialViscosity::pi_fused, term for term.
                 let vx = u.mul_add(x, v * y);
                 let q = x.mul_add(x, y * y) + hh;
@@ -197,33 +204,34 @@ impl<
                 let num = hv * beta.mul_sub(hv, alpha_c * q);
                 pi = vx.zero_where_non_negative(num / (q * q * rho_bar));
             }
-            let mut tx = g.x.neg_mul_add(pi, fx);
-            let mut ty = g.y.neg_mul_add(pi, fy);
+            let mut tx = gx.neg_mul_add(pi, fx);
+            let mut ty = gy.neg_mul_add(pi, fy);
             if let Some(asr) = asr {
                 let f = if asr.exponent == 4 {
                     // ArtificialStress::pair_factor, term for term.
-                    let f = F64x4::load(&self.pair_w[c..c + 4]) * inv_w_dx;
+                    // SAFETY: as for the gradients.
+                    let f = unsafe { V::load_unchecked(&self.pair_w, c) } * inv_w_dx;
                     let f2 = f * f;
                     f2 * f2
                 } else {
-                    F64x4::from_fn(|l| asr.pair_factor(self.pair_w[c + l], self.inv_w_dx))
+                    V::from_fn(|l| asr.pair_factor(self.pair_w[c + l], self.inv_w_dx))
                 };
-                let qxx = rxx + lanes_at(j, |k| get(art, k).xx);
-                let qyy = ryy + lanes_at(j, |k| get(art, k).yy);
-                let qxy = rxy + lanes_at(j, |k| get(art, k).xy);
-                tx = qxy.mul_add(g.y, qxx * g.x).mul_add(f, tx);
-                ty = qyy.mul_add(g.y, qxy * g.x).mul_add(f, ty);
+                let qxx = rxx + gather!(V, art, j, xx);
+                let qyy = ryy + gather!(V, art, j, yy);
+                let qxy = rxy + gather!(V, art, j, xy);
+                tx = qxy.mul_add(gy, qxx * gx).mul_add(f, tx);
+                ty = qyy.mul_add(gy, qxy * gx).mul_add(f, ty);
             }
-            let mj = scalar(&p.mass);
+            let mj = gather!(V, p.mass, j);
             let mjw = match &self.springs {
-                Some(s) => mj * F64x4::from_fn(|l| s.factor(c + l)),
+                Some(s) => mj * V::from_fn(|l| s.factor(c + l)),
                 None => mj,
             };
-            ax = tx.mul_add(mjw, ax);
-            ay = ty.mul_add(mjw, ay);
+            let (ax, ay) = &mut acc[group];
+            *ax = tx.mul_add(mjw, *ax);
+            *ay = ty.mul_add(mjw, *ay);
+            group = (group + 1) % M;
         }
-        let (x, y) = (ax.to_array(), ay.to_array());
-        std::array::from_fn(|l| DVec2::new(x[l], y[l]))
     }
 
     /// Velocity gradient `Σ_j V_j f_ij (v_j - v_i) ⊗ L_i ∇_i W_ij`, density
@@ -251,13 +259,22 @@ impl<
         let mut sums = [RateSums::default(); 4];
         #[cfg(target_arch = "x86_64")]
         if wide {
+            use crate::simd::F64x4;
             first = len / 4 * 4;
-            sums = self.rate_groups(p, i, &row, first);
+            let mut acc = [[F64x4::zero(); 7]];
+            self.rate_lanes::<F64x4, 1>(p, i, &row, 0..first, &mut acc);
+            // Lane by lane, not through `map`, whose closure would be
+            // compiled without AVX and call the stores out of line.
+            let mut e = [[0.0; 4]; 7];
+            for (e, v) in e.iter_mut().zip(&acc[0]) {
+                *e = v.to_array();
+            }
+            sums = std::array::from_fn(|l| RateSums::from_entries(e.map(|e| e[l])));
         }
         let _ = wide;
-        for k in first..len {
-            self.add_rate_term::<true>(p, i, &row, k, &mut sums[k % 4]);
-        }
+        let mut acc = sums.map(|s| s.entries());
+        self.rate_lanes::<f64, 4>(p, i, &row, first..len, &mut acc);
+        let sums = acc.map(RateSums::from_entries);
         let [a, b, c, d] = sums;
         (
             (a.grad + b.grad) + (c.grad + d.grad),
@@ -266,9 +283,11 @@ impl<
         )
     }
 
-    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`; with
-    /// `FUSED`, each product that is added is rounded with the sum
-    /// ([`mul_add`]), as [`Self::rate_groups`] computes it.
+    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`, with kernel
+    /// correction where it is on (the pass with correction sums row by
+    /// row through this); with `FUSED`, each product that is added is
+    /// rounded with the sum ([`mul_add`]), as [`Self::rate_lanes`] does
+    /// without correction (the unit tests' reference for it).
     #[inline(always)]
     pub(super) fn add_rate_term<const FUSED: bool>(
         &self,
@@ -303,70 +322,65 @@ impl<
         }
     }
 
-    /// [`Self::add_rate_term`] over the first `groups` pairs of row `i`
-    /// (`row`, no kernel correction), a whole number of groups of four,
-    /// pair `4g + l` into lane `l`. AVX2 only.
-    #[cfg(target_arch = "x86_64")]
+    /// Adds the pairs `ks` of row `i` (`row`, no kernel correction) to
+    /// the partial rate sums `acc` (each the entries of
+    /// [`RateSums::entries`]): a whole number of groups of `N` pairs, pair
+    /// `k + l` of a group into lane `l`, group `g` into `acc[g mod M]`,
+    /// each product that is added rounded with the sum, so every
+    /// width gives the same bits for the same pairs. Wide lanes read the
+    /// neighbours' data without bounds checks, so they run only where
+    /// [`Self::lanes_fit`] holds; one lane checks.
     #[inline(always)]
-    pub(super) fn rate_groups(
+    pub(super) fn rate_lanes<V: Lanes, const M: usize>(
         &self,
         p: &Particles,
         i: usize,
         row: &RowPairs<'_>,
-        groups: usize,
-    ) -> [RateSums; 4] {
-        use crate::simd::{F64x4, Vec2x4};
-        let splat = F64x4::splat;
+        ks: Range<usize>,
+        acc: &mut [[V; 7]; M],
+    ) {
+        let splat = V::splat;
         let (vi, rho_i) = (p.velocity[i], p.density[i]);
         let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
         let xsph = self.opts.xsph.is_some();
-        let z = F64x4::zero();
-        let (mut gxx, mut gyx, mut gxy, mut gyy) = (z, z, z, z);
-        let (mut d, mut sx, mut sy) = (z, z, z);
-        for k in (0..groups).step_by(4) {
-            let j: [usize; 4] = std::array::from_fn(|l| row.idx[k + l] as usize);
-            let g = Vec2x4::load(&row.grad[k..k + 4]);
-            // SAFETY: every index of the list is below its particle count
-            // (`check_list` at each search), which is the length of every
-            // array read here (`lanes_fit`, checked by the caller).
-            let vj = unsafe { Vec2x4::gather_unchecked(&p.velocity, j) };
-            let scalar = |v: &[f64]| unsafe { F64x4::gather_unchecked(v, j) };
-            let (u, v) = (vj.x - vix, vj.y - viy);
-            let mj = scalar(&p.mass);
-            let vol = scalar(&self.volume);
+        let mut group = 0;
+        for k in ks.step_by(V::N) {
+            let [gxx, gyx, gxy, gyy, d, sx, sy] = &mut acc[group];
+            group = (group + 1) % M;
+            let mut j = [0usize; 8];
+            for (l, j) in j.iter_mut().enumerate().take(V::N) {
+                *j = row.idx[k + l] as usize;
+            }
+            // SAFETY: `k + N <= ks.end`, within the row's pairs.
+            let (gx, gy) = unsafe { V::load_pairs_unchecked(row.grad, k) };
+            // Every `gather!`: every index of the list is below its
+            // particle count (`check_list` at each search), the length of
+            // every array read (`lanes_fit`, which the caller checks for
+            // wide lanes; one lane checks its bounds).
+            let u = gather!(V, p.velocity, j, x) - vix;
+            let v = gather!(V, p.velocity, j, y) - viy;
+            let (mj, vol) = (gather!(V, p.mass, j), gather!(V, self.volume, j));
             let (vw, mw) = match &self.springs {
                 Some(s) => {
-                    let w = F64x4::from_fn(|l| s.factor(row.first + k + l));
+                    let w = V::from_fn(|l| s.factor(row.first + k + l));
                     (vol * w, mj * w)
                 }
                 None => (vol, mj),
             };
             // outer(v_ji, g) (V_j w), entry by entry, added to the sum.
-            gxx = (u * g.x).mul_add(vw, gxx);
-            gyx = (v * g.x).mul_add(vw, gyx);
-            gxy = (u * g.y).mul_add(vw, gxy);
-            gyy = (v * g.y).mul_add(vw, gyy);
-            d = mw.neg_mul_add(v.mul_add(g.y, u * g.x), d);
+            *gxx = (u * gx).mul_add(vw, *gxx);
+            *gyx = (v * gx).mul_add(vw, *gyx);
+            *gxy = (u * gy).mul_add(vw, *gxy);
+            *gyy = (v * gy).mul_add(vw, *gyy);
+            *d = mw.neg_mul_add(v.mul_add(gy, u * gx), *d);
             if xsph {
-                let rho_j = scalar(&p.density);
-                let rho_bar = half * (rho_i + rho_j);
-                let kw = mj / rho_bar * F64x4::load(&row.w[k..k + 4]);
-                sx = u.mul_add(kw, sx);
-                sy = v.mul_add(kw, sy);
+                let rho_bar = half * (rho_i + gather!(V, p.density, j));
+                // SAFETY: as for the gradients.
+                let kw = mj / rho_bar * unsafe { V::load_unchecked(row.w, k) };
+                *sx = u.mul_add(kw, *sx);
+                *sy = v.mul_add(kw, *sy);
             }
         }
-        let (gxx, gyx, gxy, gyy) = (
-            gxx.to_array(),
-            gyx.to_array(),
-            gxy.to_array(),
-            gyy.to_array(),
-        );
-        let (d, sx, sy) = (d.to_array(), sx.to_array(), sy.to_array());
-        std::array::from_fn(|l| RateSums {
-            grad: DMat2::from_cols(DVec2::new(gxx[l], gyx[l]), DVec2::new(gxy[l], gyy[l])),
-            drho: d[l],
-            xsph: DVec2::new(sx[l], sy[l]),
-        })
     }
 
     /// Rates of particle `i` into row `r` of `out`.

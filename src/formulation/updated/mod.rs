@@ -607,6 +607,27 @@ struct RateSums {
     xsph: DVec2,
 }
 
+impl RateSums {
+    /// The sums as `[grad xx, grad yx, grad xy, grad yy, drho, xsph x,
+    /// xsph y]` (the gradient entry by entry in glam's order), as the lane
+    /// passes hold them.
+    #[inline(always)]
+    fn entries(&self) -> [f64; 7] {
+        let g = self.grad.to_cols_array();
+        [g[0], g[1], g[2], g[3], self.drho, self.xsph.x, self.xsph.y]
+    }
+
+    /// The sums from their [`Self::entries`].
+    #[inline(always)]
+    fn from_entries(e: [f64; 7]) -> Self {
+        Self {
+            grad: DMat2::from_cols_array(&[e[0], e[1], e[2], e[3]]),
+            drho: e[4],
+            xsph: DVec2::new(e[5], e[6]),
+        }
+    }
+}
+
 impl Default for RateSums {
     /// All zero (glam's default matrix is the identity).
     fn default() -> Self {

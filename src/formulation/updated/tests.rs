@@ -8,6 +8,35 @@ use crate::kernel::CubicSpline;
 use crate::material::LinearElastic;
 use crate::neighbour::CellGrid;
 
+/// Row `i`'s acceleration pair by pair in glam, as an independent
+/// reference for the lane passes: four partial sums, pair `k` of the row
+/// into sum `k mod 4`, each term from `viscous_and_artificial` with fused
+/// multiply–adds, then the crack closure.
+fn reference_force<D: DamageLaw>(
+    s: &UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
+    p: &Particles,
+    i: usize,
+) -> DVec2 {
+    let mut sums = [DVec2::ZERO; 4];
+    for (k, c) in s.row(i).enumerate() {
+        let j = s.neighbours.indices[c] as usize;
+        let g = s.pair_grad[c];
+        let force = dot_vec::<true>(&s.stress_total[i], g) + dot_vec::<true>(&s.stress_total[j], g);
+        let (_, t) = s.viscous_and_artificial::<true>(p, (i, j, c), force);
+        let mw = p.mass[j] * s.weight(c);
+        let sum = &mut sums[k % 4];
+        *sum = DVec2::new(t.x.mul_add(mw, sum.x), t.y.mul_add(mw, sum.y));
+    }
+    let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
+    match &s.springs {
+        Some(springs) => {
+            let m = s.material.p_wave_modulus();
+            a + closure_acceleration(springs, i, &p.position, p.mass[i], m, s.dx)
+        }
+        None => a,
+    }
+}
+
 /// A 41 × 23 concrete block, stretched, sheared and shaken smoothly,
 /// its rates and stresses evaluated twice.
 fn evaluated<D: DamageLaw>(
@@ -59,13 +88,22 @@ fn check_lanes<D: DamageLaw>(
     assert!(acc.iter().any(|a| a.length() > 0.0));
     let bits = |v: DVec2| v.to_array().map(f64::to_bits);
     for (i, a) in acc.iter().enumerate() {
-        assert_eq!(bits(*a), bits(s.force_row(&p, i, false)), "particle {i}");
+        assert_eq!(bits(*a), bits(reference_force(&s, &p, i)), "particle {i}");
     }
     s.compute_rates(&p).unwrap();
     assert!(s.grad_v.iter().any(|g| g.x_axis.x != 0.0));
     let m = |m: DMat2| m.to_cols_array().map(f64::to_bits);
     for i in 0..p.len() {
-        let (g, d, x) = s.rate_sums(&p, i, s.row_pairs(i), false);
+        // Pair by pair into four partial sums, as the force above.
+        let mut sums = [RateSums::default(); 4];
+        let row = s.row_pairs(i);
+        for k in 0..row.idx.len() {
+            s.add_rate_term::<true>(&p, i, &row, k, &mut sums[k % 4]);
+        }
+        let [a, b, c, e] = sums;
+        let g = (a.grad + b.grad) + (c.grad + e.grad);
+        let d = (a.drho + b.drho) + (c.drho + e.drho);
+        let x = (a.xsph + b.xsph) + (c.xsph + e.xsph);
         assert_eq!(m(s.grad_v[i]), m(g), "velocity gradient of particle {i}");
         assert_eq!(s.density_rate[i].to_bits(), d.to_bits(), "density rate {i}");
         if let Some(eps) = s.opts.xsph {
