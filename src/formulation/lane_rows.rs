@@ -49,6 +49,9 @@ pub(crate) trait LaneRows: Copy {
     /// A slot's neighbours.
     type Slot: Neighbours<V = Self::V>;
 
+    /// The capability the rows' lanes are made with.
+    fn cap(&self) -> <Self::V as Lanes>::Cap;
+
     /// Number of slots.
     fn len(&self) -> usize;
 
@@ -104,6 +107,9 @@ impl<'a> Row<'a> {
 impl LaneRows for Row<'_> {
     type V = f64;
     type Slot = One;
+
+    #[inline(always)]
+    fn cap(&self) {}
 
     #[inline(always)]
     fn len(&self) -> usize {

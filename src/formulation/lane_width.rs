@@ -12,7 +12,7 @@
 
 use super::lane_rows::{LaneRows, Neighbours};
 use super::lanes::{LaneTable, LaneVectors, Slots, LANES};
-use crate::simd::{F64x4, F64x8, Lanes, Vec2x4};
+use crate::simd::{Avx2, Avx512, F64x4, F64x8, Lanes, Vec2x4};
 use glam::DVec2;
 use std::arch::x86_64::*;
 
@@ -21,6 +21,7 @@ use std::arch::x86_64::*;
 pub(crate) struct Quad {
     j: [u32; LANES],
     consecutive: bool,
+    cap: Avx2,
 }
 
 impl Neighbours for Quad {
@@ -31,9 +32,9 @@ impl Neighbours for Quad {
         // SAFETY: the caller's contract.
         unsafe {
             if self.consecutive {
-                F64x4::load_unchecked(v, self.j[0] as usize)
+                F64x4::load_unchecked(self.cap, v, self.j[0] as usize)
             } else {
-                F64x4::gather_unchecked(v, self.j.map(|j| j as usize))
+                F64x4::gather_unchecked(self.cap, v, self.j.map(|j| j as usize))
             }
         }
     }
@@ -43,9 +44,9 @@ impl Neighbours for Quad {
         // SAFETY: the caller's contract.
         unsafe {
             if self.consecutive {
-                F64x4::load_pairs_unchecked(v, self.j[0] as usize)
+                F64x4::load_pairs_unchecked(self.cap, v, self.j[0] as usize)
             } else {
-                let p = Vec2x4::gather_unchecked(v, self.j.map(|j| j as usize));
+                let p = Vec2x4::gather_unchecked(self.cap, v, self.j.map(|j| j as usize));
                 (p.x, p.y)
             }
         }
@@ -62,6 +63,7 @@ pub(crate) struct Octet {
     how: u8,
     /// The eight neighbours, for the gather.
     idx: __m256i,
+    cap: Avx512,
 }
 
 impl Neighbours for Octet {
@@ -73,9 +75,9 @@ impl Neighbours for Octet {
         // four followed by the second.
         unsafe {
             match self.how {
-                0 => F64x8::load_unchecked(v, self.first[0]),
-                1 => F64x8::load_two_unchecked(v, self.first[0], self.first[1]),
-                _ => F64x8::gather_unchecked(v, self.idx),
+                0 => F64x8::load_unchecked(self.cap, v, self.first[0]),
+                1 => F64x8::load_two_unchecked(self.cap, v, self.first[0], self.first[1]),
+                _ => F64x8::gather_unchecked(self.cap, v, self.idx),
             }
         }
     }
@@ -86,9 +88,9 @@ impl Neighbours for Octet {
         // indices of the gather.
         unsafe {
             match self.how {
-                0 => F64x8::load_pairs_unchecked(v, self.first[0]),
-                1 => F64x8::load_two_pairs_unchecked(v, self.first[0], self.first[1]),
-                _ => F64x8::gather_pairs_unchecked(v, self.idx),
+                0 => F64x8::load_pairs_unchecked(self.cap, v, self.first[0]),
+                1 => F64x8::load_two_pairs_unchecked(self.cap, v, self.first[0], self.first[1]),
+                _ => F64x8::gather_pairs_unchecked(self.cap, v, self.idx),
             }
         }
     }
@@ -97,6 +99,7 @@ impl Neighbours for Octet {
 /// One block of four rows.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Quads<'a> {
+    cap: Avx2,
     slots: Slots<'a>,
     /// Where each slot's lanes are in `gx` and `gy`.
     at: &'a [u32],
@@ -107,7 +110,7 @@ pub(crate) struct Quads<'a> {
 impl<'a> Quads<'a> {
     /// Block `b` of `table`, with `field` in its layout.
     #[inline(always)]
-    pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Self {
+    pub(crate) fn new(cap: Avx2, table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Self {
         let (at, gx, gy) = field.block(table, b);
         let slots = table.slots(b);
         // Every slice cut to the slot count, which `slot` relies on (the
@@ -115,6 +118,7 @@ impl<'a> Quads<'a> {
         // of `at` indexes `gx` and `gy` (`LaneVectors::block`).
         let n = slots.j.len();
         Self {
+            cap,
             slots: Slots {
                 j: slots.j,
                 consecutive: &slots.consecutive[..n],
@@ -131,6 +135,11 @@ impl LaneRows for Quads<'_> {
     type Slot = Quad;
 
     #[inline(always)]
+    fn cap(&self) -> Avx2 {
+        self.cap
+    }
+
+    #[inline(always)]
     fn len(&self) -> usize {
         self.slots.j.len()
     }
@@ -144,12 +153,13 @@ impl LaneRows for Quads<'_> {
             let q = Quad {
                 j: *self.slots.j.get_unchecked(s),
                 consecutive: *self.slots.consecutive.get_unchecked(s),
+                cap: self.cap,
             };
             let a = *self.at.get_unchecked(s) as usize;
             (
                 q,
-                F64x4::load(self.gx.get_unchecked(a)),
-                F64x4::load(self.gy.get_unchecked(a)),
+                F64x4::load(self.cap, self.gx.get_unchecked(a)),
+                F64x4::load(self.cap, self.gy.get_unchecked(a)),
             )
         }
     }
@@ -159,6 +169,7 @@ impl LaneRows for Quads<'_> {
 /// lanes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Octets<'a> {
+    cap: Avx512,
     blocks: [Quads<'a>; 2],
 }
 
@@ -166,18 +177,32 @@ impl<'a> Octets<'a> {
     /// Blocks `b` and `b + 1` of `table`, with `field` in their layout;
     /// `None` unless both are full blocks with as many slots.
     #[inline(always)]
-    pub(crate) fn new(table: &'a LaneTable, field: &'a LaneVectors, b: usize) -> Option<Self> {
+    pub(crate) fn new(
+        cap: Avx512,
+        table: &'a LaneTable,
+        field: &'a LaneVectors,
+        b: usize,
+    ) -> Option<Self> {
         if b + 1 >= table.blocks() {
             return None;
         }
-        let blocks = [Quads::new(table, field, b), Quads::new(table, field, b + 1)];
-        (blocks[0].len() == blocks[1].len()).then_some(Self { blocks })
+        let four = cap.avx2();
+        let blocks = [
+            Quads::new(four, table, field, b),
+            Quads::new(four, table, field, b + 1),
+        ];
+        (blocks[0].len() == blocks[1].len()).then_some(Self { cap, blocks })
     }
 }
 
 impl LaneRows for Octets<'_> {
     type V = F64x8;
     type Slot = Octet;
+
+    #[inline(always)]
+    fn cap(&self) -> Avx512 {
+        self.cap
+    }
 
     #[inline(always)]
     fn len(&self) -> usize {
@@ -212,7 +237,8 @@ impl LaneRows for Octets<'_> {
             (true, false) => 1,
             _ => 2,
         };
-        // SAFETY: both arrays hold four u32, read unaligned.
+        // SAFETY: both arrays hold four u32, read unaligned; the processor
+        // has AVX (`self.cap`).
         let idx = unsafe {
             _mm256_loadu2_m128i(jb.as_ptr() as *const __m128i, ja.as_ptr() as *const __m128i)
         };
@@ -220,9 +246,10 @@ impl LaneRows for Octets<'_> {
             first: [ja[0] as usize, jb[0] as usize],
             how,
             idx,
+            cap: self.cap,
         };
-        let gx = F64x8::join(gxa, gxb);
-        let gy = F64x8::join(gya, gyb);
+        let gx = F64x8::join(self.cap, gxa, gxb);
+        let gy = F64x8::join(self.cap, gya, gyb);
         (o, gx, gy)
     }
 }
@@ -257,14 +284,14 @@ mod tests {
         (t, lanes, values)
     }
 
-    #[target_feature(enable = "avx2,avx512f,fma")]
-    fn check_eight_lanes() {
+    #[target_feature(enable = "avx2,avx512f,avx512vl,fma")]
+    fn check_eight_lanes(cap: Avx512) {
         let (t, lanes, v) = table();
         // Blocks 1 and 2 have different slot counts; block 3 is the last.
-        assert!(Octets::new(&t, &lanes, 1).is_none());
-        assert!(Octets::new(&t, &lanes, 3).is_none());
-        assert_eq!(Octets::new(&t, &lanes, 2).map(|r| r.len()), Some(1));
-        let rows = Octets::new(&t, &lanes, 0).unwrap();
+        assert!(Octets::new(cap, &t, &lanes, 1).is_none());
+        assert!(Octets::new(cap, &t, &lanes, 3).is_none());
+        assert_eq!(Octets::new(cap, &t, &lanes, 2).map(|r| r.len()), Some(1));
+        let rows = Octets::new(cap, &t, &lanes, 0).unwrap();
         assert_eq!(rows.len(), 2);
         let mut out = [0.0; 8];
         for s in 0..rows.len() {
@@ -277,9 +304,12 @@ mod tests {
             let (mut x, mut y) = ([0.0; 8], [0.0; 8]);
             gx.store(&mut x);
             gy.store(&mut y);
-            for (l, q) in [Quads::new(&t, &lanes, 0), Quads::new(&t, &lanes, 1)]
-                .iter()
-                .enumerate()
+            for (l, q) in [
+                Quads::new(cap.avx2(), &t, &lanes, 0),
+                Quads::new(cap.avx2(), &t, &lanes, 1),
+            ]
+            .iter()
+            .enumerate()
             {
                 // SAFETY: both blocks have as many slots as `rows`.
                 let (_, qx, qy) = unsafe { q.slot(s) };
@@ -291,7 +321,12 @@ mod tests {
         let at = |first: [usize; 2], how: u8, j: [i32; 8]| {
             // SAFETY: the indices are below 16.
             let idx = unsafe { _mm256_loadu_si256(j.as_ptr() as *const __m256i) };
-            let o = Octet { first, how, idx };
+            let o = Octet {
+                first,
+                how,
+                idx,
+                cap,
+            };
             let mut out = [0.0; 8];
             // SAFETY: as above.
             unsafe { o.load(&v) }.store(&mut out);
@@ -308,7 +343,12 @@ mod tests {
         let a: [f64; 8] = [-1.0, 0.0, -0.0, 2.0, f64::NAN, 1e-300, -3.5, 7.0];
         let b: [f64; 8] = [3.0, -2.0, 5.0, 0.25, 1.0, 1e300, 0.1, -7.0];
         // SAFETY: both hold eight values.
-        let (x, y) = unsafe { (F64x8::load_unchecked(&a, 0), F64x8::load_unchecked(&b, 0)) };
+        let (x, y) = unsafe {
+            (
+                F64x8::load_unchecked(cap, &a, 0),
+                F64x8::load_unchecked(cap, &b, 0),
+            )
+        };
         let lanes_of = |z: F64x8| {
             let mut out = [0.0; 8];
             z.store(&mut out);
@@ -327,7 +367,7 @@ mod tests {
         }
         let root = lanes_of(y.sqrt());
         assert_eq!(root, b.map(|b| b.sqrt().to_bits()));
-        let below = lanes_of(x.where_below(y, F64x8::splat(1.0), F64x8::splat(2.0)));
+        let below = lanes_of(x.where_below(y, F64x8::splat(cap, 1.0), F64x8::splat(cap, 2.0)));
         assert_eq!(
             below,
             std::array::from_fn(|l| if a[l] < b[l] { 1.0f64 } else { 2.0 }.to_bits())
@@ -336,8 +376,8 @@ mod tests {
         let want: [u64; 8] =
             std::array::from_fn(|l| if a[l] >= 0.0 { 0.0 } else { b[l] }.to_bits());
         assert_eq!(keep, want);
-        let mut acc = F64x8::zero();
-        acc += F64x8::splat(2.0);
+        let mut acc = F64x8::zero(cap);
+        acc += F64x8::splat(cap, 2.0);
         assert_eq!(lanes_of(acc), [2.0f64.to_bits(); 8]);
         // Vectors stored lane by lane, x then y, bit for bit.
         let mut pairs = [DVec2::splat(9.0); 9];
@@ -350,7 +390,7 @@ mod tests {
         // Fused multiply–adds round once, as `f64::mul_add`.
         let c: [f64; 8] = [1.0, -0.0, 2.5, f64::INFINITY, 0.0, -1e300, 1e-300, 3.0];
         // SAFETY: `c` holds eight values.
-        let z = unsafe { F64x8::load_unchecked(&c, 0) };
+        let z = unsafe { F64x8::load_unchecked(cap, &c, 0) };
         let fused = lanes_of(x.mul_add(y, z));
         let less = lanes_of(x.mul_sub(y, z));
         for l in 0..8 {
@@ -360,9 +400,9 @@ mod tests {
     }
 
     #[target_feature(enable = "avx2")]
-    fn check_four_lanes() {
+    fn check_four_lanes(cap: Avx2) {
         let (t, lanes, v) = table();
-        let rows = Quads::new(&t, &lanes, 2);
+        let rows = Quads::new(cap, &t, &lanes, 2);
         assert_eq!(rows.len(), 1);
         // SAFETY: the block has a slot.
         let (slot, _, _) = unsafe { rows.slot(0) };
@@ -370,7 +410,7 @@ mod tests {
         let got = unsafe { slot.load(&v) }.to_array();
         assert_eq!(got, [3, 0, 11, 5].map(|j| v[j]));
         // SAFETY: as above, for block 1 (two slots).
-        let (slot, _, _) = unsafe { Quads::new(&t, &lanes, 1).slot(0) };
+        let (slot, _, _) = unsafe { Quads::new(cap, &t, &lanes, 1).slot(0) };
         // SAFETY: as above.
         assert_eq!(
             unsafe { slot.load(&v) }.to_array(),
@@ -380,14 +420,14 @@ mod tests {
 
     #[test]
     fn lanes_load_each_rows_neighbours_and_round_as_scalars() {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2.
-            unsafe { check_four_lanes() };
+        if let Some(cap) = Avx2::detect() {
+            // SAFETY: the processor has AVX2 and FMA (`cap`).
+            unsafe { check_four_lanes(cap) };
         }
-        let fma = std::arch::is_x86_feature_detected!("fma");
-        if fma && std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX2, AVX-512F and FMA.
-            unsafe { check_eight_lanes() };
+        if let Some(cap) = Avx512::detect() {
+            // SAFETY: the processor has AVX2, FMA, AVX-512F and AVX-512VL
+            // (`cap`).
+            unsafe { check_eight_lanes(cap) };
         }
     }
 }

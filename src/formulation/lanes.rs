@@ -19,6 +19,7 @@
 
 use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
+use crate::simd::{Avx2, Avx512};
 
 /// Rows per block: four `f64` lanes, one AVX2 register.
 pub(crate) const LANES: usize = 4;
@@ -386,14 +387,12 @@ impl Build {
     /// The widest build this processor runs; row by row on other
     /// architectures, and with the `portable` feature.
     pub(crate) fn detect() -> Build {
-        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        #[cfg(target_arch = "x86_64")]
         {
-            use std::arch::is_x86_feature_detected as has;
-            let avx2 = has!("avx2") && has!("fma");
-            if avx2 && has!("avx512f") && has!("avx512vl") {
+            if Avx512::detect().is_some() {
                 return Build(Level::Avx512Vl);
             }
-            if avx2 {
+            if Avx2::detect().is_some() {
                 return Build(Level::Avx2);
             }
         }
@@ -418,6 +417,26 @@ impl Build {
     #[inline(always)]
     pub(crate) fn wide(self) -> bool {
         self.0 != Level::RowByRow
+    }
+
+    /// The capability of four-lane code, in a build that may use it.
+    #[inline(always)]
+    pub(crate) fn avx2(self) -> Option<Avx2> {
+        #[cfg(target_arch = "x86_64")]
+        if self.wide() {
+            return Avx2::detect();
+        }
+        None
+    }
+
+    /// The capability of eight-lane code, in a build that may use it.
+    #[inline(always)]
+    pub(crate) fn avx512(self) -> Option<Avx512> {
+        #[cfg(target_arch = "x86_64")]
+        if self.eight() {
+            return Avx512::detect();
+        }
+        None
     }
 
     /// Whether the build may use AVX-512F code (eight lanes).

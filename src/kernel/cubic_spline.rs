@@ -83,9 +83,9 @@ impl Kernel for CubicSpline {
     fn gradients_and_values(&self, x: &mut [DVec2], w: &mut [f64]) {
         let mut done = 0;
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2 (checked just above).
-            done = unsafe { self.groups_avx2(x, w) };
+        if let Some(cap) = crate::simd::Avx2::detect() {
+            // SAFETY: the processor has AVX2 and FMA (`cap`).
+            done = unsafe { self.groups_avx2(cap, x, w) };
         }
         for (x, w) in x[done..].iter_mut().zip(w[done..].iter_mut()) {
             *w = self.value(x.length());
@@ -99,10 +99,10 @@ impl CubicSpline {
     /// of `x`; returns how many pairs it did.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn groups_avx2(&self, x: &mut [DVec2], w: &mut [f64]) -> usize {
+    fn groups_avx2(&self, cap: crate::simd::Avx2, x: &mut [DVec2], w: &mut [f64]) -> usize {
         use crate::simd::{F64x4, Vec2x4};
-        let splat = F64x4::splat;
-        let (one, two, zero) = (splat(1.0), splat(2.0), F64x4::zero());
+        let splat = |x| F64x4::splat(cap, x);
+        let (one, two, zero) = (splat(1.0), splat(2.0), F64x4::zero(cap));
         let (inv_h, norm) = (splat(self.inv_h), splat(self.norm));
         let (a1, a2) = (splat(1.5), splat(0.75));
         let outer_w = splat(self.norm * 0.25);
@@ -111,7 +111,7 @@ impl CubicSpline {
         let outer_d = splat(-self.norm * self.inv_h * 0.75);
         let groups = x.len().min(w.len()) / 4 * 4;
         for k in (0..groups).step_by(4) {
-            let s = Vec2x4::load(&x[k..k + 4]);
+            let s = Vec2x4::load(cap, &x[k..k + 4]);
             let r = (s.x * s.x + s.y * s.y).sqrt();
             let q = r * inv_h;
             let t = two - q;

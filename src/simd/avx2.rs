@@ -5,38 +5,68 @@
 //! `f64::mul_add`), so a sum written lane-wise with [`F64x4`] rounds
 //! exactly as the same sum written with scalars. Every method is
 //! `#[inline(always)]`: it is meant to be inlined into a function compiled
-//! with `#[target_feature(enable = "avx2,fma")]`, and it may only run on a
-//! processor that has AVX2 and FMA.
+//! with `#[target_feature(enable = "avx2,fma")]`. Every constructor takes
+//! an [`Avx2`], which exists only on a processor with AVX2 and FMA, and
+//! every other method a value made with one, so none can run elsewhere.
 
 use super::Lanes;
 use glam::{DMat2, DVec2};
 use std::arch::x86_64::*;
 
+/// Proof that the processor has AVX2 and FMA: the capability four-lane
+/// values are made with. Only [`Avx2::detect`] and
+/// [`Avx512::avx2`](super::Avx512::avx2) make one.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Avx2(());
+
+impl Avx2 {
+    /// The capability, where the processor has AVX2 and FMA (never with
+    /// the `portable` feature).
+    pub(crate) fn detect() -> Option<Self> {
+        #[cfg(not(feature = "portable"))]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                return Some(Avx2(()));
+            }
+        }
+        None
+    }
+
+    /// The capability, given that the processor has AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The processor has AVX2 and FMA.
+    pub(super) unsafe fn new_unchecked() -> Self {
+        Avx2(())
+    }
+}
+
 /// Four `f64` lanes.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct F64x4(__m256d);
 
-// SAFETY (for every `unsafe` block below): the intrinsics need AVX, which
-// the callers check at run time (see the module documentation); the
-// pointers read are derived from references to at least as many elements
-// as are read.
+// SAFETY (for every `unsafe` block below): the intrinsics need AVX2 and
+// FMA, which a value of these types or an `Avx2` proves the processor has;
+// the pointers read are derived from references to at least as many
+// elements as are read.
 
 impl F64x4 {
     /// All lanes `x`.
     #[inline(always)]
-    pub(crate) fn splat(x: f64) -> Self {
+    pub(crate) fn splat(_: Avx2, x: f64) -> Self {
         unsafe { Self(_mm256_set1_pd(x)) }
     }
 
     /// All lanes zero.
     #[inline(always)]
-    pub(crate) fn zero() -> Self {
+    pub(crate) fn zero(_: Avx2) -> Self {
         unsafe { Self(_mm256_setzero_pd()) }
     }
 
     /// Lanes `[v[0], v[1], v[2], v[3]]`.
     #[inline(always)]
-    pub(crate) fn load(v: &[f64]) -> Self {
+    pub(crate) fn load(_: Avx2, v: &[f64]) -> Self {
         assert!(v.len() >= 4);
         unsafe { Self(_mm256_loadu_pd(v.as_ptr())) }
     }
@@ -46,7 +76,7 @@ impl F64x4 {
     /// # Safety
     /// `i + 4 <= v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+    pub(crate) unsafe fn load_unchecked(_: Avx2, v: &[f64], i: usize) -> Self {
         debug_assert!(i + 4 <= v.len());
         unsafe { Self(_mm256_loadu_pd(v.as_ptr().add(i))) }
     }
@@ -56,14 +86,14 @@ impl F64x4 {
     /// # Safety
     /// Every `idx[l] < v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn gather_unchecked(v: &[f64], idx: [usize; 4]) -> Self {
+    pub(crate) unsafe fn gather_unchecked(cap: Avx2, v: &[f64], idx: [usize; 4]) -> Self {
         debug_assert!(idx.iter().all(|&i| i < v.len()));
-        unsafe { Self::from_fn(|l| *v.get_unchecked(idx[l])) }
+        unsafe { Self::from_fn(cap, |l| *v.get_unchecked(idx[l])) }
     }
 
     /// Lanes `[f(0), f(1), f(2), f(3)]`.
     #[inline(always)]
-    pub(crate) fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
+    pub(crate) fn from_fn<F: Fn(usize) -> f64>(_: Avx2, f: F) -> Self {
         unsafe { Self(_mm256_set_pd(f(3), f(2), f(1), f(0))) }
     }
 
@@ -131,7 +161,10 @@ impl F64x4 {
     #[inline(always)]
     pub(crate) fn all_finite(values: &[F64x4]) -> bool {
         // x · 0 is ±0 for finite x and NaN for infinite or NaN x.
-        let zero = F64x4::zero();
+        let Some(first) = values.first() else {
+            return true;
+        };
+        let zero = F64x4::zero(first.cap());
         let mut acc = zero;
         for &v in values {
             acc += v * zero;
@@ -202,7 +235,7 @@ pub(crate) struct Vec2x4 {
 impl Vec2x4 {
     /// `v[0..4]`, four consecutive vectors.
     #[inline(always)]
-    pub(crate) fn load(v: &[DVec2]) -> Self {
+    pub(crate) fn load(_: Avx2, v: &[DVec2]) -> Self {
         assert!(v.len() >= 4);
         unsafe {
             let p = v.as_ptr() as *const f64;
@@ -224,13 +257,13 @@ impl Vec2x4 {
     /// # Safety
     /// Every `idx[l] < v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn gather_unchecked(v: &[DVec2], idx: [usize; 4]) -> Self {
+    pub(crate) unsafe fn gather_unchecked(cap: Avx2, v: &[DVec2], idx: [usize; 4]) -> Self {
         debug_assert!(idx.iter().all(|&i| i < v.len()));
         let at = |l: usize| unsafe { *v.get_unchecked(idx[l]) };
         let (a, b, c, d) = (at(0), at(1), at(2), at(3));
         Self {
-            x: F64x4::from_fn(|l| [a.x, b.x, c.x, d.x][l]),
-            y: F64x4::from_fn(|l| [a.y, b.y, c.y, d.y][l]),
+            x: F64x4::from_fn(cap, |l| [a.x, b.x, c.x, d.x][l]),
+            y: F64x4::from_fn(cap, |l| [a.y, b.y, c.y, d.y][l]),
         }
     }
 
@@ -249,20 +282,27 @@ impl Vec2x4 {
 }
 
 impl Lanes for F64x4 {
+    type Cap = Avx2;
     const N: usize = 4;
 
     #[inline(always)]
-    fn splat(x: f64) -> Self {
-        F64x4::splat(x)
+    fn cap(self) -> Avx2 {
+        // SAFETY: a value exists only where an `Avx2` was given.
+        unsafe { Avx2::new_unchecked() }
     }
 
     #[inline(always)]
-    fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
-        F64x4::from_fn(f)
+    fn splat(cap: Avx2, x: f64) -> Self {
+        F64x4::splat(cap, x)
     }
 
     #[inline(always)]
-    unsafe fn load_mat2s_unchecked(m: &[DMat2], i: usize) -> [Self; 4] {
+    fn from_fn<F: Fn(usize) -> f64>(cap: Avx2, f: F) -> Self {
+        F64x4::from_fn(cap, f)
+    }
+
+    #[inline(always)]
+    unsafe fn load_mat2s_unchecked(_: Avx2, m: &[DMat2], i: usize) -> [Self; 4] {
         debug_assert!(i + 4 <= m.len());
         // SAFETY: the caller's contract: `m[i..i + 4]`, 16 values.
         unsafe {
@@ -284,16 +324,16 @@ impl Lanes for F64x4 {
     }
 
     #[inline(always)]
-    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+    unsafe fn load_unchecked(cap: Avx2, v: &[f64], i: usize) -> Self {
         // SAFETY: the caller's contract.
-        unsafe { F64x4::load_unchecked(v, i) }
+        unsafe { F64x4::load_unchecked(cap, v, i) }
     }
 
     #[inline(always)]
-    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+    unsafe fn load_pairs_unchecked(cap: Avx2, v: &[DVec2], i: usize) -> (Self, Self) {
         debug_assert!(i + 4 <= v.len());
         // SAFETY: the caller's contract.
-        let p = Vec2x4::load(unsafe { v.get_unchecked(i..i + 4) });
+        let p = Vec2x4::load(cap, unsafe { v.get_unchecked(i..i + 4) });
         (p.x, p.y)
     }
 
@@ -358,30 +398,33 @@ mod tests {
     use super::*;
 
     #[target_feature(enable = "avx2,fma")]
-    fn check_layouts() {
+    fn check_layouts(cap: Avx2) {
         let v: Vec<DVec2> = (0..6)
             .map(|i| DVec2::new(i as f64, 10.0 + i as f64))
             .collect();
-        let a = Vec2x4::load(&v[1..]).to_array();
+        let a = Vec2x4::load(cap, &v[1..]).to_array();
         // SAFETY: the indices are in bounds.
-        let b = unsafe { Vec2x4::gather_unchecked(&v, [1, 2, 3, 4]) }.to_array();
+        let b = unsafe { Vec2x4::gather_unchecked(cap, &v, [1, 2, 3, 4]) }.to_array();
         assert_eq!(a, [v[1], v[2], v[3], v[4]]);
         assert_eq!(a, b);
         // Matrices in four lanes round as glam's, bit for bit.
-        crate::simd::mat2::tests::check::<F64x4>();
+        crate::simd::mat2::tests::check::<F64x4>(cap);
 
-        let x = F64x4::from_fn(|l| [-1.0, 0.0, 2.0, f64::NAN][l]);
-        let z = x.zero_where_non_negative(F64x4::splat(5.0)).to_array();
+        let x = F64x4::from_fn(cap, |l| [-1.0, 0.0, 2.0, f64::NAN][l]);
+        let z = x.zero_where_non_negative(F64x4::splat(cap, 5.0)).to_array();
         assert_eq!(z, [5.0, 0.0, 0.0, 5.0]);
-        let finite = F64x4::from_fn(|l| [-1.0, 0.0, 2.0, 1e300][l]);
-        assert!(F64x4::all_finite(&[finite, finite * F64x4::splat(1e-10)]));
+        let finite = F64x4::from_fn(cap, |l| [-1.0, 0.0, 2.0, 1e300][l]);
+        assert!(F64x4::all_finite(&[
+            finite,
+            finite * F64x4::splat(cap, 1e-10)
+        ]));
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let y = F64x4::from_fn(|l| if l == 2 { bad } else { 1.0 });
+            let y = F64x4::from_fn(cap, |l| if l == 2 { bad } else { 1.0 });
             assert!(!F64x4::all_finite(&[finite, y]));
         }
         assert!(!finite.all_non_zero());
-        assert!(F64x4::from_fn(|l| [-1.0, 3.0, f64::NAN, 1e-300][l]).all_non_zero());
-        assert!(!F64x4::from_fn(|l| [-1.0, 3.0, -0.0, 1.0][l]).all_non_zero());
+        assert!(F64x4::from_fn(cap, |l| [-1.0, 3.0, f64::NAN, 1e-300][l]).all_non_zero());
+        assert!(!F64x4::from_fn(cap, |l| [-1.0, 3.0, -0.0, 1.0][l]).all_non_zero());
 
         // The fused multiply–adds round once, as `f64::mul_add`: here
         // 1 + 2⁻³⁰ squared less 1 keeps the 2⁻⁶⁰ that a product rounded
@@ -390,7 +433,7 @@ mod tests {
         let a = [e, -3.25, 1e300, 0.1];
         let b = [e, 7.5, 1e10, 0.3];
         let c = [1.0, 0.5, f64::INFINITY, -0.03];
-        let lanes = |v: [f64; 4]| F64x4::from_fn(|l| v[l]);
+        let lanes = |v: [f64; 4]| F64x4::from_fn(cap, |l| v[l]);
         let (la, lb, lc) = (lanes(a), lanes(b), lanes(c));
         let fused = la.mul_add(lb, lc).to_array().map(f64::to_bits);
         let less = la.mul_sub(lb, lc).to_array().map(f64::to_bits);
@@ -401,9 +444,9 @@ mod tests {
             assert_eq!(from[l], (-a[l]).mul_add(b[l], c[l]).to_bits(), "lane {l}");
         }
         // c - a·b of zeros keeps the sign `f64::mul_add` gives it.
-        let z = F64x4::from_fn(|l| [0.0, -0.0, 0.0, -0.0][l]);
-        let zc = F64x4::from_fn(|l| [0.0, 0.0, -0.0, -0.0][l]);
-        let got = z.neg_mul_add(F64x4::splat(1.0), zc).to_array();
+        let z = F64x4::from_fn(cap, |l| [0.0, -0.0, 0.0, -0.0][l]);
+        let zc = F64x4::from_fn(cap, |l| [0.0, 0.0, -0.0, -0.0][l]);
+        let got = z.neg_mul_add(F64x4::splat(cap, 1.0), zc).to_array();
         for l in 0..4 {
             let want = (-[0.0, -0.0, 0.0, -0.0f64][l]).mul_add(1.0, [0.0, 0.0, -0.0, -0.0][l]);
             assert_eq!(got[l].to_bits(), want.to_bits(), "zero lane {l}");
@@ -413,10 +456,9 @@ mod tests {
 
     #[test]
     fn lanes_match_glam() {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the processor has AVX2 and FMA.
-            unsafe { check_layouts() };
+        if let Some(cap) = Avx2::detect() {
+            // SAFETY: the processor has AVX2 and FMA (`cap`).
+            unsafe { check_layouts(cap) };
         }
     }
 }

@@ -3,24 +3,46 @@
 //! `#[inline(always)]` and may only run on a processor that has AVX-512F
 //! (and AVX-512VL, which the build that uses it enables).
 
-use super::avx2::lane_arithmetic;
+use super::avx2::{lane_arithmetic, Avx2};
 use super::Lanes;
 use glam::DVec2;
 use std::arch::x86_64::*;
+
+/// Proof that the processor has AVX2, FMA, AVX-512F and AVX-512VL: the
+/// capability eight-lane values are made with. Only [`Avx512::detect`]
+/// makes one.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Avx512(());
+
+impl Avx512 {
+    /// The capability, where the processor has AVX2, FMA, AVX-512F and
+    /// AVX-512VL (never with the `portable` feature).
+    pub(crate) fn detect() -> Option<Self> {
+        use std::arch::is_x86_feature_detected as has;
+        Avx2::detect()?;
+        (has!("avx512f") && has!("avx512vl")).then_some(Avx512(()))
+    }
+
+    /// The four-lane capability, which this one includes.
+    pub(crate) fn avx2(self) -> Avx2 {
+        // SAFETY: an `Avx512` exists only where AVX2 and FMA were found.
+        unsafe { Avx2::new_unchecked() }
+    }
+}
 
 /// Eight `f64` lanes in one AVX-512 register.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct F64x8(__m512d);
 
 // SAFETY (for every `unsafe` block below that calls intrinsics): they need
-// AVX-512F, which the callers check at run time (see the module
-// documentation); the pointers read are derived from references to at
+// AVX-512F and AVX-512VL, which a value of this type or an `Avx512` proves
+// the processor has; the pointers read are derived from references to at
 // least as many elements as are read.
 
 impl F64x8 {
     /// Lanes `lo` then `hi`.
     #[inline(always)]
-    pub(crate) fn join(lo: &[f64; 4], hi: &[f64; 4]) -> Self {
+    pub(crate) fn join(_: Avx512, lo: &[f64; 4], hi: &[f64; 4]) -> Self {
         unsafe {
             let a = _mm256_loadu_pd(lo.as_ptr());
             let b = _mm256_loadu_pd(hi.as_ptr());
@@ -33,7 +55,7 @@ impl F64x8 {
     /// # Safety
     /// `i + 4 <= v.len()` and `k + 4 <= v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn load_two_unchecked(v: &[f64], i: usize, k: usize) -> Self {
+    pub(crate) unsafe fn load_two_unchecked(_: Avx512, v: &[f64], i: usize, k: usize) -> Self {
         debug_assert!(i + 4 <= v.len() && k + 4 <= v.len());
         unsafe {
             let a = _mm256_loadu_pd(v.as_ptr().add(i));
@@ -47,14 +69,14 @@ impl F64x8 {
     /// # Safety
     /// Every index in `idx` is below `v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn gather_unchecked(v: &[f64], idx: __m256i) -> Self {
+    pub(crate) unsafe fn gather_unchecked(_: Avx512, v: &[f64], idx: __m256i) -> Self {
         unsafe { Self(_mm512_i32gather_pd::<8>(idx, v.as_ptr())) }
     }
 
     /// The x components (even entries) and the y components (odd
     /// entries) of eight vectors stored `a` (the first four) then `b`.
     #[inline(always)]
-    fn deinterleave(a: __m512d, b: __m512d) -> (Self, Self) {
+    fn deinterleave(_: Avx512, a: __m512d, b: __m512d) -> (Self, Self) {
         unsafe {
             let even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
             let odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
@@ -71,12 +93,17 @@ impl F64x8 {
     /// # Safety
     /// `i + 4 <= v.len()` and `k + 4 <= v.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn load_two_pairs_unchecked(v: &[DVec2], i: usize, k: usize) -> (Self, Self) {
+    pub(crate) unsafe fn load_two_pairs_unchecked(
+        cap: Avx512,
+        v: &[DVec2],
+        i: usize,
+        k: usize,
+    ) -> (Self, Self) {
         debug_assert!(i + 4 <= v.len() && k + 4 <= v.len());
         unsafe {
             let a = _mm512_loadu_pd(v.as_ptr().add(i) as *const f64);
             let b = _mm512_loadu_pd(v.as_ptr().add(k) as *const f64);
-            Self::deinterleave(a, b)
+            Self::deinterleave(cap, a, b)
         }
     }
 
@@ -86,7 +113,11 @@ impl F64x8 {
     /// Every index in `idx` is below `v.len()`, and below 2³⁰ (it is
     /// doubled as an `i32`).
     #[inline(always)]
-    pub(crate) unsafe fn gather_pairs_unchecked(v: &[DVec2], idx: __m256i) -> (Self, Self) {
+    pub(crate) unsafe fn gather_pairs_unchecked(
+        _: Avx512,
+        v: &[DVec2],
+        idx: __m256i,
+    ) -> (Self, Self) {
         unsafe {
             let at = _mm256_slli_epi32::<1>(idx);
             let p = v.as_ptr() as *const f64;
@@ -99,10 +130,17 @@ impl F64x8 {
 }
 
 impl Lanes for F64x8 {
+    type Cap = Avx512;
     const N: usize = 8;
 
     #[inline(always)]
-    fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
+    fn cap(self) -> Avx512 {
+        // A value exists only where an `Avx512` was given.
+        Avx512(())
+    }
+
+    #[inline(always)]
+    fn from_fn<F: Fn(usize) -> f64>(_: Avx512, f: F) -> Self {
         unsafe {
             Self(_mm512_set_pd(
                 f(7),
@@ -123,21 +161,21 @@ impl Lanes for F64x8 {
     }
 
     #[inline(always)]
-    fn splat(x: f64) -> Self {
+    fn splat(_: Avx512, x: f64) -> Self {
         unsafe { Self(_mm512_set1_pd(x)) }
     }
 
     #[inline(always)]
-    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+    unsafe fn load_unchecked(_: Avx512, v: &[f64], i: usize) -> Self {
         debug_assert!(i + 8 <= v.len());
         unsafe { Self(_mm512_loadu_pd(v.as_ptr().add(i))) }
     }
 
     #[inline(always)]
-    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+    unsafe fn load_pairs_unchecked(cap: Avx512, v: &[DVec2], i: usize) -> (Self, Self) {
         // SAFETY: the caller's contract: `v[i..i + 4]` and `v[i + 4..i +
         // 8]`.
-        unsafe { Self::load_two_pairs_unchecked(v, i, i + 4) }
+        unsafe { Self::load_two_pairs_unchecked(cap, v, i, i + 4) }
     }
 
     #[inline(always)]

@@ -32,15 +32,15 @@ impl<V: Lanes> LaneMat2<V> {
     /// # Safety
     /// `i + N <= m.len()`.
     #[inline(always)]
-    pub(crate) unsafe fn load_unchecked(m: &[DMat2], i: usize) -> Self {
+    pub(crate) unsafe fn load_unchecked(cap: V::Cap, m: &[DMat2], i: usize) -> Self {
         // SAFETY: the caller's contract.
-        Self::from_entries(unsafe { V::load_mat2s_unchecked(m, i) })
+        Self::from_entries(unsafe { V::load_mat2s_unchecked(cap, m, i) })
     }
 
     /// The identity in every lane.
     #[inline(always)]
-    pub(crate) fn identity() -> Self {
-        let (one, zero) = (V::splat(1.0), V::zero());
+    pub(crate) fn identity(cap: V::Cap) -> Self {
+        let (one, zero) = (V::splat(cap, 1.0), V::zero(cap));
         Self {
             xx: one,
             xy: zero,
@@ -116,7 +116,11 @@ impl<V: Lanes> LaneMat2<V> {
     /// `[xx, yy, 0.5 (y_axis.x + x_axis.y)]`.
     #[inline(always)]
     pub(crate) fn symmetric_part(&self) -> [V; 3] {
-        [self.xx, self.yy, V::splat(0.5) * (self.yx + self.xy)]
+        [
+            self.xx,
+            self.yy,
+            V::splat(self.xx.cap(), 0.5) * (self.yx + self.xy),
+        ]
     }
 
     /// The determinant, rounded as glam's.
@@ -168,20 +172,20 @@ pub(crate) mod tests {
     }
 
     /// Matrix arithmetic in lanes of `V` rounds as glam's, bit for bit.
-    pub(crate) fn check<V: Lanes>() {
+    pub(crate) fn check<V: Lanes>(cap: V::Cap) {
         let (m, o) = (mats(0.0), mats(3.5));
         // SAFETY: six matrices from index 1 hold at least `N` (at most 4
         // here).
         let (lm, ol) = unsafe {
             (
-                LaneMat2::<V>::load_unchecked(&m, 1),
-                LaneMat2::<V>::load_unchecked(&o, 1),
+                LaneMat2::<V>::load_unchecked(cap, &m, 1),
+                LaneMat2::<V>::load_unchecked(cap, &o, 1),
             )
         };
         let mut back = [DMat2::ZERO; 8];
         lm.store(&mut back);
         assert_eq!(&back[..V::N], &m[1..1 + V::N]);
-        let k = V::from_fn(|l| 0.5 + l as f64 / 3.0);
+        let k = V::from_fn(cap, |l| 0.5 + l as f64 / 3.0);
         let mut kk = [0.0; 8];
         k.store(&mut kk);
         let bits = |m: DMat2| m.to_cols_array().map(f64::to_bits);
@@ -199,14 +203,15 @@ pub(crate) mod tests {
             check(lm.mul(&ol), a * b);
             check(lm.transpose().mul(&ol), a.transpose() * b);
             check(lm.scale(k), a * kk[l]);
-            check(LaneMat2::identity(), DMat2::IDENTITY);
+            check(LaneMat2::identity(cap), DMat2::IDENTITY);
             let mut sym = [[0.0; 8]; 3];
             for (s, v) in sym.iter_mut().zip(lm.symmetric_part()) {
                 v.store(s);
             }
             let t = SymTensor2::from_mat2_sym(a, 0.0);
             assert_eq!([sym[0][l], sym[1][l], sym[2][l]], [t.xx, t.yy, t.xy]);
-            let full = LaneMat2::symmetric(V::splat(t.xx), V::splat(t.yy), V::splat(t.xy));
+            let splat = |x| V::splat(cap, x);
+            let full = LaneMat2::symmetric(splat(t.xx), splat(t.yy), splat(t.xy));
             check(full, t.to_mat2());
             let mut det = [0.0; 8];
             lm.determinant().store(&mut det);
@@ -226,6 +231,6 @@ pub(crate) mod tests {
 
     #[test]
     fn one_lane_matrices_round_as_glam() {
-        check::<f64>();
+        check::<f64>(());
     }
 }

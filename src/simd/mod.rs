@@ -12,11 +12,17 @@
 //! Every operation rounds as the same `f64` operation: IEEE add, subtract,
 //! multiply, divide and square root, and the fused multiply–add only where
 //! a pass writes [`Lanes::mul_add`] (as `f64::mul_add`). So a pass gives
-//! the same bits at every width. The wide types' methods are
-//! `#[inline(always)]` and meant to be inlined into a function compiled
-//! for their instructions; `formulation::lanes::run` is the one place
-//! that enters such a function, and only in a build that
-//! `Build::detect` found the processor's features for.
+//! the same bits at every width.
+//!
+//! A wide lane type executes instructions that not every x86-64 processor
+//! has, so making one takes a capability value ([`Lanes::Cap`]):
+//! [`Avx2`] or [`Avx512`], which exist only where the processor was found
+//! to have those instructions ([`Avx2::detect`], [`Avx512::detect`]). Every
+//! constructor takes the capability, and an existing value hands it on
+//! ([`Lanes::cap`]), so no safe function can run a wide instruction on a
+//! processor without it. The methods are `#[inline(always)]` and meant to
+//! be inlined into a function compiled for their instructions, which
+//! `formulation::lanes::run` enters for the build a solver chose.
 
 mod mat2;
 
@@ -30,9 +36,21 @@ mod avx2;
 mod avx512;
 
 #[cfg(target_arch = "x86_64")]
-pub(crate) use avx2::{F64x4, Vec2x4};
+pub(crate) use avx2::{Avx2, F64x4, Vec2x4};
 #[cfg(target_arch = "x86_64")]
-pub(crate) use avx512::F64x8;
+pub(crate) use avx512::{Avx512, F64x8};
+
+/// No processor of this architecture runs the four-lane type: the
+/// capability has no value, so `Option<Avx2>` is always `None`.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Avx2 {}
+
+/// No processor of this architecture runs the eight-lane type (see
+/// [`Avx2`]).
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Avx512 {}
 
 use glam::{DMat2, DVec2};
 use std::ops::{Add, AddAssign, Div, Mul, Sub};
@@ -41,28 +59,36 @@ use std::ops::{Add, AddAssign, Div, Mul, Sub};
 pub(crate) trait Lanes:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + AddAssign
 {
+    /// The proof that the processor runs this type's instructions, which
+    /// every constructor takes: `()` for `f64`.
+    type Cap: Copy;
+
     /// Number of lanes.
     const N: usize;
 
+    /// The capability this value proves (it could not have been made
+    /// without it).
+    fn cap(self) -> Self::Cap;
+
     /// All lanes `x`.
-    fn splat(x: f64) -> Self;
+    fn splat(cap: Self::Cap, x: f64) -> Self;
 
     /// Lanes `[f(0), …, f(N - 1)]`.
-    fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self;
+    fn from_fn<F: Fn(usize) -> f64>(cap: Self::Cap, f: F) -> Self;
 
     /// Lanes `v[i..i + N]`, without a bounds check (the one-lane type
     /// checks it).
     ///
     /// # Safety
     /// `i + N <= v.len()`.
-    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self;
+    unsafe fn load_unchecked(cap: Self::Cap, v: &[f64], i: usize) -> Self;
 
     /// The x and y components of `v[i..i + N]`, as two sets of lanes,
     /// without a bounds check (the one-lane type checks it).
     ///
     /// # Safety
     /// `i + N <= v.len()`.
-    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self);
+    unsafe fn load_pairs_unchecked(cap: Self::Cap, v: &[DVec2], i: usize) -> (Self, Self);
 
     /// The entries `[xx, xy, yx, yy]` (glam's order) of the matrices
     /// `m[i..i + N]`, one matrix per lane, without a bounds check (the
@@ -71,11 +97,11 @@ pub(crate) trait Lanes:
     /// # Safety
     /// `i + N <= m.len()`.
     #[inline(always)]
-    unsafe fn load_mat2s_unchecked(m: &[DMat2], i: usize) -> [Self; 4] {
+    unsafe fn load_mat2s_unchecked(cap: Self::Cap, m: &[DMat2], i: usize) -> [Self; 4] {
         debug_assert!(i + Self::N <= m.len());
         // SAFETY: the caller's contract.
         let at = |l: usize| unsafe { m.get_unchecked(i + l).to_cols_array() };
-        [0, 1, 2, 3].map(|e| Self::from_fn(|l| at(l)[e]))
+        [0, 1, 2, 3].map(|e| Self::from_fn(cap, |l| at(l)[e]))
     }
 
     /// Stores the lanes in `out[0..N]`.
@@ -121,7 +147,10 @@ pub(crate) trait Lanes:
     fn all_finite(values: &[Self]) -> bool {
         // x · 0 is ±0 for finite x and NaN for infinite or NaN x, and a
         // sum of them is NaN where one is; `±0 < 1` holds, `NaN < 1` not.
-        let (zero, one) = (Self::zero(), Self::splat(1.0));
+        let Some(first) = values.first() else {
+            return true;
+        };
+        let (zero, one) = (Self::zero(first.cap()), Self::splat(first.cap(), 1.0));
         let mut acc = zero;
         for &v in values {
             acc += v * zero;
@@ -131,7 +160,7 @@ pub(crate) trait Lanes:
 
     /// All lanes zero.
     #[inline(always)]
-    fn zero() -> Self {
-        Self::splat(0.0)
+    fn zero(cap: Self::Cap) -> Self {
+        Self::splat(cap, 0.0)
     }
 }

@@ -7,30 +7,34 @@ use glam::DVec2;
 /// A plain `f64` is one lane. Its loads check their bounds (one compare a
 /// row), so a pass instantiated with it is safe whatever the indices.
 impl Lanes for f64 {
+    type Cap = ();
     const N: usize = 1;
 
     #[inline(always)]
-    fn splat(x: f64) -> Self {
+    fn cap(self) {}
+
+    #[inline(always)]
+    fn splat((): (), x: f64) -> Self {
         x
     }
 
     #[inline(always)]
-    fn from_fn<F: Fn(usize) -> f64>(f: F) -> Self {
+    fn from_fn<F: Fn(usize) -> f64>((): (), f: F) -> Self {
         f(0)
     }
 
     #[inline(always)]
-    unsafe fn load_unchecked(v: &[f64], i: usize) -> Self {
+    unsafe fn load_unchecked((): (), v: &[f64], i: usize) -> Self {
         v[i]
     }
 
     #[inline(always)]
-    unsafe fn load_pairs_unchecked(v: &[DVec2], i: usize) -> (Self, Self) {
+    unsafe fn load_pairs_unchecked((): (), v: &[DVec2], i: usize) -> (Self, Self) {
         (v[i].x, v[i].y)
     }
 
     #[inline(always)]
-    unsafe fn load_mat2s_unchecked(m: &[glam::DMat2], i: usize) -> [Self; 4] {
+    unsafe fn load_mat2s_unchecked((): (), m: &[glam::DMat2], i: usize) -> [Self; 4] {
         m[i].to_cols_array()
     }
 

@@ -89,18 +89,20 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let mut r = 0;
         while r < n {
             let i0 = first + r;
+            let full = i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n;
             #[cfg(target_arch = "x86_64")]
-            if wide && i0 / lanes::LANES < self.lanes.blocks() && r + lanes::LANES <= n {
+            if let (true, Some(cap)) = (wide && full, build.avx2()) {
                 // Four lanes: eight (two blocks at once) gained nothing here,
                 // where the per-row stress update outweighs the pair sums.
-                let rows = Quads::new(&self.lanes, &self.grad_cv_lanes, i0 / lanes::LANES);
+                let b = i0 / lanes::LANES;
+                let rows = Quads::new(cap, &self.lanes, &self.grad_cv_lanes, b);
                 let (ch, ok) = self.update_lanes::<_, DAMP>(p, i0, rows, &mut out, r);
                 count += ch;
                 finite &= ok;
                 r += lanes::LANES;
                 continue;
             }
-            let _ = wide;
+            let _ = (wide, full);
             let rows = Row::new(&self.neighbours, &self.grad_cv, i0);
             let (ch, ok) = self.update_lanes::<_, DAMP>(p, i0, rows, &mut out, r);
             count += ch;
@@ -155,6 +157,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         rows: R,
     ) -> ([R::V; 4], [R::V; 4]) {
         type V<R> = <R as LaneRows>::V;
+        let cap = rows.cap();
         let (u, v) = (self.displacement.columns(), &p.velocity[..]);
         debug_assert!(i0 + V::<R>::N <= u.len());
         // SAFETY: rows `i0..i0 + N` are below the particle count, the
@@ -162,12 +165,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         // one-lane loads check their bounds).
         let (uix, uiy, (vix, viy)) = unsafe {
             (
-                V::<R>::load_unchecked(&u.x, i0),
-                V::<R>::load_unchecked(&u.y, i0),
-                V::<R>::load_pairs_unchecked(v, i0),
+                V::<R>::load_unchecked(cap, &u.x, i0),
+                V::<R>::load_unchecked(cap, &u.y, i0),
+                V::<R>::load_pairs_unchecked(cap, v, i0),
             )
         };
-        let z = V::<R>::zero();
+        let z = V::<R>::zero(cap);
         let (mut m, mut n) = ([z; 4], [z; 4]);
         for s in 0..rows.len() {
             // SAFETY: `s < len()`.
@@ -219,7 +222,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         if n > 1 {
             self.lane_rows[0].add(n);
         }
-        let eye = LaneMat2::identity();
+        let cap = g.xx.cap();
+        let eye = LaneMat2::identity(cap);
         let f = eye.add(&g);
         // F is kept in a local and stored once: reading it back through
         // the output made the compiler reload it with loads that straddle
@@ -230,14 +234,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             f.transpose()
                 .mul(&f)
                 .sub(&eye)
-                .scale(V::splat(0.5))
+                .scale(V::splat(cap, 0.5))
                 .symmetric_part()
         } else {
             f.sub(&eye).symmetric_part()
         };
         let mut count = 0;
         out.changed[r..r + n].fill(false);
-        let one = V::splat(1.0);
+        let one = V::splat(cap, 1.0);
         // A block none of whose particles may be damaged skips the test
         // (which would pass to no effect there).
         let damageable = match &self.block_can_damage {
@@ -271,12 +275,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 }
             }
             // SAFETY: `r + N <= out.damage.len()`, as for `out.f` above.
-            one - unsafe { V::load_unchecked(out.damage, r) }
+            one - unsafe { V::load_unchecked(cap, out.damage, r) }
         } else if D::ACTIVE {
             // SAFETY: as above.
-            one - unsafe { V::load_unchecked(out.damage, r) }
+            one - unsafe { V::load_unchecked(cap, out.damage, r) }
         } else {
-            one - V::zero()
+            one - V::zero(cap)
         };
         let [sxx, syy, sxy] = self.material_stress(strain);
         let mut s = if D::ACTIVE {
@@ -291,13 +295,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 g_dot.symmetric_part()
             };
             let [rxx, ryy, rxy] = self.material_stress(rate);
-            let bk = V::splat(self.beta) * keep;
+            let bk = V::splat(cap, self.beta) * keep;
             s = s.add(&LaneMat2::symmetric(rxx, ryy, rxy).scale(bk));
         }
         let pk = if green { f.mul(&s) } else { s };
         // SAFETY: rows `i0..i0 + N` are below the particle count, the
         // length of `b` (the one-lane load checks it).
-        let bt = unsafe { LaneMat2::<V>::load_unchecked(&self.b, i0) }.transpose();
+        let bt = unsafe { LaneMat2::<V>::load_unchecked(cap, &self.b, i0) }.transpose();
         pk.mul(&bt).store_columns(&mut out.piola_b, r);
         let finite = V::all_finite(&pk.entries())
             && V::all_finite(&f.entries())
@@ -335,15 +339,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// lanes).
     #[inline(always)]
     fn material_stress<V: Lanes>(&self, e: [V; 3]) -> [V; 3] {
+        let cap = e[0].cap();
         // Entry by entry, not through `map`, whose closure would be
         // compiled without the wide build's instructions.
         let e = [lanes_of(e[0]), lanes_of(e[1]), lanes_of(e[2])];
         if V::N == 4 {
             let s = (self.material).in_plane_stress_x4(e.map(|c| [c[0], c[1], c[2], c[3]]));
             [
-                V::from_fn(|l| s[0][l]),
-                V::from_fn(|l| s[1][l]),
-                V::from_fn(|l| s[2][l]),
+                V::from_fn(cap, |l| s[0][l]),
+                V::from_fn(cap, |l| s[1][l]),
+                V::from_fn(cap, |l| s[2][l]),
             ]
         } else {
             let s: [SymTensor2; 8] = std::array::from_fn(|l| {
@@ -354,9 +359,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 }
             });
             [
-                V::from_fn(|l| s[l].xx),
-                V::from_fn(|l| s[l].yy),
-                V::from_fn(|l| s[l].xy),
+                V::from_fn(cap, |l| s[l].xx),
+                V::from_fn(cap, |l| s[l].yy),
+                V::from_fn(cap, |l| s[l].xy),
             ]
         }
     }

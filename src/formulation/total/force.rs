@@ -136,13 +136,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             let b = i0 / lanes::LANES;
             let end = (r + lanes::LANES).min(out.len());
             #[cfg(target_arch = "x86_64")]
-            if wide && b < self.lanes.blocks() {
+            if let (true, Some(cap)) = (wide && b < self.lanes.blocks(), build.avx2()) {
                 // The viscosity in a loop of its own where there are 16
                 // vector registers (AVX2); with AVX-512's 32, one loop.
                 let visc = (av, !build.eight());
                 let (t, grads, close) = (&self.lanes, &self.grad_v_lanes, &self.closure_lanes);
-                let pair = Octets::new(t, grads, b).zip(Octets::new(t, close, b));
-                if let (true, Some(rows), true) = (build.eight(), pair, r + 8 <= out.len()) {
+                let octets = |c8| Octets::new(c8, t, grads, b).zip(Octets::new(c8, t, close, b));
+                if let (Some(rows), true) = (build.avx512().and_then(octets), r + 8 <= out.len()) {
                     let weak = Some([self.closure_mask.block(b), self.closure_mask.block(b + 1)]);
                     let out = &mut out[r..r + 8];
                     match with_viscosity {
@@ -152,7 +152,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     r += 8;
                     continue;
                 }
-                let rows = (Quads::new(t, grads, b), Quads::new(t, close, b));
+                let rows = (Quads::new(cap, t, grads, b), Quads::new(cap, t, close, b));
                 let weak = Some([self.closure_mask.block(b); 2]);
                 let out = &mut out[r..end];
                 match with_viscosity {
@@ -207,11 +207,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         if n > 1 {
             self.lane_rows[1].add(n);
         }
+        let cap = rows.cap();
+        let splat = |x| V::<R>::splat(cap, x);
         let h = self.h;
-        let hh = V::<R>::splat(0.01 * h * h);
+        let hh = splat(0.01 * h * h);
         let c0 = self.sound_speed;
-        let (alpha_c, beta) = (V::<R>::splat(av.alpha * c0), V::<R>::splat(av.beta));
-        let (h, half) = (V::<R>::splat(h), V::<R>::splat(0.5));
+        let (alpha_c, beta) = (splat(av.alpha * c0), splat(av.beta));
+        let (h, half) = (splat(h), splat(0.5));
         let (pb, xc, vc, rho) = (&input.piola_b.e, input.x, input.v, input.rho);
         debug_assert!(i0 + n <= rho.len());
         // SAFETY: rows `i0..i0 + N` are below the particle count, the
@@ -219,18 +221,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         // the one-lane loads check their bounds).
         let ((xix, xiy), (vix, viy), pbi, rho_i) = unsafe {
             (
-                V::<R>::load_pairs_unchecked(xc, i0),
-                V::<R>::load_pairs_unchecked(vc, i0),
+                V::<R>::load_pairs_unchecked(cap, xc, i0),
+                V::<R>::load_pairs_unchecked(cap, vc, i0),
                 [
-                    V::<R>::load_unchecked(&pb[0], i0),
-                    V::<R>::load_unchecked(&pb[1], i0),
-                    V::<R>::load_unchecked(&pb[2], i0),
-                    V::<R>::load_unchecked(&pb[3], i0),
+                    V::<R>::load_unchecked(cap, &pb[0], i0),
+                    V::<R>::load_unchecked(cap, &pb[1], i0),
+                    V::<R>::load_unchecked(cap, &pb[2], i0),
+                    V::<R>::load_unchecked(cap, &pb[3], i0),
                 ],
-                V::<R>::load_unchecked(rho, i0),
+                V::<R>::load_unchecked(cap, rho, i0),
             )
         };
-        let z = V::<R>::zero();
+        let z = V::<R>::zero(cap);
         let (mut ax, mut ay, mut cx, mut cy) = (z, z, z, z);
         // Slot `s`'s stress term, added to `ax, ay`. Macros, not closures:
         // the closures were not inlined into the AVX2 build, whose lane
@@ -308,7 +310,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             // sums that start at +0 and so are never -0; a slot where no
             // lane has a weakened bond is skipped), then `· (0.5 / m) · ρ`.
             let (mut kx, mut ky) = (z, z);
-            let closing_margin = V::<R>::splat(1.0 + 1e-12);
+            let closing_margin = splat(1.0 + 1e-12);
             // Slot `s`'s closure term, added to `kx, ky`.
             macro_rules! closure {
                 ($s:expr) => {{
@@ -366,8 +368,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             // SAFETY: as for the density; `marked` holds eight values.
             let (m, marked) = unsafe {
                 (
-                    V::<R>::load_unchecked(input.mass, i0),
-                    V::<R>::load_unchecked(&marked, 0),
+                    V::<R>::load_unchecked(cap, input.mass, i0),
+                    V::<R>::load_unchecked(cap, &marked, 0),
                 )
             };
             let scale = half / m;
@@ -376,11 +378,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         }
         if let Some(extra) = input.extra {
             // SAFETY: as for the density (`ForceInput::fits`).
-            let (ex, ey) = unsafe { V::<R>::load_pairs_unchecked(extra, i0) };
+            let (ex, ey) = unsafe { V::<R>::load_pairs_unchecked(cap, extra, i0) };
             ax += ex;
             ay += ey;
         }
-        let inv = V::<R>::splat(1.0) / rho_i;
+        let inv = splat(1.0) / rho_i;
         V::<R>::store_pairs(ax * inv, ay * inv, out);
     }
 }

@@ -4,15 +4,15 @@
 //! damage update.
 
 use super::*;
-use crate::simd::Lanes;
+use crate::simd::{Avx2, Lanes};
 
 /// Lanes `v[j[l]]` (or their field `f`) of the neighbours `j` of a group
 /// of pairs, without bounds checks for wide lanes (the caller's contract:
 /// every `j[l] < v.len()`, from `check_list` and `lanes_fit`); one lane
 /// checks its bound.
 macro_rules! gather {
-    ($V:ty, $v:expr, $j:expr $(, $f:ident)?) => {
-        <$V>::from_fn(|l| {
+    ($V:ty, $cap:expr, $v:expr, $j:expr $(, $f:ident)?) => {
+        <$V>::from_fn($cap, |l| {
             let e = if <$V>::N == 1 {
                 $v[$j[0]]
             } else {
@@ -97,25 +97,25 @@ impl<
 
     /// Row `i`'s pair sum as four partial sums, pair `k` of the row into
     /// sum `k mod 4`, then `(s0 + s1) + (s2 + s3)`, plus the crack
-    /// closure: with `wide` (AVX2) the full groups of four pairs run one
+    /// closure: with `wide` (the AVX2 capability) the full groups of four pairs run one
     /// pair per lane, the rest one pair at a time, through the same
     /// [`Self::force_lanes`], so both give the same bits.
     #[inline(always)]
-    pub(super) fn force_row(&self, p: &Particles, i: usize, wide: bool) -> DVec2 {
+    pub(super) fn force_row(&self, p: &Particles, i: usize, wide: Option<Avx2>) -> DVec2 {
         let Range { start, end } = self.row(i);
         let mut first = start;
         let mut sums = [DVec2::ZERO; 4];
         #[cfg(target_arch = "x86_64")]
-        if wide {
+        if let Some(cap) = wide {
             use crate::simd::F64x4;
             first = start + (end - start) / 4 * 4;
-            let mut acc = [(F64x4::zero(), F64x4::zero())];
+            let mut acc = [(F64x4::zero(cap), F64x4::zero(cap))];
             self.force_lanes::<F64x4, 1>(p, i, start..first, &mut acc);
             let (x, y) = (acc[0].0.to_array(), acc[0].1.to_array());
             sums = std::array::from_fn(|l| DVec2::new(x[l], y[l]));
         }
         let _ = wide;
-        let mut acc = sums.map(|s| (s.x, s.y));
+        let mut acc = [0, 1, 2, 3].map(|l| (sums[l].x, sums[l].y));
         self.force_lanes::<f64, 4>(p, i, first..end, &mut acc);
         let sums = acc.map(|(x, y)| DVec2::new(x, y));
         let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
@@ -152,7 +152,8 @@ impl<
         acc: &mut [(V, V); M],
     ) {
         let nl = &self.neighbours;
-        let splat = V::splat;
+        let cap = acc[0].0.cap();
+        let splat = |x| V::splat(cap, x);
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
         let (si, ri) = (self.stress_total[i], self.art[i]);
         let (sxx, syy, sxy) = (splat(si.xx), splat(si.yy), splat(si.xy));
@@ -180,23 +181,23 @@ impl<
             // every array read (`lanes_fit`, which the caller checks for
             // wide lanes; one lane checks its bounds).
             // SAFETY: `c + N <= pairs.end`, within the pair arrays.
-            let (gx, gy) = unsafe { V::load_pairs_unchecked(&self.pair_grad, c) };
-            let sjxx = gather!(V, st, j, xx);
-            let sjyy = gather!(V, st, j, yy);
-            let sjxy = gather!(V, st, j, xy);
+            let (gx, gy) = unsafe { V::load_pairs_unchecked(cap, &self.pair_grad, c) };
+            let sjxx = gather!(V, cap, st, j, xx);
+            let sjyy = gather!(V, cap, st, j, yy);
+            let sjxy = gather!(V, cap, st, j, xy);
             let fx = sxy.mul_add(gy, sxx * gx) + sjxy.mul_add(gy, sjxx * gx);
             let fy = syy.mul_add(gy, sxy * gx) + sjyy.mul_add(gy, sjxy * gx);
-            let mut pi = V::zero();
+            let mut pi = V::zero(cap);
             if visc.is_some() {
                 let (x, y) = (
-                    xix - gather!(V, p.position, j, x),
-                    xiy - gather!(V, p.position, j, y),
+                    xix - gather!(V, cap, p.position, j, x),
+                    xiy - gather!(V, cap, p.position, j, y),
                 );
                 let (u, v) = (
-                    vix - gather!(V, p.velocity, j, x),
-                    viy - gather!(V, p.velocity, j, y),
+                    vix - gather!(V, cap, p.velocity, j, x),
+                    viy - gather!(V, cap, p.velocity, j, y),
                 );
-                let rho_bar = half * (rho_i + gather!(V, p.density, j));
+                let rho_bar = half * (rho_i + gather!(V, cap, p.density, j));
                 // ArtificialViscosity::pi_fused, term for term.
                 let vx = u.mul_add(x, v * y);
                 let q = x.mul_add(x, y * y) + hh;
@@ -210,21 +211,21 @@ impl<
                 let f = if asr.exponent == 4 {
                     // ArtificialStress::pair_factor, term for term.
                     // SAFETY: as for the gradients.
-                    let f = unsafe { V::load_unchecked(&self.pair_w, c) } * inv_w_dx;
+                    let f = unsafe { V::load_unchecked(cap, &self.pair_w, c) } * inv_w_dx;
                     let f2 = f * f;
                     f2 * f2
                 } else {
-                    V::from_fn(|l| asr.pair_factor(self.pair_w[c + l], self.inv_w_dx))
+                    V::from_fn(cap, |l| asr.pair_factor(self.pair_w[c + l], self.inv_w_dx))
                 };
-                let qxx = rxx + gather!(V, art, j, xx);
-                let qyy = ryy + gather!(V, art, j, yy);
-                let qxy = rxy + gather!(V, art, j, xy);
+                let qxx = rxx + gather!(V, cap, art, j, xx);
+                let qyy = ryy + gather!(V, cap, art, j, yy);
+                let qxy = rxy + gather!(V, cap, art, j, xy);
                 tx = qxy.mul_add(gy, qxx * gx).mul_add(f, tx);
                 ty = qyy.mul_add(gy, qxy * gx).mul_add(f, ty);
             }
-            let mj = gather!(V, p.mass, j);
+            let mj = gather!(V, cap, p.mass, j);
             let mjw = match &self.springs {
-                Some(s) => mj * V::from_fn(|l| s.factor(c + l)),
+                Some(s) => mj * V::from_fn(cap, |l| s.factor(c + l)),
                 None => mj,
             };
             let (ax, ay) = &mut acc[group];
@@ -245,7 +246,7 @@ impl<
         p: &Particles,
         i: usize,
         row: RowPairs<'_>,
-        wide: bool,
+        wide: Option<Avx2>,
     ) -> (DMat2, f64, DVec2) {
         let len = row.idx.len();
         if self.opts.kernel_correction {
@@ -258,10 +259,10 @@ impl<
         let mut first = 0;
         let mut sums = [RateSums::default(); 4];
         #[cfg(target_arch = "x86_64")]
-        if wide {
+        if let Some(cap) = wide {
             use crate::simd::F64x4;
             first = len / 4 * 4;
-            let mut acc = [[F64x4::zero(); 7]];
+            let mut acc = [[F64x4::zero(cap); 7]];
             self.rate_lanes::<F64x4, 1>(p, i, &row, 0..first, &mut acc);
             // Lane by lane, not through `map`, whose closure would be
             // compiled without AVX and call the stores out of line.
@@ -339,7 +340,8 @@ impl<
         ks: Range<usize>,
         acc: &mut [[V; 7]; M],
     ) {
-        let splat = V::splat;
+        let cap = acc[0][0].cap();
+        let splat = |x| V::splat(cap, x);
         let (vi, rho_i) = (p.velocity[i], p.density[i]);
         let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
         let xsph = self.opts.xsph.is_some();
@@ -352,17 +354,17 @@ impl<
                 *j = row.idx[k + l] as usize;
             }
             // SAFETY: `k + N <= ks.end`, within the row's pairs.
-            let (gx, gy) = unsafe { V::load_pairs_unchecked(row.grad, k) };
+            let (gx, gy) = unsafe { V::load_pairs_unchecked(cap, row.grad, k) };
             // Every `gather!`: every index of the list is below its
             // particle count (`check_list` at each search), the length of
             // every array read (`lanes_fit`, which the caller checks for
             // wide lanes; one lane checks its bounds).
-            let u = gather!(V, p.velocity, j, x) - vix;
-            let v = gather!(V, p.velocity, j, y) - viy;
-            let (mj, vol) = (gather!(V, p.mass, j), gather!(V, self.volume, j));
+            let u = gather!(V, cap, p.velocity, j, x) - vix;
+            let v = gather!(V, cap, p.velocity, j, y) - viy;
+            let (mj, vol) = (gather!(V, cap, p.mass, j), gather!(V, cap, self.volume, j));
             let (vw, mw) = match &self.springs {
                 Some(s) => {
-                    let w = V::from_fn(|l| s.factor(row.first + k + l));
+                    let w = V::from_fn(cap, |l| s.factor(row.first + k + l));
                     (vol * w, mj * w)
                 }
                 None => (vol, mj),
@@ -374,9 +376,9 @@ impl<
             *gyy = (v * gy).mul_add(vw, *gyy);
             *d = mw.neg_mul_add(v.mul_add(gy, u * gx), *d);
             if xsph {
-                let rho_bar = half * (rho_i + gather!(V, p.density, j));
+                let rho_bar = half * (rho_i + gather!(V, cap, p.density, j));
                 // SAFETY: as for the gradients.
-                let kw = mj / rho_bar * unsafe { V::load_unchecked(row.w, k) };
+                let kw = mj / rho_bar * unsafe { V::load_unchecked(cap, row.w, k) };
                 *sx = u.mul_add(kw, *sx);
                 *sy = v.mul_add(kw, *sy);
             }
@@ -392,7 +394,7 @@ impl<
         row: RowPairs<'_>,
         out: &mut RatesOut<'_>,
         r: usize,
-        wide: bool,
+        wide: Option<Avx2>,
     ) {
         let (g, d, x) = self.rate_sums(p, i, row, wide);
         out.grad[r] = g;

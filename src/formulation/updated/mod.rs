@@ -532,7 +532,7 @@ impl<
 
     #[inline(always)]
     fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
-        let wide = build.wide() && self.solver.lanes_fit(self.p);
+        let wide = build.avx2().filter(|_| self.solver.lanes_fit(self.p));
         for (o, i) in out.iter_mut().zip(first..) {
             *o = self.solver.force_row(self.p, i, wide);
         }
@@ -673,7 +673,7 @@ impl<
 
     #[inline(always)]
     fn rows(&self, first: usize, mut out: RatesOut<'_>, build: lanes::Build) {
-        let wide = build.wide() && self.solver.lanes_fit(self.p);
+        let wide = build.avx2().filter(|_| self.solver.lanes_fit(self.p));
         for r in 0..out.grad.len() {
             let (s, i) = (self.solver, first + r);
             let start = s.neighbours.offsets[i];
