@@ -63,6 +63,19 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         }
     }
 
+    /// Accelerations (m/s²) of every particle from `input`, in parallel
+    /// chunks in this solver's build.
+    pub(super) fn force_pass(&self, input: ForceInput<'_>, acc: &mut [DVec2]) {
+        lanes::for_each_chunk(
+            acc,
+            &ForceRows {
+                solver: self,
+                input,
+            },
+            self.build,
+        );
+    }
+
     /// Hourglass control and contact of particle `i` (N/m³ per unit
     /// thickness), at positions `x` with deformation gradients `f`:
     /// Ganzenmüller's hourglass force `Σ_j C_hg E V0_j f_ij W_ij (γ_ij ·

@@ -517,16 +517,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             });
             self.extra_force = extra;
         }
-        let this = &*self;
-        let input = this.force_input(p);
-        lanes::for_each_chunk(
-            acc,
-            &ForceRows {
-                solver: this,
-                input,
-            },
-            this.build,
-        );
+        self.force_pass(self.force_input(p), acc);
     }
 
     fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
@@ -631,14 +622,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             viscosity: None,
             extra: (!extra.is_empty()).then_some(&extra[..]),
         };
-        lanes::for_each_chunk(
-            acc,
-            &ForceRows {
-                solver: this,
-                input,
-            },
-            this.build,
-        );
+        this.force_pass(input, acc);
     }
 
     fn smoothing_length(&self) -> f64 {
