@@ -101,14 +101,17 @@ impl CubicSpline {
     #[target_feature(enable = "avx2")]
     fn groups_avx2(&self, cap: crate::simd::Avx2, x: &mut [DVec2], w: &mut [f64]) -> usize {
         use crate::simd::{F64x4, Vec2x4};
-        let splat = |x| F64x4::splat(cap, x);
-        let (one, two, zero) = (splat(1.0), splat(2.0), F64x4::zero(cap));
-        let (inv_h, norm) = (splat(self.inv_h), splat(self.norm));
-        let (a1, a2) = (splat(1.5), splat(0.75));
-        let outer_w = splat(self.norm * 0.25);
-        let (b1, b2) = (splat(-3.0), splat(2.25));
-        let inner_d = splat(self.norm * self.inv_h);
-        let outer_d = splat(-self.norm * self.inv_h * 0.75);
+        let (one, two, zero) = (
+            F64x4::splat(cap, 1.0),
+            F64x4::splat(cap, 2.0),
+            F64x4::zero(cap),
+        );
+        let (inv_h, norm) = (F64x4::splat(cap, self.inv_h), F64x4::splat(cap, self.norm));
+        let (a1, a2) = (F64x4::splat(cap, 1.5), F64x4::splat(cap, 0.75));
+        let outer_w = F64x4::splat(cap, self.norm * 0.25);
+        let (b1, b2) = (F64x4::splat(cap, -3.0), F64x4::splat(cap, 2.25));
+        let inner_d = F64x4::splat(cap, self.norm * self.inv_h);
+        let outer_d = F64x4::splat(cap, -self.norm * self.inv_h * 0.75);
         let groups = x.len().min(w.len()) / 4 * 4;
         for k in (0..groups).step_by(4) {
             let s = Vec2x4::load(cap, &x[k..k + 4]);

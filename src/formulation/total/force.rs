@@ -221,12 +221,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             self.lane_rows[1].add(n);
         }
         let cap = rows.cap();
-        let splat = |x| V::<R>::splat(cap, x);
         let h = self.h;
-        let hh = splat(0.01 * h * h);
+        let hh = V::<R>::splat(cap, 0.01 * h * h);
         let c0 = self.sound_speed;
-        let (alpha_c, beta) = (splat(av.alpha * c0), splat(av.beta));
-        let (h, half) = (splat(h), splat(0.5));
+        let (alpha_c, beta) = (
+            V::<R>::splat(cap, av.alpha * c0),
+            V::<R>::splat(cap, av.beta),
+        );
+        let (h, half) = (V::<R>::splat(cap, h), V::<R>::splat(cap, 0.5));
         let (pb, xc, vc, rho) = (&input.piola_b.e, input.x, input.v, input.rho);
         debug_assert!(i0 + n <= rho.len());
         // SAFETY: rows `i0..i0 + N` are below the particle count, the
@@ -323,7 +325,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             // sums that start at +0 and so are never -0; a slot where no
             // lane has a weakened bond is skipped), then `· (0.5 / m) · ρ`.
             let (mut kx, mut ky) = (z, z);
-            let closing_margin = splat(1.0 + 1e-12);
+            let closing_margin = V::<R>::splat(cap, 1.0 + 1e-12);
             // Slot `s`'s closure term, added to `kx, ky`.
             macro_rules! closure {
                 ($s:expr) => {{
@@ -395,7 +397,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             ax += ex;
             ay += ey;
         }
-        let inv = splat(1.0) / rho_i;
+        let inv = V::<R>::splat(cap, 1.0) / rho_i;
         V::<R>::store_pairs(ax * inv, ay * inv, out);
     }
 }

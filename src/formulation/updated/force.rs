@@ -153,22 +153,34 @@ impl<
     ) {
         let nl = &self.neighbours;
         let cap = acc[0].0.cap();
-        let splat = |x| V::splat(cap, x);
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
         let (si, ri) = (self.stress_total[i], self.art[i]);
-        let (sxx, syy, sxy) = (splat(si.xx), splat(si.yy), splat(si.xy));
-        let (rxx, ryy, rxy) = (splat(ri.xx), splat(ri.yy), splat(ri.xy));
-        let (xix, xiy, vix, viy) = (splat(xi.x), splat(xi.y), splat(vi.x), splat(vi.y));
-        let rho_i = splat(rho_i);
+        let (sxx, syy, sxy) = (
+            V::splat(cap, si.xx),
+            V::splat(cap, si.yy),
+            V::splat(cap, si.xy),
+        );
+        let (rxx, ryy, rxy) = (
+            V::splat(cap, ri.xx),
+            V::splat(cap, ri.yy),
+            V::splat(cap, ri.xy),
+        );
+        let (xix, xiy, vix, viy) = (
+            V::splat(cap, xi.x),
+            V::splat(cap, xi.y),
+            V::splat(cap, vi.x),
+            V::splat(cap, vi.y),
+        );
+        let rho_i = V::splat(cap, rho_i);
         let h = self.h;
-        let hh = splat(0.01 * h * h);
-        let (h, half) = (splat(h), splat(0.5));
+        let hh = V::splat(cap, 0.01 * h * h);
+        let (h, half) = (V::splat(cap, h), V::splat(cap, 0.5));
         let visc = self.opts.viscosity;
-        let (alpha_c, beta) = visc.map_or((splat(0.0), splat(0.0)), |av| {
-            (splat(av.alpha * self.c0), splat(av.beta))
+        let (alpha_c, beta) = visc.map_or((V::splat(cap, 0.0), V::splat(cap, 0.0)), |av| {
+            (V::splat(cap, av.alpha * self.c0), V::splat(cap, av.beta))
         });
         let asr = self.opts.artificial_stress;
-        let inv_w_dx = splat(self.inv_w_dx);
+        let inv_w_dx = V::splat(cap, self.inv_w_dx);
         let (st, art) = (&self.stress_total[..], &self.art[..]);
         let mut group = 0;
         for c in pairs.step_by(V::N) {
@@ -341,9 +353,13 @@ impl<
         acc: &mut [[V; 7]; M],
     ) {
         let cap = acc[0][0].cap();
-        let splat = |x| V::splat(cap, x);
         let (vi, rho_i) = (p.velocity[i], p.density[i]);
-        let (vix, viy, rho_i, half) = (splat(vi.x), splat(vi.y), splat(rho_i), splat(0.5));
+        let (vix, viy, rho_i, half) = (
+            V::splat(cap, vi.x),
+            V::splat(cap, vi.y),
+            V::splat(cap, rho_i),
+            V::splat(cap, 0.5),
+        );
         let xsph = self.opts.xsph.is_some();
         let mut group = 0;
         for k in ks.step_by(V::N) {
