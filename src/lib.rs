@@ -42,7 +42,6 @@ pub mod output;
 pub(crate) mod parallel;
 pub mod particles;
 pub mod scenes;
-#[cfg(target_arch = "x86_64")]
 pub(crate) mod simd;
 pub mod simulation;
 pub mod tensor;

@@ -41,6 +41,7 @@ pub(crate) struct LaneTable {
     k: Vec<[u32; LANES]>,
     /// Whether each slot's neighbours are consecutive particles
     /// (`j[l] = j[0] + l`), so that their data loads as one block.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     consecutive: Vec<bool>,
     /// Number of full blocks; rows from `blocks · LANES` on are summed row
     /// by row.
@@ -126,6 +127,7 @@ impl LaneTable {
 
     /// Block `b`'s slots: the neighbours of its lanes, and whether they
     /// are consecutive particles.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     #[inline]
     pub(crate) fn slots(&self, b: usize) -> Slots<'_> {
         let r = self.offsets[b]..self.offsets[b + 1];
@@ -251,6 +253,7 @@ impl LaneVectors {
     /// Block `b`'s slots, as where each slot's lanes are in the tables of
     /// x and y lanes; every entry of the first is an index into the other
     /// two.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     #[inline(always)]
     #[allow(clippy::type_complexity)]
     pub(crate) fn block(
@@ -325,6 +328,7 @@ impl SlotMask {
     }
 
     /// Block `b`'s words.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     #[inline(always)]
     pub(crate) fn block(&self, b: usize) -> &[u64] {
         &self.words[self.offsets[b]..self.offsets[b + 1]]
@@ -332,6 +336,7 @@ impl SlotMask {
 }
 
 /// One block's slots (see [`LaneTable::slots`]).
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Slots<'a> {
     /// Neighbour of each lane, per slot.
@@ -430,6 +435,7 @@ impl Build {
     }
 
     /// The capability of eight-lane code, in a build that may use it.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     #[inline(always)]
     pub(crate) fn avx512(self) -> Option<Avx512> {
         #[cfg(target_arch = "x86_64")]

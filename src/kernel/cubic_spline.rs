@@ -80,6 +80,7 @@ impl Kernel for CubicSpline {
     /// Four pairs at a time in AVX2 lanes where the processor has it (the
     /// square root and the division then run four-wide), term for term as
     /// [`Kernel::value`] and [`Kernel::gradient`]; the rest pair by pair.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     fn gradients_and_values(&self, x: &mut [DVec2], w: &mut [f64]) {
         let mut done = 0;
         #[cfg(target_arch = "x86_64")]

@@ -50,6 +50,7 @@ pub(crate) enum Avx2 {}
 /// [`Avx2`]).
 #[cfg(not(target_arch = "x86_64"))]
 #[derive(Clone, Copy, Debug)]
+#[allow(dead_code)]
 pub(crate) enum Avx512 {}
 
 use glam::{DMat2, DVec2};

@@ -100,6 +100,7 @@ impl<
     /// closure: with `wide` (the AVX2 capability) the full groups of four pairs run one
     /// pair per lane, the rest one pair at a time, through the same
     /// [`Self::force_lanes`], so both give the same bits.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     #[inline(always)]
     pub(super) fn force_row(&self, p: &Particles, i: usize, wide: Option<Avx2>) -> DVec2 {
         let Range { start, end } = self.row(i);
@@ -252,6 +253,7 @@ impl<
     /// `Σ_j m_j / ρ̄_ij W_ij (v_j - v_i)` (zero without XSPH) of row `i`.
     /// Without kernel correction each is summed as four partial sums, like
     /// [`Self::force_row`], in AVX2 lanes with `wide`.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     #[inline(always)]
     pub(super) fn rate_sums(
         &self,
