@@ -13,14 +13,13 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::DVec2;
 use sph_fracture::damage::NoDamage;
-use sph_fracture::formulation::{
-    Formulation, FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian,
-};
+use sph_fracture::formulation::{FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::geometry::{Lattice, Rectangle};
 use sph_fracture::integrator::Leapfrog;
 use sph_fracture::kernel::{CubicSpline, Dimension, Kernel};
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::{CellGrid, NeighbourList, NeighbourSearch};
+use sph_fracture::prelude::*;
 use sph_fracture::{ParticleFlags, Particles, Simulation, SimulationBuilder};
 use std::time::Duration;
 

@@ -13,7 +13,7 @@ use glam::DVec2;
 use serde::Serialize;
 use sph_fracture::bonds::BondStore;
 use sph_fracture::damage::Kurumatani;
-use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::Leapfrog;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
@@ -22,6 +22,7 @@ use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
     ensure_dir, write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::NotchedPlate;
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::PathBuf;

@@ -12,7 +12,7 @@ mod common;
 
 use common::Progress;
 use serde::Serialize;
-use sph_fracture::formulation::{Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian};
+use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, PredictorCorrector, TimeIntegrator, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::material::LinearElastic;
@@ -20,6 +20,7 @@ use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::{
     ensure_dir, write_csv, write_json, Axis, LineChart, PointField, PvdSeries, Series,
 };
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{period_from_crossings, OscillatingPlate, PlateLattice};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::PathBuf;

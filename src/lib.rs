@@ -41,6 +41,7 @@ pub mod neighbour;
 pub mod output;
 pub(crate) mod parallel;
 pub mod particles;
+pub mod prelude;
 pub mod scenes;
 pub(crate) mod simd;
 pub mod simulation;

@@ -1,12 +1,13 @@
 //! The builder refuses bad parts and bad combinations with actionable errors.
 
 use glam::DVec2;
-use sph_fracture::formulation::{Formulation, TotalLagrangian, UlStress, UpdatedLagrangian};
+use sph_fracture::formulation::{TotalLagrangian, UlStress, UpdatedLagrangian};
 use sph_fracture::geometry::{Lattice, Rectangle};
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension, WendlandC2};
 use sph_fracture::material::{ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::{BruteForce, CellGrid};
+use sph_fracture::prelude::*;
 use sph_fracture::{Error, ParticleFlags, Particles, SimulationBuilder};
 
 fn rock() -> LinearElastic {

@@ -6,13 +6,14 @@
 use glam::DVec2;
 use sph_fracture::damage::Kurumatani;
 use sph_fracture::formulation::{
-    ArtificialViscosity, Formulation, FormulationSpec, TotalLagrangian, UpdatedLagrangian,
+    ArtificialViscosity, FormulationSpec, TotalLagrangian, UpdatedLagrangian,
 };
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::{ConstantVelocity, RayleighDamping};
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::NotchedPlate;
 use sph_fracture::simulation::content_digest;
 use sph_fracture::{Error, SimulationBuilder};

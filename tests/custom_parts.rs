@@ -11,9 +11,7 @@
 
 use sph_fracture::bonds::{BondDamageRule, BondStore};
 use sph_fracture::damage::{DamageLaw, FractureMaterial, Kurumatani, D_MAX};
-use sph_fracture::formulation::{
-    Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
-};
+use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian};
 use sph_fracture::glam::DVec2;
 use sph_fracture::integrator::{Leapfrog, System, TimeIntegrator, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension, Kernel, WendlandC2};
@@ -21,6 +19,7 @@ use sph_fracture::material::{
     Constitutive, ElasticMaterial, EquationOfState, LinearElastic, LinearEos, PlaneCondition,
 };
 use sph_fracture::neighbour::{CellGrid, NeighbourList, NeighbourSearch};
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{
     period_from_crossings, pull_bar, NotchedPlate, OscillatingPlate, PlateLattice,
 };

@@ -6,15 +6,14 @@
 
 use glam::{DMat2, DVec2};
 use sph_fracture::damage::NoDamage;
-use sph_fracture::formulation::{
-    Formulation, FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian,
-};
+use sph_fracture::formulation::{FormulationSpec, SolverParts, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::geometry::{Lattice, Rectangle};
 use sph_fracture::integrator::{PredictorCorrector, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension, Kernel};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::{Constitutive, ElasticMaterial, LinearElastic};
 use sph_fracture::neighbour::CellGrid;
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{count_clusters, CollidingRings, OscillatingPlate, PlateLattice};
 use sph_fracture::tensor::SymTensor2;
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, Simulation, SimulationBuilder};

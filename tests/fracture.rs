@@ -5,14 +5,13 @@ use glam::DVec2;
 use sph_fracture::bonds::BondStore;
 use sph_fracture::damage::DamageLaw;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
-use sph_fracture::formulation::{
-    Formulation, FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian,
-};
+use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian};
 use sph_fracture::integrator::Leapfrog;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{softening_work, NotchedPlate, StrainPath};
 use sph_fracture::simulation::Built;
 use sph_fracture::{Error, ParticleFlags, ParticleInit, Particles, SimulationBuilder};

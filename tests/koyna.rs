@@ -2,10 +2,11 @@
 //! (docs/validation.md, "The Koyna dam").
 
 use glam::DVec2;
-use sph_fracture::formulation::{Formulation, TotalLagrangian};
+use sph_fracture::formulation::TotalLagrangian;
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
 use sph_fracture::SimulationBuilder;
 

@@ -10,11 +10,11 @@ use crate::dam::{DamConfig, Study};
 use glam::DVec2;
 use serde::Serialize;
 use sph_fracture::excitation::G;
-use sph_fracture::formulation::Formulation;
 use sph_fracture::integrator::TimeIntegrator;
 use sph_fracture::output::{
     write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
+use sph_fracture::prelude::*;
 use sph_fracture::scenes::{cluster_labels, DAM};
 use sph_fracture::Simulation;
 use std::path::Path;

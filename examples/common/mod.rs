@@ -5,9 +5,9 @@
 
 use glam::DVec2;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use sph_fracture::formulation::Formulation;
 use sph_fracture::integrator::TimeIntegrator;
 use sph_fracture::output::{PointField, PvdSeries};
+use sph_fracture::prelude::*;
 use sph_fracture::Simulation;
 use std::time::Instant;
 

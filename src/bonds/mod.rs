@@ -9,6 +9,12 @@ use crate::error::{Error, Result};
 use crate::neighbour::NeighbourList;
 use glam::DVec2;
 
+/// Bond damage at which a pseudo-spring breaks, unless set: the damage
+/// cap itself, so that a crack band dissipates its whole softening curve
+/// (breaking at 0.99 cut a third of the energy of a 1 m notched plate at
+/// dx = 12.5 mm, where `h ≪ ℓ_ch` makes the softening tail long).
+pub const DEFAULT_CRITICAL_DAMAGE: f64 = crate::damage::D_MAX;
+
 /// A store of particle pairs with reference geometry and an interaction
 /// factor `f_ij ∈ [0, 1]` that scales every pair sum of a damaging solver.
 ///

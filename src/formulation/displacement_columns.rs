@@ -20,7 +20,7 @@ use std::sync::Arc;
 /// as a formulation's vectorised passes read them.
 ///
 /// A formulation that keeps them lends them to the integrator
-/// ([`Formulation::lend_displacement_columns`](super::Formulation::lend_displacement_columns)),
+/// ([`Forces::lend_displacement_columns`](super::Forces::lend_displacement_columns)),
 /// whose pass that moves the particles fills them on its way; the
 /// formulation then skips the pass that would compute them. The contents
 /// are the formulation's business: this type has no public fields or

@@ -13,7 +13,8 @@
 //!
 //! The builder turns a *spec* ([`FormulationSpec`], the options a user
 //! chooses) plus the kernel, constitutive model and neighbour search into a
-//! *solver* ([`Formulation`]) compiled for exactly those parts.
+//! *solver* ([`Formulation`]: its [`Forces`], [`StateIo`] and
+//! [`Diagnostics`]) compiled for exactly those parts.
 
 mod displacement_columns;
 mod lane_rows;
@@ -21,6 +22,7 @@ mod lane_rows;
 mod lane_width;
 mod lanes;
 mod pair_terms;
+mod solver;
 #[cfg(test)]
 mod test_block;
 mod total;
@@ -28,17 +30,17 @@ mod updated;
 
 pub use displacement_columns::DisplacementColumns;
 pub use pair_terms::{ArtificialStress, ArtificialViscosity};
+pub use solver::{Diagnostics, Forces, Formulation, StateIo};
 pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
 pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
 
 use crate::bonds::{BondDamageRule, BondStore};
-use crate::damage::{DamageHistory, DamageLaw};
+use crate::damage::DamageLaw;
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
 use crate::particles::Particles;
-use crate::tensor::SymTensor2;
 use glam::DVec2;
 
 /// The parts a formulation is assembled from.
@@ -81,7 +83,7 @@ impl<K, C, S> SolverParts<K, C, S, crate::damage::NoDamage> {
             stiffness_damping: 0.0,
             damage: crate::damage::NoDamage,
             bond_rule: BondDamageRule::Max,
-            critical_damage: crate::simulation::DEFAULT_CRITICAL_DAMAGE,
+            critical_damage: crate::bonds::DEFAULT_CRITICAL_DAMAGE,
             pre_cracks: Vec::new(),
             can_damage: None,
         }
@@ -101,132 +103,6 @@ pub trait FormulationSpec: Clone + std::fmt::Debug {
         parts: SolverParts<K, C, S, D>,
         particles: &Particles,
     ) -> Result<Self::Solver<K, C, S, D>>;
-}
-
-/// A formulation ready to run: the two passes of a step and its state.
-///
-/// A step calls [`Formulation::compute_rates`] (pass A: gradients and rates
-/// from the current positions and velocities), [`Formulation::advance`]
-/// (internal state forward by `dt` with those rates) and
-/// [`Formulation::accelerations`] (pass B: forces from the current state).
-pub trait Formulation: Send + Sync {
-    /// A copy of the internal state, for multi-stage integrators.
-    type Saved: Clone + Send + Sync;
-
-    /// The bond store of a damaging solver ([`crate::bonds::PseudoSprings`]
-    /// unless chosen otherwise).
-    type Bonds: BondStore;
-
-    /// Short name for reports (`"updated-lagrangian"`, ...).
-    fn name(&self) -> &'static str;
-
-    /// Pass A: velocity gradients and the rates of the internal state at the
-    /// current positions and velocities.
-    fn compute_rates(&mut self, particles: &Particles) -> Result<()>;
-
-    /// Advances the internal state (and the particle densities, where the
-    /// formulation evolves them) by `dt` (s) with the last computed rates.
-    fn advance(&mut self, dt: f64, particles: &mut Particles);
-
-    /// Pass B: accelerations (m/s²) from internal forces at the current
-    /// state, written to `acc` (body forces and damping are added by the
-    /// caller).
-    fn accelerations(&mut self, particles: &Particles, acc: &mut [DVec2]);
-
-    /// Velocity correction (m/s) added to the drift of positions (XSPH),
-    /// from the last [`Formulation::compute_rates`]; `None` when off.
-    fn drift_correction(&self) -> Option<&[DVec2]> {
-        None
-    }
-
-    /// Lends the formulation's columns of the particles' displacements to
-    /// the integrator, whose pass that moves the particles then fills them
-    /// (see [`DisplacementColumns`]); `None` (the default) where the
-    /// formulation keeps none. The columns come back through
-    /// [`Formulation::return_displacement_columns`] before the next
-    /// [`Formulation::accelerations`].
-    fn lend_displacement_columns(&mut self) -> Option<DisplacementColumns> {
-        None
-    }
-
-    /// Takes back columns lent by
-    /// [`Formulation::lend_displacement_columns`]. `current`: they hold
-    /// the displacements of the positions that the next
-    /// [`Formulation::accelerations`] is given (the integrator moved the
-    /// particles no further since it filled them, and only the
-    /// formulation's own [`Formulation::advance`] ran in between).
-    fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
-        let _ = (columns, current);
-    }
-
-    /// Saves the internal state (including any state it keeps in
-    /// `particles`, such as density).
-    fn save(&self, particles: &Particles) -> Self::Saved;
-
-    /// Restores a state saved by [`Formulation::save`].
-    fn restore(&mut self, saved: &Self::Saved, particles: &mut Particles);
-
-    /// Cauchy stress (Pa) of each particle at the last
-    /// [`Formulation::accelerations`], damping stress excluded.
-    fn stress(&self) -> &[SymTensor2];
-
-    /// Whether every stress of the last [`Formulation::accelerations`] is
-    /// finite, where the formulation tracks that in its own passes
-    /// (`None`: the caller reads [`Formulation::stress`]). Lets the
-    /// per-step stability check skip the stresses of a formulation that
-    /// computes them only on request.
-    fn stress_is_finite(&self) -> Option<bool> {
-        None
-    }
-
-    /// Small strain of each particle (dimensionless).
-    fn strain(&self, particles: &Particles) -> Vec<SymTensor2>;
-
-    /// Elastic strain energy (J per metre of thickness).
-    fn strain_energy(&self, particles: &Particles) -> f64;
-
-    /// The linearised elastic operator at the reference state: writes the
-    /// accelerations `-M⁻¹ K u` (m/s²) for a small displacement field `u` (m),
-    /// with no viscosity or damping. Used to find the highest natural
-    /// frequency for the stable time step.
-    fn stiffness_action(&mut self, particles: &Particles, u: &[DVec2], acc: &mut [DVec2]);
-
-    /// Smoothing length `h` (m).
-    fn smoothing_length(&self) -> f64;
-
-    /// Speed of in-plane longitudinal waves (m/s).
-    fn wave_speed(&self) -> f64;
-
-    /// Artificial viscosity, if any (for the time-step limit).
-    fn viscosity(&self) -> Option<ArtificialViscosity>;
-
-    /// Stiffness-proportional damping `β` (s).
-    fn stiffness_damping(&self) -> f64;
-
-    /// Changes the stiffness-proportional damping `β` (s) (static
-    /// relaxation runs without it, at the larger step it allows).
-    fn set_stiffness_damping(&mut self, beta: f64);
-
-    /// The neighbour lists the formulation currently uses.
-    fn neighbours(&self) -> &NeighbourList;
-
-    /// The evolving internal state, for a checkpoint: together with the
-    /// particles and the integrator's state it continues a run bitwise.
-    fn checkpoint(&self) -> serde_json::Value;
-
-    /// Restores a state written by [`Formulation::checkpoint`] into a
-    /// solver built for the same scene.
-    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()>;
-
-    /// Damage state, where a damage law is active.
-    fn damage(&self) -> Option<&DamageHistory> {
-        None
-    }
-
-    /// The bonds, where a damage law is active (or cracks are pre-cut).
-    fn bonds(&self) -> Option<&Self::Bonds> {
-        None
-    }
 }
 
 /// Checks the bonds read from a checkpoint against the simulation's own:

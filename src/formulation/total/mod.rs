@@ -8,8 +8,8 @@ use super::lane_width::{Octets, Quads};
 use super::lanes::{self, LaneTable, LaneVectors, SlotMask};
 use super::updated::{invert_or_identity, outer};
 use super::{
-    build_bonds, ArtificialViscosity, DisplacementColumns, Formulation, FormulationSpec,
-    SolverParts,
+    build_bonds, ArtificialViscosity, Diagnostics, DisplacementColumns, Forces, FormulationSpec,
+    SolverParts, StateIo,
 };
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::columns::{MatrixChunk, MatrixColumns};
@@ -477,16 +477,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     }
 }
 
-impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> Formulation
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> Forces
     for TotalLagrangianSolver<K, C, S, D, BS>
 {
-    type Saved = ();
-    type Bonds = BS;
-
-    fn name(&self) -> &'static str {
-        "total-lagrangian"
-    }
-
     fn compute_rates(&mut self, p: &Particles) -> Result<()> {
         // The deformation follows from the positions alone, so it is
         // evaluated with the forces, at the positions they act on; only the
@@ -528,65 +521,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     fn return_displacement_columns(&mut self, columns: DisplacementColumns, current: bool) {
         self.displacement = columns;
         self.displacement_current = current && self.displacement.len() == self.reference.len();
-    }
-
-    fn damage(&self) -> Option<&DamageHistory> {
-        D::ACTIVE.then_some(&self.history)
-    }
-
-    fn bonds(&self) -> Option<&BS> {
-        self.springs.as_ref()
-    }
-
-    fn checkpoint(&self) -> serde_json::Value {
-        serde_json::json!({
-            "formulation": "total-lagrangian",
-            "history": self.history,
-            "springs": self.springs,
-        })
-    }
-
-    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
-        let history: DamageHistory = super::from_checkpoint(state, "history")?;
-        let springs: Option<BS> = super::from_checkpoint(state, "springs")?;
-        history.check_state(self.history.damage.len())?;
-        super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
-        self.history = history;
-        self.springs = springs;
-        self.stress = OnceLock::new();
-        self.stale_all = true;
-        self.stale_rows.clear();
-        Ok(())
-    }
-
-    fn save(&self, _p: &Particles) {}
-
-    fn restore(&mut self, _s: &(), _p: &mut Particles) {}
-
-    fn stress(&self) -> &[SymTensor2] {
-        self.stress.get_or_init(|| {
-            let mut s = vec![SymTensor2::ZERO; self.f.len()];
-            let damage = &self.history.damage;
-            parallel::fill(&mut s, |i| {
-                self.cauchy_of(self.f[i], if D::ACTIVE { damage[i] } else { 0.0 })
-            });
-            s
-        })
-    }
-
-    fn stress_is_finite(&self) -> Option<bool> {
-        Some(self.stress_finite)
-    }
-
-    fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
-        self.f.iter().map(|f| self.strain_of(*f)).collect()
-    }
-
-    fn strain_energy(&self, p: &Particles) -> f64 {
-        let strain = self.strain(p);
-        parallel::sum_of(p.len(), |i| {
-            p.volume[i] * self.material.energy_density(&strain[i])
-        })
     }
 
     fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
@@ -647,5 +581,80 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
 
     fn neighbours(&self) -> &NeighbourList {
         &self.neighbours
+    }
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> StateIo
+    for TotalLagrangianSolver<K, C, S, D, BS>
+{
+    type Saved = ();
+
+    fn checkpoint(&self) -> serde_json::Value {
+        serde_json::json!({
+            "formulation": "total-lagrangian",
+            "history": self.history,
+            "springs": self.springs,
+        })
+    }
+
+    fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
+        let history: DamageHistory = super::from_checkpoint(state, "history")?;
+        let springs: Option<BS> = super::from_checkpoint(state, "springs")?;
+        history.check_state(self.history.damage.len())?;
+        super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
+        self.history = history;
+        self.springs = springs;
+        self.stress = OnceLock::new();
+        self.stale_all = true;
+        self.stale_rows.clear();
+        Ok(())
+    }
+
+    fn save(&self, _p: &Particles) {}
+
+    fn restore(&mut self, _s: &(), _p: &mut Particles) {}
+}
+
+impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore> Diagnostics
+    for TotalLagrangianSolver<K, C, S, D, BS>
+{
+    type Bonds = BS;
+
+    fn name(&self) -> &'static str {
+        "total-lagrangian"
+    }
+
+    fn damage(&self) -> Option<&DamageHistory> {
+        D::ACTIVE.then_some(&self.history)
+    }
+
+    fn bonds(&self) -> Option<&BS> {
+        self.springs.as_ref()
+    }
+
+    fn stress(&self) -> &[SymTensor2] {
+        self.stress.get_or_init(|| {
+            let mut s = vec![SymTensor2::ZERO; self.f.len()];
+            let damage = &self.history.damage;
+            parallel::fill(&mut s, |i| {
+                self.cauchy_of(self.f[i], if D::ACTIVE { damage[i] } else { 0.0 })
+            });
+            s
+        })
+    }
+
+    fn stress_is_finite(&self) -> Option<bool> {
+        Some(self.stress_finite)
+    }
+
+    fn strain(&self, _p: &Particles) -> Vec<SymTensor2> {
+        self.f.iter().map(|f| self.strain_of(*f)).collect()
+    }
+
+    fn strain_energy(&self, p: &Particles) -> f64 {
+        let strain = self.strain(p);
+        parallel::sum_of(p.len(), |i| {
+            p.volume[i] * self.material.energy_density(&strain[i])
+        })
     }
 }

@@ -10,15 +10,8 @@ impl<
         D: DamageLaw,
         E: EquationOfState,
         BS: BondStore,
-    > Formulation for UpdatedLagrangianSolver<K, C, S, D, E, BS>
+    > Forces for UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
-    type Saved = UlSaved;
-    type Bonds = BS;
-
-    fn name(&self) -> &'static str {
-        "updated-lagrangian"
-    }
-
     fn compute_rates(&mut self, p: &Particles) -> Result<()> {
         use rayon::prelude::*;
         let skin = self.opts.neighbour_skin * self.kernel.support_radius();
@@ -209,13 +202,71 @@ impl<
         self.energy_rate = de;
     }
 
-    fn damage(&self) -> Option<&DamageHistory> {
-        D::ACTIVE.then_some(&self.history)
+    fn drift_correction(&self) -> Option<&[DVec2]> {
+        self.opts.xsph.map(|_| self.xsph.as_slice())
     }
 
-    fn bonds(&self) -> Option<&BS> {
-        self.springs.as_ref()
+    fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        let mut sigma = vec![SymTensor2::ZERO; p.len()];
+        let this = &*self;
+        parallel::fill(&mut sigma, |i| {
+            let e = SymTensor2::from_mat2_sym(this.gradient_of(u, i), 0.0);
+            this.material.stress(&e)
+        });
+        parallel::fill(acc, |i| this.divergence_of(p, &sigma, i));
     }
+
+    fn smoothing_length(&self) -> f64 {
+        self.h
+    }
+
+    fn wave_speed(&self) -> f64 {
+        self.material.p_wave_speed()
+    }
+
+    fn viscosity(&self) -> Option<ArtificialViscosity> {
+        self.opts.viscosity
+    }
+
+    fn stiffness_damping(&self) -> f64 {
+        self.beta
+    }
+
+    fn set_stiffness_damping(&mut self, beta: f64) {
+        self.beta = beta;
+    }
+
+    fn neighbours(&self) -> &NeighbourList {
+        if self.springs.is_some() {
+            return &self.neighbours;
+        }
+        self.compact.get_or_init(|| {
+            let n = self.row_end.len();
+            let mut list = NeighbourList {
+                offsets: Vec::with_capacity(n + 1),
+                indices: Vec::new(),
+            };
+            list.offsets.push(0);
+            for i in 0..n {
+                list.indices
+                    .extend_from_slice(&self.neighbours.indices[self.row(i)]);
+                list.offsets.push(list.indices.len());
+            }
+            list
+        })
+    }
+}
+
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > StateIo for UpdatedLagrangianSolver<K, C, S, D, E, BS>
+{
+    type Saved = UlSaved;
 
     fn checkpoint(&self) -> serde_json::Value {
         serde_json::json!({
@@ -272,10 +323,6 @@ impl<
         Ok(())
     }
 
-    fn drift_correction(&self) -> Option<&[DVec2]> {
-        self.opts.xsph.map(|_| self.xsph.as_slice())
-    }
-
     fn save(&self, p: &Particles) -> UlSaved {
         UlSaved {
             state: self.state.clone(),
@@ -288,6 +335,30 @@ impl<
         self.state.clone_from(&s.state);
         self.energy.clone_from(&s.energy);
         p.density.clone_from(&s.density);
+    }
+}
+
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > Diagnostics for UpdatedLagrangianSolver<K, C, S, D, E, BS>
+{
+    type Bonds = BS;
+
+    fn name(&self) -> &'static str {
+        "updated-lagrangian"
+    }
+
+    fn damage(&self) -> Option<&DamageHistory> {
+        D::ACTIVE.then_some(&self.history)
+    }
+
+    fn bonds(&self) -> Option<&BS> {
+        self.springs.as_ref()
     }
 
     fn stress(&self) -> &[SymTensor2] {
@@ -326,55 +397,5 @@ impl<
                 })
             }
         }
-    }
-
-    fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
-        let mut sigma = vec![SymTensor2::ZERO; p.len()];
-        let this = &*self;
-        parallel::fill(&mut sigma, |i| {
-            let e = SymTensor2::from_mat2_sym(this.gradient_of(u, i), 0.0);
-            this.material.stress(&e)
-        });
-        parallel::fill(acc, |i| this.divergence_of(p, &sigma, i));
-    }
-
-    fn smoothing_length(&self) -> f64 {
-        self.h
-    }
-
-    fn wave_speed(&self) -> f64 {
-        self.material.p_wave_speed()
-    }
-
-    fn viscosity(&self) -> Option<ArtificialViscosity> {
-        self.opts.viscosity
-    }
-
-    fn stiffness_damping(&self) -> f64 {
-        self.beta
-    }
-
-    fn set_stiffness_damping(&mut self, beta: f64) {
-        self.beta = beta;
-    }
-
-    fn neighbours(&self) -> &NeighbourList {
-        if self.springs.is_some() {
-            return &self.neighbours;
-        }
-        self.compact.get_or_init(|| {
-            let n = self.row_end.len();
-            let mut list = NeighbourList {
-                offsets: Vec::with_capacity(n + 1),
-                indices: Vec::new(),
-            };
-            list.offsets.push(0);
-            for i in 0..n {
-                list.indices
-                    .extend_from_slice(&self.neighbours.indices[self.row(i)]);
-                list.offsets.push(list.indices.len());
-            }
-            list
-        })
     }
 }

@@ -2,8 +2,8 @@
 
 use super::lanes;
 use super::{
-    build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Formulation,
-    FormulationSpec, SolverParts,
+    build_bonds, closure_acceleration, ArtificialStress, ArtificialViscosity, Diagnostics, Forces,
+    FormulationSpec, SolverParts, StateIo,
 };
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::damage::{DamageHistory, DamageLaw};

@@ -92,7 +92,7 @@ impl<
     }
 
     /// Puts back what [`Self::take_pair_arrays`] took; the plain list of
-    /// [`Formulation::neighbours`] is then out of date.
+    /// [`Forces::neighbours`] is then out of date.
     pub(super) fn put_pair_arrays(&mut self, a: PairArrays) {
         self.neighbours.indices = a.idx;
         self.pair_grad = a.grad;
