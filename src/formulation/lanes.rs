@@ -523,6 +523,41 @@ where
     );
 }
 
+/// Runs `kernel` as [`for_each_chunk`] does, over the rows of `out` and,
+/// where given, the same rows of `second` (which must have as many).
+pub(crate) fn for_each_chunk_with<T, U, R>(
+    out: &mut [T],
+    second: Option<&mut [U]>,
+    kernel: &R,
+    build: Build,
+) where
+    T: Send,
+    U: Send,
+    R: for<'a> Rows<Out<'a> = (&'a mut [T], Option<&'a mut [U]>), Ret = ()>,
+{
+    let n = out.len();
+    let second = second.filter(|s| s.len() == n);
+    let shared = crate::parallel::SharedSlice::new(out);
+    let shared2 = second.map(crate::parallel::SharedSlice::new);
+    crate::parallel::map_reduce_ranges(
+        n,
+        CHUNK,
+        (),
+        |rows| {
+            // SAFETY: each chunk index is visited once, and the chunks'
+            // ranges are disjoint (in both slices, which have `n` rows).
+            let (a, b) = unsafe {
+                (
+                    shared.range_mut(rows.clone()),
+                    shared2.as_ref().map(|s| s.range_mut(rows.clone())),
+                )
+            };
+            run(kernel, build, rows.start, (a, b))
+        },
+        |(), ()| (),
+    );
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn rows_avx2<R: Rows>(kernel: &R, first: usize, out: R::Out<'_>) -> R::Ret {

@@ -41,6 +41,7 @@ use crate::kernel::Kernel;
 use crate::material::Constitutive;
 use crate::neighbour::{NeighbourList, NeighbourSearch};
 use crate::particles::Particles;
+use crate::simd::Lanes;
 use glam::DVec2;
 
 /// The parts a formulation is assembled from.
@@ -183,13 +184,24 @@ pub(crate) fn closure_acceleration<B: BondStore>(
 /// The crack-closure force of one bond (N/m, times 2) with separation
 /// `x_ij` (m), factor `f`, reference length `r0` (m), P-wave modulus
 /// `modulus` (Pa) and spacing `dx` (m): zero unless the bond is shorter
-/// than `r0`. [`closure_acceleration`] sums it over a particle's bonds.
+/// than `r0`. [`closure_acceleration`] sums it over a particle's bonds;
+/// [`closure_force`] is its arithmetic.
 #[inline]
 pub(crate) fn closure_pair(x_ij: DVec2, f: f64, r0: f64, modulus: f64, dx: f64) -> DVec2 {
-    let r = x_ij.length();
-    if r < r0 && r > 0.0 {
-        x_ij * ((1.0 - f) * modulus * dx * (r0 - r) / (r0 * r))
-    } else {
-        DVec2::ZERO
-    }
+    let (x, y) = closure_force(x_ij.x, x_ij.y, (1.0 - f) * modulus * dx, r0);
+    DVec2::new(x, y)
+}
+
+/// The crack-closure force (N/m, times 2) of bonds in lanes, from their
+/// separations `(x, y)` (m), stiffness factors `c = (1 - f) M dx` (N/m)
+/// and reference lengths `r0` (m): `x_ij c (r0 - r) / (r0 r)` where
+/// `0 < r < r0`, zero elsewhere (NaN included). The one definition of the
+/// closure force, for both formulations.
+#[inline(always)]
+pub(crate) fn closure_force<V: Lanes>(x: V, y: V, c: V, r0: V) -> (V, V) {
+    let z = V::zero(x.cap());
+    let r = (x * x + y * y).sqrt();
+    let f = c * (r0 - r) / (r0 * r);
+    let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
+    (z.where_below(r, fx, z), z.where_below(r, fy, z))
 }

@@ -57,8 +57,8 @@ impl ArtificialViscosity {
 
     /// [`Self::pi`] with `v·x`, `r²` and the numerator's difference each
     /// rounded once (fused multiply–adds), as the lane passes of both
-    /// formulations compute it; the same units.
-    #[inline]
+    /// formulations compute it (the unit tests' reference); the same units.
+    #[cfg(test)]
     pub(crate) fn pi_fused(
         &self,
         v_ij: DVec2,

@@ -3,6 +3,7 @@
 //! contact of the runs that ask for them.
 
 use super::*;
+use crate::formulation::closure_force;
 
 /// What the force pass reads: the stress products, the particles' state
 /// and the terms added per row.
@@ -345,11 +346,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     // 1e-154 m, whose square underflows, would be
                     // skipped: no lattice spacing is that small.)
                     if r2.any_below(r0 * r0 * closing_margin) {
-                        let r = r2.sqrt();
-                        let f = c * (r0 - r) / (r0 * r);
-                        let (fx, fy) = (r.where_below(r0, x * f, z), r.where_below(r0, y * f, z));
-                        kx += z.where_below(r, fx, z);
-                        ky += z.where_below(r, fy, z);
+                        let (fx, fy) = closure_force(x, y, c, r0);
+                        kx += fx;
+                        ky += fy;
                     }
                 }};
             }

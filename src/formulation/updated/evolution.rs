@@ -51,46 +51,7 @@ impl<
             self.update_correction(p);
         }
         parallel::fill(&mut self.volume, |i| p.mass[i] / p.density[i]);
-        let mut arrays = self.take_pair_arrays();
-        let mut grad = std::mem::take(&mut self.grad_v);
-        let mut drho = std::mem::take(&mut self.density_rate);
-        let mut xsph = std::mem::take(&mut self.xsph);
-        let mut rate = std::mem::take(&mut self.state_rate);
-        {
-            const C: usize = lanes::CHUNK;
-            let build = self.build;
-            let (rows, row_end) = arrays.split();
-            let kernel = RatesRows {
-                solver: &*self,
-                p,
-                rows: &rows,
-                pack,
-            };
-            (
-                grad.par_chunks_mut(C),
-                drho.par_chunks_mut(C),
-                xsph.par_chunks_mut(C),
-                rate.par_chunks_mut(C),
-                row_end.par_chunks_mut(C),
-            )
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(c, (grad, drho, xsph, rate, ends))| {
-                    let out = RatesOut {
-                        grad,
-                        drho,
-                        xsph,
-                        rate,
-                        ends,
-                    };
-                    lanes::run(&kernel, build, c * C, out);
-                });
-        }
-        self.put_pair_arrays(arrays);
-        self.grad_v = grad;
-        self.density_rate = drho;
-        self.xsph = xsph;
-        self.state_rate = rate;
+        self.rates_pass(p, pack);
         Ok(())
     }
 
@@ -148,57 +109,12 @@ impl<
         self.stress = stress;
         self.stress_total = scaled;
         self.art = art;
+        // The energy rates are written only with the energy equation.
         let mut de = std::mem::take(&mut self.energy_rate);
+        de.fill(0.0);
+        let energy = self.opts.energy_equation.then_some(&mut de[..]);
         let this = &*self;
-        let kc = this.opts.kernel_correction;
-        let energy = this.opts.energy_equation;
-        if this.force_in_lanes() {
-            de.fill(0.0);
-            lanes::for_each_chunk(acc, &ForceRows { solver: this, p }, this.build);
-            self.energy_rate = de;
-            return;
-        }
-        parallel::fill2(acc, &mut de, |i, a_out, e_out| {
-            // One pass over the pairs: stress divergence, viscosity,
-            // artificial stress and (if asked) the energy equation.
-            let nl = &this.neighbours;
-            let vi = p.velocity[i];
-            let li = this.correction[i];
-            let si = this.stress_total[i];
-            let mut a = DVec2::ZERO;
-            let mut e = 0.0;
-            for c in this.row(i) {
-                let j = nl.indices[c] as usize;
-                let g = this.pair_grad[c];
-                let mj = p.mass[j];
-                let sj = this.stress_total[j];
-                let w = this.weight(c);
-                let gj = if kc {
-                    this.correction[j].transpose() * g
-                } else {
-                    g
-                };
-                let force = si.dot_vec(this.corrected(li, g)) + sj.dot_vec(gj);
-                let (pi, t) = this.viscous_and_artificial::<false>(p, (i, j, c), force);
-                a += t * (mj * w);
-                if energy {
-                    let tv = (si + sj - SymTensor2::IDENTITY * pi).dot_vec(g);
-                    e -= 0.5 * mj * w * (vi - p.velocity[j]).dot(tv);
-                }
-            }
-            if let Some(springs) = &this.springs {
-                a += closure_acceleration(
-                    springs,
-                    i,
-                    &p.position,
-                    p.mass[i],
-                    this.material.p_wave_modulus(),
-                    this.dx,
-                );
-            }
-            *a_out = a;
-            *e_out = e;
-        });
+        lanes::for_each_chunk_with(acc, energy, &ForceRows { solver: this, p }, this.build);
         self.energy_rate = de;
     }
 
@@ -207,13 +123,45 @@ impl<
     }
 
     fn stiffness_action(&mut self, p: &Particles, u: &[DVec2], acc: &mut [DVec2]) {
+        // The passes of a step, on the pairs as they are: the rates pass
+        // at velocities `u` gives ∇u, and the force pass, without
+        // viscosity, artificial stress or energy, the divergence of
+        // C : sym(∇u). Everything they overwrite is put back.
+        let mut q = p.clone();
+        q.velocity = u.to_vec();
+        let rates = (
+            self.grad_v.clone(),
+            self.density_rate.clone(),
+            self.xsph.clone(),
+            self.state_rate.clone(),
+        );
+        self.rates_pass(&q, false);
         let mut sigma = vec![SymTensor2::ZERO; p.len()];
         let this = &*self;
         parallel::fill(&mut sigma, |i| {
-            let e = SymTensor2::from_mat2_sym(this.gradient_of(u, i), 0.0);
-            this.material.stress(&e)
+            let e = SymTensor2::from_mat2_sym(this.grad_v[i], 0.0);
+            let rho = p.density[i];
+            // Divided by ρ², as the force pass reads the stress.
+            this.material.stress(&e) * (1.0 / (rho * rho))
         });
-        parallel::fill(acc, |i| this.divergence_of(p, &sigma, i));
+        let stress_total = std::mem::replace(&mut self.stress_total, sigma);
+        let opts = self.opts.clone();
+        self.opts.viscosity = None;
+        self.opts.artificial_stress = None;
+        self.opts.energy_equation = false;
+        let this = &*self;
+        lanes::for_each_chunk_with::<_, f64, _>(
+            acc,
+            None,
+            &ForceRows {
+                solver: this,
+                p: &q,
+            },
+            this.build,
+        );
+        self.opts = opts;
+        self.stress_total = stress_total;
+        (self.grad_v, self.density_rate, self.xsph, self.state_rate) = rates;
     }
 
     fn smoothing_length(&self) -> f64 {
@@ -397,5 +345,62 @@ impl<
                 })
             }
         }
+    }
+}
+
+impl<
+        K: Kernel,
+        C: Constitutive,
+        S: NeighbourSearch,
+        D: DamageLaw,
+        E: EquationOfState,
+        BS: BondStore,
+    > UpdatedLagrangianSolver<K, C, S, D, E, BS>
+{
+    /// The rates pass over every row: velocity gradients, density rates,
+    /// XSPH and the state rates at `p`; with `pack`, each row's pairs
+    /// inside the support are packed first.
+    fn rates_pass(&mut self, p: &Particles, pack: bool) {
+        use rayon::prelude::*;
+        let mut arrays = self.take_pair_arrays();
+        let mut grad = std::mem::take(&mut self.grad_v);
+        let mut drho = std::mem::take(&mut self.density_rate);
+        let mut xsph = std::mem::take(&mut self.xsph);
+        let mut rate = std::mem::take(&mut self.state_rate);
+        {
+            const C: usize = lanes::CHUNK;
+            let build = self.build;
+            let (rows, row_end) = arrays.split();
+            let kernel = RatesRows {
+                solver: &*self,
+                p,
+                rows: &rows,
+                pack,
+            };
+            (
+                grad.par_chunks_mut(C),
+                drho.par_chunks_mut(C),
+                xsph.par_chunks_mut(C),
+                rate.par_chunks_mut(C),
+                row_end.par_chunks_mut(C),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(c, (grad, drho, xsph, rate, ends))| {
+                    let out = RatesOut {
+                        grad,
+                        drho,
+                        xsph,
+                        rate,
+                        ends,
+                    };
+                    lanes::run(&kernel, build, c * C, out);
+                });
+        }
+        self.put_pair_arrays(arrays);
+        self.grad_v = grad;
+        self.density_rate = drho;
+        self.xsph = xsph;
+        self.state_rate = rate;
     }
 }

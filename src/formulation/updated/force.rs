@@ -6,12 +6,12 @@
 use super::*;
 use crate::simd::{Avx2, Lanes};
 
-/// Lanes `v[j[l]]` (or their field `f`) of the neighbours `j` of a group
+/// Lanes `v[j[l]]` (or their field `f`, `f.g`) of the neighbours `j` of a group
 /// of pairs, without bounds checks for wide lanes (the caller's contract:
 /// every `j[l] < v.len()`, from `check_list` and `lanes_fit`); one lane
 /// checks its bound.
 macro_rules! gather {
-    ($V:ty, $cap:expr, $v:expr, $j:expr $(, $f:ident)?) => {
+    ($V:ty, $cap:expr, $v:expr, $j:expr $(, $($f:ident).+)?) => {
         <$V>::from_fn($cap, |l| {
             let e = if <$V>::N == 1 {
                 $v[$j[0]]
@@ -19,7 +19,7 @@ macro_rules! gather {
                 // SAFETY: the caller's contract (see the macro).
                 unsafe { *$v.get_unchecked($j[l]) }
             };
-            e $(.$f)?
+            e $($(.$f)+)?
         })
     };
 }
@@ -33,13 +33,6 @@ impl<
         BS: BondStore,
     > UpdatedLagrangianSolver<K, C, S, D, E, BS>
 {
-    /// Whether the force pass sums each row in four interleaved partial
-    /// sums ([`Self::force_row`]): without kernel correction and the energy
-    /// equation.
-    pub(super) fn force_in_lanes(&self) -> bool {
-        !self.opts.kernel_correction && !self.opts.energy_equation
-    }
-
     /// Whether every array the lane groups read without bounds checks has
     /// the length of the neighbour list's particle count, below which all
     /// its indices lie (each list is checked by `lanes::check_list` when
@@ -55,72 +48,40 @@ impl<
             self.stress_total.len(),
             self.art.len(),
             self.volume.len(),
+            self.correction.len(),
         ]
         .iter()
         .all(|&len| len == n)
     }
 
-    /// Pair `c = (i, j)`'s viscosity `Π_ij` (0 without) and its pair term
-    /// `force - Π_ij ∇W + f^n (R_i + R_j) ∇W` for the stress part `force`
-    /// of the term (the unit of `σ/ρ²` times 1/m). With `FUSED`, each
-    /// product that is added is rounded with the sum ([`mul_add`]), as the
-    /// lane passes compute it.
-    #[inline(always)]
-    pub(super) fn viscous_and_artificial<const FUSED: bool>(
-        &self,
-        p: &Particles,
-        (i, j, c): (usize, usize, usize),
-        force: DVec2,
-    ) -> (f64, DVec2) {
-        let g = self.pair_grad[c];
-        let mut pi = 0.0;
-        if let Some(av) = self.opts.viscosity {
-            let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-            let (v_ij, x_ij) = (p.velocity[i] - p.velocity[j], p.position[i] - p.position[j]);
-            pi = if FUSED {
-                av.pi_fused(v_ij, x_ij, self.h, self.c0, rho_bar)
-            } else {
-                av.pi(v_ij, x_ij, self.h, self.c0, rho_bar)
-            };
-        }
-        let mut t = DVec2::new(
-            mul_add::<FUSED>(-g.x, pi, force.x),
-            mul_add::<FUSED>(-g.y, pi, force.y),
-        );
-        if let Some(asr) = self.opts.artificial_stress {
-            let f = asr.pair_factor(self.pair_w[c], self.inv_w_dx);
-            let r = dot_vec::<FUSED>(&(self.art[i] + self.art[j]), g);
-            t = DVec2::new(mul_add::<FUSED>(r.x, f, t.x), mul_add::<FUSED>(r.y, f, t.y));
-        }
-        (pi, t)
-    }
-
-    /// Row `i`'s pair sum as four partial sums, pair `k` of the row into
-    /// sum `k mod 4`, then `(s0 + s1) + (s2 + s3)`, plus the crack
-    /// closure: with `wide` (the AVX2 capability) the full groups of four pairs run one
-    /// pair per lane, the rest one pair at a time, through the same
+    /// Row `i`'s acceleration (m/s²) and, with the energy equation, its
+    /// rate of specific internal energy (W/kg; 0 without): the pair sums
+    /// as four partial sums, pair `k` of the row into sum `k mod 4`, then
+    /// `(s0 + s1) + (s2 + s3)`, plus the crack closure. With `wide` (the
+    /// AVX2 capability) the full groups of four pairs run one pair per
+    /// lane, the rest one pair at a time, through the same
     /// [`Self::force_lanes`], so both give the same bits.
     #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     #[inline(always)]
-    pub(super) fn force_row(&self, p: &Particles, i: usize, wide: Option<Avx2>) -> DVec2 {
+    pub(super) fn force_row(&self, p: &Particles, i: usize, wide: Option<Avx2>) -> (DVec2, f64) {
         let Range { start, end } = self.row(i);
         let mut first = start;
-        let mut sums = [DVec2::ZERO; 4];
+        let mut sums = [[0.0; 3]; 4];
         #[cfg(target_arch = "x86_64")]
         if let Some(cap) = wide {
             use crate::simd::F64x4;
             first = start + (end - start) / 4 * 4;
-            let mut acc = [(F64x4::zero(cap), F64x4::zero(cap))];
+            let mut acc = [[F64x4::zero(cap); 3]];
             self.force_lanes::<F64x4, 1>(p, i, start..first, &mut acc);
-            let (x, y) = (acc[0].0.to_array(), acc[0].1.to_array());
-            sums = std::array::from_fn(|l| DVec2::new(x[l], y[l]));
+            let [x, y, e] = acc[0].map(|v| v.to_array());
+            sums = std::array::from_fn(|l| [x[l], y[l], e[l]]);
         }
         let _ = wide;
-        let mut acc = [0, 1, 2, 3].map(|l| (sums[l].x, sums[l].y));
-        self.force_lanes::<f64, 4>(p, i, first..end, &mut acc);
-        let sums = acc.map(|(x, y)| DVec2::new(x, y));
-        let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-        match &self.springs {
+        self.force_lanes::<f64, 4>(p, i, first..end, &mut sums);
+        let [s0, s1, s2, s3] = sums.map(|[x, y, e]| (DVec2::new(x, y), e));
+        let a = (s0.0 + s1.0) + (s2.0 + s3.0);
+        let e = (s0.1 + s1.1) + (s2.1 + s3.1);
+        let a = match &self.springs {
             Some(springs) => {
                 a + closure_acceleration(
                     springs,
@@ -132,30 +93,38 @@ impl<
                 )
             }
             None => a,
-        }
+        };
+        (a, e)
     }
 
     /// Adds row `i`'s share of the acceleration (m/s²) from the pairs
-    /// `pairs`, `Σ m_j f_ij (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij + f^n (R_i + R_j))
-    /// ∇_i W_ij` without kernel correction, to the partial sums `acc`: a
-    /// whole number of groups of `N` pairs, pair `c + l` of a group into
-    /// lane `l`, group `g` into `acc[g mod M]`. Each
-    /// product that is added is rounded with the sum (a fused
-    /// multiply–add), so every width gives the same bits for the same
-    /// pairs. Wide lanes read the neighbours' data without bounds checks,
-    /// so they run only where [`Self::lanes_fit`] holds; one lane checks.
+    /// `pairs` to the partial sums `acc` (`[a_x, a_y, e]`):
+    ///
+    /// `Σ m_j f_ij (σ_i/ρ_i² L_i + σ_j/ρ_j² L_j - Π_ij + f^n (R_i + R_j)) ∇_i W_ij`
+    ///
+    /// (`L` the kernel corrections, identity without), and, with the energy
+    /// equation, of the energy rate (W/kg)
+    ///
+    /// `-½ Σ m_j f_ij (v_i - v_j) · (σ_i/ρ_i² + σ_j/ρ_j² - Π_ij I) ∇_i W_ij`.
+    ///
+    /// A whole number of groups of `N` pairs, pair `c + l` of a group into
+    /// lane `l`, group `g` into `acc[g mod M]`. Each product that is added
+    /// is rounded with the sum (a fused multiply–add), so every width gives
+    /// the same bits for the same pairs. Wide lanes read the neighbours'
+    /// data without bounds checks, so they run only where
+    /// [`Self::lanes_fit`] holds; one lane checks.
     #[inline(always)]
     pub(super) fn force_lanes<V: Lanes, const M: usize>(
         &self,
         p: &Particles,
         i: usize,
         pairs: Range<usize>,
-        acc: &mut [(V, V); M],
+        acc: &mut [[V; 3]; M],
     ) {
         let nl = &self.neighbours;
-        let cap = acc[0].0.cap();
+        let cap = acc[0][0].cap();
         let (xi, vi, rho_i) = (p.position[i], p.velocity[i], p.density[i]);
-        let (si, ri) = (self.stress_total[i], self.art[i]);
+        let (si, ri, li) = (self.stress_total[i], self.art[i], self.correction[i]);
         let (sxx, syy, sxy) = (
             V::splat(cap, si.xx),
             V::splat(cap, si.yy),
@@ -172,6 +141,13 @@ impl<
             V::splat(cap, vi.x),
             V::splat(cap, vi.y),
         );
+        // L_i's entries, column by column.
+        let (lxx, lxy, lyx, lyy) = (
+            V::splat(cap, li.x_axis.x),
+            V::splat(cap, li.x_axis.y),
+            V::splat(cap, li.y_axis.x),
+            V::splat(cap, li.y_axis.y),
+        );
         let rho_i = V::splat(cap, rho_i);
         let h = self.h;
         let hh = V::splat(cap, 0.01 * h * h);
@@ -181,8 +157,9 @@ impl<
             (V::splat(cap, av.alpha * self.c0), V::splat(cap, av.beta))
         });
         let asr = self.opts.artificial_stress;
+        let (kc, energy) = (self.opts.kernel_correction, self.opts.energy_equation);
         let inv_w_dx = V::splat(cap, self.inv_w_dx);
-        let (st, art) = (&self.stress_total[..], &self.art[..]);
+        let (st, art, corr) = (&self.stress_total[..], &self.art[..], &self.correction[..]);
         let mut group = 0;
         for c in pairs.step_by(V::N) {
             let mut j = [0usize; 8];
@@ -198,17 +175,34 @@ impl<
             let sjxx = gather!(V, cap, st, j, xx);
             let sjyy = gather!(V, cap, st, j, yy);
             let sjxy = gather!(V, cap, st, j, xy);
-            let fx = sxy.mul_add(gy, sxx * gx) + sjxy.mul_add(gy, sjxx * gx);
-            let fy = syy.mul_add(gy, sxy * gx) + sjyy.mul_add(gy, sjxy * gx);
+            // The stress term at L_i^T ∇W for i and L_j^T ∇W for j.
+            let ((gix, giy), (gjx, gjy)) = if kc {
+                let mxx = gather!(V, cap, corr, j, x_axis.x);
+                let mxy = gather!(V, cap, corr, j, x_axis.y);
+                let myx = gather!(V, cap, corr, j, y_axis.x);
+                let myy = gather!(V, cap, corr, j, y_axis.y);
+                (
+                    (lxy.mul_add(gy, lxx * gx), lyy.mul_add(gy, lyx * gx)),
+                    (mxy.mul_add(gy, mxx * gx), myy.mul_add(gy, myx * gx)),
+                )
+            } else {
+                ((gx, gy), (gx, gy))
+            };
+            let fx = sxy.mul_add(giy, sxx * gix) + sjxy.mul_add(gjy, sjxx * gjx);
+            let fy = syy.mul_add(giy, sxy * gix) + sjyy.mul_add(gjy, sjxy * gjx);
             let mut pi = V::zero(cap);
+            let (u, v) = if visc.is_some() || energy {
+                (
+                    vix - gather!(V, cap, p.velocity, j, x),
+                    viy - gather!(V, cap, p.velocity, j, y),
+                )
+            } else {
+                (V::zero(cap), V::zero(cap))
+            };
             if visc.is_some() {
                 let (x, y) = (
                     xix - gather!(V, cap, p.position, j, x),
                     xiy - gather!(V, cap, p.position, j, y),
-                );
-                let (u, v) = (
-                    vix - gather!(V, cap, p.velocity, j, x),
-                    viy - gather!(V, cap, p.velocity, j, y),
                 );
                 let rho_bar = half * (rho_i + gather!(V, cap, p.density, j));
                 // ArtificialViscosity::pi_fused, term for term.
@@ -241,18 +235,25 @@ impl<
                 Some(s) => mj * V::from_fn(cap, |l| s.factor(c + l)),
                 None => mj,
             };
-            let (ax, ay) = &mut acc[group];
+            let [ax, ay, e] = &mut acc[group];
             *ax = tx.mul_add(mjw, *ax);
             *ay = ty.mul_add(mjw, *ay);
+            if energy {
+                // (σ_i/ρ_i² + σ_j/ρ_j² - Π I) ∇W, dotted with v_i - v_j.
+                let (txy, pxx, pyy) = (sxy + sjxy, sxx + sjxx - pi, syy + sjyy - pi);
+                let tvx = txy.mul_add(gy, pxx * gx);
+                let tvy = pyy.mul_add(gy, txy * gx);
+                *e = (half * mjw).neg_mul_add(v.mul_add(tvy, u * tvx), *e);
+            }
             group = (group + 1) % M;
         }
     }
 
-    /// Velocity gradient `Σ_j V_j f_ij (v_j - v_i) ⊗ L_i ∇_i W_ij`, density
+    /// Velocity gradient `Σ_j V_j f_ij (v_j - v_i) ⊗ L_i^T ∇_i W_ij`, density
     /// rate `-Σ_j m_j f_ij (v_j - v_i) · ∇_i W_ij` and the XSPH sum
     /// `Σ_j m_j / ρ̄_ij W_ij (v_j - v_i)` (zero without XSPH) of row `i`.
-    /// Without kernel correction each is summed as four partial sums, like
-    /// [`Self::force_row`], in AVX2 lanes with `wide`.
+    /// Each is summed as four partial sums, like [`Self::force_row`], in
+    /// AVX2 lanes with `wide`.
     #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
     #[inline(always)]
     pub(super) fn rate_sums(
@@ -263,13 +264,6 @@ impl<
         wide: Option<Avx2>,
     ) -> (DMat2, f64, DVec2) {
         let len = row.idx.len();
-        if self.opts.kernel_correction {
-            let mut sums = RateSums::default();
-            for k in 0..len {
-                self.add_rate_term::<false>(p, i, &row, k, &mut sums);
-            }
-            return (sums.grad, sums.drho, sums.xsph);
-        }
         let mut first = 0;
         let mut sums = [RateSums::default(); 4];
         #[cfg(target_arch = "x86_64")]
@@ -298,47 +292,8 @@ impl<
         )
     }
 
-    /// Adds pair `k` of row `i` (`row`) to the rate sums `s`, with kernel
-    /// correction where it is on (the pass with correction sums row by
-    /// row through this); with `FUSED`, each product that is added is
-    /// rounded with the sum ([`mul_add`]), as [`Self::rate_lanes`] does
-    /// without correction (the unit tests' reference for it).
-    #[inline(always)]
-    pub(super) fn add_rate_term<const FUSED: bool>(
-        &self,
-        p: &Particles,
-        i: usize,
-        row: &RowPairs<'_>,
-        k: usize,
-        s: &mut RateSums,
-    ) {
-        let j = row.idx[k] as usize;
-        let gw = row.grad[k];
-        let v = p.velocity[j] - p.velocity[i];
-        let w = self.weight(row.first + k);
-        // outer(v, g) (V_j w), entry by entry, added to the sum.
-        let g = self.corrected(self.correction[i], gw);
-        let vw = self.volume[j] * w;
-        let (m, fma) = (&mut s.grad, mul_add::<FUSED>);
-        m.x_axis = DVec2::new(
-            fma(v.x * g.x, vw, m.x_axis.x),
-            fma(v.y * g.x, vw, m.x_axis.y),
-        );
-        m.y_axis = DVec2::new(
-            fma(v.x * g.y, vw, m.y_axis.x),
-            fma(v.y * g.y, vw, m.y_axis.y),
-        );
-        let v_dot_g = fma(v.y, gw.y, v.x * gw.x);
-        s.drho = fma(-(p.mass[j] * w), v_dot_g, s.drho);
-        if self.opts.xsph.is_some() {
-            let rho_bar = 0.5 * (p.density[i] + p.density[j]);
-            let kw = p.mass[j] / rho_bar * row.w[k];
-            s.xsph = DVec2::new(fma(v.x, kw, s.xsph.x), fma(v.y, kw, s.xsph.y));
-        }
-    }
-
-    /// Adds the pairs `ks` of row `i` (`row`, no kernel correction) to
-    /// the partial rate sums `acc` (each the entries of
+    /// Adds the pairs `ks` of row `i` (`row`) to the partial rate sums
+    /// `acc` (each the entries of
     /// [`RateSums::entries`]): a whole number of groups of `N` pairs, pair
     /// `k + l` of a group into lane `l`, group `g` into `acc[g mod M]`,
     /// each product that is added rounded with the sum, so every
@@ -363,6 +318,15 @@ impl<
             V::splat(cap, 0.5),
         );
         let xsph = self.opts.xsph.is_some();
+        let kc = self.opts.kernel_correction;
+        let li = self.correction[i];
+        // L_i's entries, column by column.
+        let (lxx, lxy, lyx, lyy) = (
+            V::splat(cap, li.x_axis.x),
+            V::splat(cap, li.x_axis.y),
+            V::splat(cap, li.y_axis.x),
+            V::splat(cap, li.y_axis.y),
+        );
         let mut group = 0;
         for k in ks.step_by(V::N) {
             let [gxx, gyx, gxy, gyy, d, sx, sy] = &mut acc[group];
@@ -387,11 +351,17 @@ impl<
                 }
                 None => (vol, mj),
             };
-            // outer(v_ji, g) (V_j w), entry by entry, added to the sum.
-            *gxx = (u * gx).mul_add(vw, *gxx);
-            *gyx = (v * gx).mul_add(vw, *gyx);
-            *gxy = (u * gy).mul_add(vw, *gxy);
-            *gyy = (v * gy).mul_add(vw, *gyy);
+            // outer(v_ji, L_i^T ∇W) (V_j w), entry by entry, added to the
+            // sum.
+            let (cx, cy) = if kc {
+                (lxy.mul_add(gy, lxx * gx), lyy.mul_add(gy, lyx * gx))
+            } else {
+                (gx, gy)
+            };
+            *gxx = (u * cx).mul_add(vw, *gxx);
+            *gyx = (v * cx).mul_add(vw, *gyx);
+            *gxy = (u * cy).mul_add(vw, *gxy);
+            *gyy = (v * cy).mul_add(vw, *gyy);
             *d = mw.neg_mul_add(v.mul_add(gy, u * gx), *d);
             if xsph {
                 let rho_bar = half * (rho_i + gather!(V, cap, p.density, j));

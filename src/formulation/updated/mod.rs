@@ -417,30 +417,6 @@ impl<
         self.correction = correction;
     }
 
-    /// Velocity gradient `Σ_j V_j (v_j - v_i) ⊗ L_i ∇_i W_ij` of the field
-    /// `v` for particle `i`.
-    #[inline]
-    fn gradient_of(&self, v: &[DVec2], i: usize) -> DMat2 {
-        let li = self.correction[i];
-        let nl = &self.neighbours;
-        let mut g = DMat2::ZERO;
-        for c in self.row(i) {
-            let j = nl.indices[c] as usize;
-            let gw = self.corrected(li, self.pair_grad[c]);
-            g += outer(v[j] - v[i], gw) * (self.volume[j] * self.weight(c));
-        }
-        g
-    }
-
-    #[inline]
-    fn corrected(&self, l: DMat2, g: DVec2) -> DVec2 {
-        if self.opts.kernel_correction {
-            l.transpose() * g
-        } else {
-            g
-        }
-    }
-
     /// Cauchy stress of the internal state at density `rho`.
     #[inline]
     fn elastic_stress(&self, state: &SymTensor2, rho: f64) -> SymTensor2 {
@@ -449,48 +425,6 @@ impl<
             UlStress::EosDeviator => *state - SymTensor2::IDENTITY * self.eos.pressure(rho),
         }
     }
-
-    /// Stress divergence `Σ_j m_j (σ_i/ρ_i² L_i + σ_j/ρ_j² L_j) ∇_i W_ij` for
-    /// a stress field `sigma`, for particle `i`.
-    #[inline]
-    fn divergence_of(&self, p: &Particles, sigma: &[SymTensor2], i: usize) -> DVec2 {
-        let li = self.correction[i];
-        let si = sigma[i] * (1.0 / (p.density[i] * p.density[i]));
-        let nl = &self.neighbours;
-        let mut a = DVec2::ZERO;
-        for c in self.row(i) {
-            let j = nl.indices[c] as usize;
-            let g = self.pair_grad[c];
-            let sj = sigma[j] * (1.0 / (p.density[j] * p.density[j]));
-            let lj = self.correction[j];
-            a +=
-                (si.dot_vec(self.corrected(li, g)) + sj.dot_vec(self.corrected(lj, g))) * p.mass[j];
-        }
-        a
-    }
-}
-
-/// `a · b + c`: rounded once (`f64::mul_add`) where `FUSED`, as the lane
-/// passes compute their sums; rounded after the product and after the sum
-/// elsewhere.
-#[inline(always)]
-fn mul_add<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
-    if FUSED {
-        a.mul_add(b, c)
-    } else {
-        a * b + c
-    }
-}
-
-/// `A · v` of a symmetric tensor, `(xx v_x + xy v_y, xy v_x + yy v_y)`,
-/// each entry as `mul_add::<FUSED>` of its second product onto its first
-/// (without `FUSED`, the bits of [`SymTensor2::dot_vec`]).
-#[inline(always)]
-fn dot_vec<const FUSED: bool>(a: &SymTensor2, v: DVec2) -> DVec2 {
-    DVec2::new(
-        mul_add::<FUSED>(a.xy, v.y, a.xx * v.x),
-        mul_add::<FUSED>(a.yy, v.y, a.xy * v.x),
-    )
 }
 
 /// The outer product `a ⊗ b` (entry `[row r][col c] = a_r b_c`).
@@ -527,14 +461,18 @@ impl<
         BS: BondStore,
     > lanes::Rows for ForceRows<'_, K, C, S, D, E, BS>
 {
-    type Out<'a> = &'a mut [DVec2];
+    type Out<'a> = (&'a mut [DVec2], Option<&'a mut [f64]>);
     type Ret = ();
 
     #[inline(always)]
-    fn rows(&self, first: usize, out: &mut [DVec2], build: lanes::Build) {
+    fn rows(&self, first: usize, (acc, mut energy): Self::Out<'_>, build: lanes::Build) {
         let wide = build.avx2().filter(|_| self.solver.lanes_fit(self.p));
-        for (o, i) in out.iter_mut().zip(first..) {
-            *o = self.solver.force_row(self.p, i, wide);
+        for (r, (o, i)) in acc.iter_mut().zip(first..).enumerate() {
+            let (a, e) = self.solver.force_row(self.p, i, wide);
+            *o = a;
+            if let Some(de) = energy.as_deref_mut() {
+                de[r] = e;
+            }
         }
     }
 }

@@ -8,33 +8,118 @@ use crate::kernel::CubicSpline;
 use crate::material::LinearElastic;
 use crate::neighbour::CellGrid;
 
-/// Row `i`'s acceleration pair by pair in glam, as an independent
-/// reference for the lane passes: four partial sums, pair `k` of the row
-/// into sum `k mod 4`, each term from `viscous_and_artificial` with fused
-/// multiply–adds, then the crack closure.
-fn reference_force<D: DamageLaw>(
-    s: &UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
-    p: &Particles,
-    i: usize,
-) -> DVec2 {
-    let mut sums = [DVec2::ZERO; 4];
+/// `A · v` of a symmetric tensor with each entry's second product fused
+/// onto its first, as the lane passes compute it.
+fn dot_fused(a: &SymTensor2, v: DVec2) -> DVec2 {
+    DVec2::new(a.xy.mul_add(v.y, a.xx * v.x), a.yy.mul_add(v.y, a.xy * v.x))
+}
+
+/// `Lᵀ g`, each entry's second product fused onto its first.
+fn transpose_times_fused(l: DMat2, g: DVec2) -> DVec2 {
+    DVec2::new(
+        l.x_axis.y.mul_add(g.y, l.x_axis.x * g.x),
+        l.y_axis.y.mul_add(g.y, l.y_axis.x * g.x),
+    )
+}
+
+/// The solver the lane tests evaluate.
+type Solver<D> = UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>;
+
+/// Row `i`'s acceleration and energy rate pair by pair in glam, as an
+/// independent reference for the lane passes: the momentum equation (with
+/// kernel correction where on), viscosity, artificial stress and the
+/// energy equation written out term by term with fused multiply–adds,
+/// four partial sums, pair `k` of the row into sum `k mod 4`, then the
+/// crack closure.
+fn reference_force<D: DamageLaw>(s: &Solver<D>, p: &Particles, i: usize) -> (DVec2, f64) {
+    let mut sums = [(DVec2::ZERO, 0.0); 4];
+    let (si, li) = (s.stress_total[i], s.correction[i]);
     for (k, c) in s.row(i).enumerate() {
         let j = s.neighbours.indices[c] as usize;
-        let g = s.pair_grad[c];
-        let force = dot_vec::<true>(&s.stress_total[i], g) + dot_vec::<true>(&s.stress_total[j], g);
-        let (_, t) = s.viscous_and_artificial::<true>(p, (i, j, c), force);
+        let (g, sj) = (s.pair_grad[c], s.stress_total[j]);
+        let (gi, gj) = if s.opts.kernel_correction {
+            (
+                transpose_times_fused(li, g),
+                transpose_times_fused(s.correction[j], g),
+            )
+        } else {
+            (g, g)
+        };
+        let force = dot_fused(&si, gi) + dot_fused(&sj, gj);
+        let (v_ij, x_ij) = (p.velocity[i] - p.velocity[j], p.position[i] - p.position[j]);
+        let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+        let pi = s
+            .opts
+            .viscosity
+            .map_or(0.0, |av| av.pi_fused(v_ij, x_ij, s.h, s.c0, rho_bar));
+        let mut t = DVec2::new((-g.x).mul_add(pi, force.x), (-g.y).mul_add(pi, force.y));
+        if let Some(asr) = s.opts.artificial_stress {
+            let f = asr.pair_factor(s.pair_w[c], s.inv_w_dx);
+            let r = dot_fused(&(s.art[i] + s.art[j]), g);
+            t = DVec2::new(r.x.mul_add(f, t.x), r.y.mul_add(f, t.y));
+        }
         let mw = p.mass[j] * s.weight(c);
-        let sum = &mut sums[k % 4];
-        *sum = DVec2::new(t.x.mul_add(mw, sum.x), t.y.mul_add(mw, sum.y));
+        let (a, e) = &mut sums[k % 4];
+        *a = DVec2::new(t.x.mul_add(mw, a.x), t.y.mul_add(mw, a.y));
+        if s.opts.energy_equation {
+            let (txy, pxx, pyy) = (si.xy + sj.xy, si.xx + sj.xx - pi, si.yy + sj.yy - pi);
+            let tv = DVec2::new(txy.mul_add(g.y, pxx * g.x), pyy.mul_add(g.y, txy * g.x));
+            let dot = v_ij.y.mul_add(tv.y, v_ij.x * tv.x);
+            *e = (-(0.5 * mw)).mul_add(dot, *e);
+        }
     }
-    let a = (sums[0] + sums[1]) + (sums[2] + sums[3]);
-    match &s.springs {
+    let a = (sums[0].0 + sums[1].0) + (sums[2].0 + sums[3].0);
+    let e = (sums[0].1 + sums[1].1) + (sums[2].1 + sums[3].1);
+    let a = match &s.springs {
         Some(springs) => {
             let m = s.material.p_wave_modulus();
             a + closure_acceleration(springs, i, &p.position, p.mass[i], m, s.dx)
         }
         None => a,
+    };
+    (a, e)
+}
+
+/// Row `i`'s velocity gradient, density rate and XSPH sum pair by pair in
+/// glam, with fused multiply–adds and four partial sums, as
+/// [`reference_force`].
+fn reference_rates<D: DamageLaw>(s: &Solver<D>, p: &Particles, i: usize) -> (DMat2, f64, DVec2) {
+    let mut sums = [(DMat2::ZERO, 0.0, DVec2::ZERO); 4];
+    let row = s.row_pairs(i);
+    for k in 0..row.idx.len() {
+        let j = row.idx[k] as usize;
+        let gw = row.grad[k];
+        let v = p.velocity[j] - p.velocity[i];
+        let w = s.weight(row.first + k);
+        let g = if s.opts.kernel_correction {
+            transpose_times_fused(s.correction[i], gw)
+        } else {
+            gw
+        };
+        let vw = s.volume[j] * w;
+        let (m, d, x) = &mut sums[k % 4];
+        m.x_axis = DVec2::new(
+            (v.x * g.x).mul_add(vw, m.x_axis.x),
+            (v.y * g.x).mul_add(vw, m.x_axis.y),
+        );
+        m.y_axis = DVec2::new(
+            (v.x * g.y).mul_add(vw, m.y_axis.x),
+            (v.y * g.y).mul_add(vw, m.y_axis.y),
+        );
+        let v_dot_g = v.y.mul_add(gw.y, v.x * gw.x);
+        *d = (-(p.mass[j] * w)).mul_add(v_dot_g, *d);
+        if s.opts.xsph.is_some() {
+            let rho_bar = 0.5 * (p.density[i] + p.density[j]);
+            let kw = p.mass[j] / rho_bar * row.w[k];
+            *x = DVec2::new(v.x.mul_add(kw, x.x), v.y.mul_add(kw, x.y));
+        }
     }
+    let [a, b, c, e] = sums;
+    (
+        (a.0 + b.0) + (c.0 + e.0),
+        (a.1 + b.1) + (c.1 + e.1),
+        (a.2 + b.2) + (c.2 + e.2),
+    )
 }
 
 /// A 41 × 23 concrete block, stretched, sheared and shaken smoothly,
@@ -76,34 +161,30 @@ fn evaluated<D: DamageLaw>(
 
 /// The force and rates passes (four-lane groups where the processor
 /// has AVX2) are bit for bit their partial sums taken pair by pair.
-fn check_lanes<D: DamageLaw>(
-    (mut s, p, acc): (
-        UpdatedLagrangianSolver<CubicSpline, LinearElastic, CellGrid, D>,
-        Particles,
-        Vec<DVec2>,
-    ),
-) {
-    assert!(s.force_in_lanes() && s.lanes_fit(&p));
+fn check_lanes<D: DamageLaw>((mut s, p, acc): (Solver<D>, Particles, Vec<DVec2>)) {
+    assert!(s.lanes_fit(&p));
     assert!((0..p.len()).any(|i| s.row(i).len() % 4 != 0));
     assert!(acc.iter().any(|a| a.length() > 0.0));
     let bits = |v: DVec2| v.to_array().map(f64::to_bits);
     for (i, a) in acc.iter().enumerate() {
-        assert_eq!(bits(*a), bits(reference_force(&s, &p, i)), "particle {i}");
+        let (a_ref, e_ref) = reference_force(&s, &p, i);
+        assert_eq!(bits(*a), bits(a_ref), "particle {i}");
+        if s.opts.energy_equation {
+            assert_eq!(
+                s.energy_rate[i].to_bits(),
+                e_ref.to_bits(),
+                "energy rate {i}"
+            );
+        }
+    }
+    if s.opts.energy_equation {
+        assert!(s.energy_rate.iter().any(|e| *e != 0.0));
     }
     s.compute_rates(&p).unwrap();
     assert!(s.grad_v.iter().any(|g| g.x_axis.x != 0.0));
     let m = |m: DMat2| m.to_cols_array().map(f64::to_bits);
     for i in 0..p.len() {
-        // Pair by pair into four partial sums, as the force above.
-        let mut sums = [RateSums::default(); 4];
-        let row = s.row_pairs(i);
-        for k in 0..row.idx.len() {
-            s.add_rate_term::<true>(&p, i, &row, k, &mut sums[k % 4]);
-        }
-        let [a, b, c, e] = sums;
-        let g = (a.grad + b.grad) + (c.grad + e.grad);
-        let d = (a.drho + b.drho) + (c.drho + e.drho);
-        let x = (a.xsph + b.xsph) + (c.xsph + e.xsph);
+        let (g, d, x) = reference_rates(&s, &p, i);
         assert_eq!(m(s.grad_v[i]), m(g), "velocity gradient of particle {i}");
         assert_eq!(s.density_rate[i].to_bits(), d.to_bits(), "density rate {i}");
         if let Some(eps) = s.opts.xsph {
@@ -132,7 +213,16 @@ fn lane_passes_in(build: lanes::Build) {
         epsilon: 0.3,
         exponent: 3,
     });
-    check_lanes(evaluated(build, cubed, NoDamage, vec![]));
+    check_lanes(evaluated(build, cubed.clone(), NoDamage, vec![]));
+    // Kernel correction and the energy equation.
+    let mut corrected = cubed.with_kernel_correction();
+    corrected.energy_equation = true;
+    let (s, p, acc) = evaluated(build, corrected, NoDamage, vec![]);
+    assert!(s
+        .correction
+        .iter()
+        .any(|l| !l.abs_diff_eq(DMat2::IDENTITY, 1e-3)));
+    check_lanes((s, p, acc));
     // Total strain with damage and a pre-cut crack: bond factors below 1.
     let concrete = FractureMaterial::koyna_concrete();
     let law = Kurumatani::new(concrete)
