@@ -94,6 +94,45 @@ fn dam_examples_write_everything() {
     }
     assert!(koyna.contains("\"synthetic_record\": true"));
     assert!(niwa.contains("\"synthetic_record\": false"));
+    for (name, summary) in [("koyna_earthquake", &koyna), ("niwa_sinusoidal", &niwa)] {
+        let v: serde_json::Value = serde_json::from_str(summary).unwrap();
+        seed_preset_is_unchanged(name, &v);
+        // The crack measures and the standing verdict; a measure that does
+        // not apply (no crack in 0.3 s) is null, not 0.
+        assert_eq!(v["dam_standing"], true, "{name}");
+        assert_eq!(v["neck_cut_through"], false, "{name}");
+        for k in [
+            "neck_crack_downstream_y_m",
+            "neck_crack_upstream_y_m",
+            "base_crack_start_x_m",
+            "base_crack_interface_length_m",
+            "base_crack_downstream_y_m",
+            "vertical_split_depth_m",
+        ] {
+            assert!(v[k].is_null(), "{name}: {k} = {}", v[k]);
+        }
+        assert!(v["largest_dam_displacement_m"].as_f64().unwrap() < 0.1);
+        assert_eq!(v["broken_bond_directions"]["deg_0"], 0);
+        assert_eq!(v["options"]["bond_rule"], "max");
+    }
+}
+
+/// The `--quick` summary of the seed preset, key by key, against the one
+/// the version before the model options wrote (`tests/fixtures`): every
+/// key it had, apart from the wall time and the configuration (which
+/// names the output folder), holds the same value to the bit.
+fn seed_preset_is_unchanged(name: &str, summary: &serde_json::Value) {
+    let path = format!(
+        "{}/tests/fixtures/{name}_quick_summary.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let fixture: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let keys = fixture.as_object().unwrap();
+    assert!(keys.len() > 20, "{path} holds {} keys", keys.len());
+    for (k, before) in keys {
+        assert_eq!(&summary[k], before, "{name}: `{k}` changed");
+    }
 }
 
 #[test]

@@ -100,6 +100,27 @@ impl DamConfig {
     }
 }
 
+impl DamConfig {
+    /// Every model option of the run, by name, as `summary.json` lists
+    /// them.
+    pub fn options(&self) -> std::collections::BTreeMap<String, String> {
+        [
+            ("formulation", self.formulation.clone()),
+            ("time_step", self.dt_policy.clone()),
+            ("hourglass", self.hourglass.to_string()),
+            ("bond_rule", self.bond_rule.clone()),
+            ("damage_law", "kurumatani".into()),
+            ("equivalent_strain", "modified-von-mises".into()),
+            ("stress_degradation", "isotropic".into()),
+            ("plane", "strain".into()),
+            ("h_over_dx", self.scene.h_ratio.to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+}
+
 fn max_bond_rule() -> String {
     "max".into()
 }

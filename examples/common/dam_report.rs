@@ -15,7 +15,7 @@ use sph_fracture::output::{
     write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
 use sph_fracture::prelude::*;
-use sph_fracture::scenes::{cluster_labels, DAM};
+use sph_fracture::scenes::{cluster_labels, largest_displacement, BondDirections, DamCracks, DAM};
 use sph_fracture::Simulation;
 use std::path::Path;
 
@@ -62,8 +62,33 @@ pub struct Summary {
     pub peak_crest_vertical_m: f64,
     /// The crest displacement at the end (m, x and y).
     pub final_crest_displacement_m: [f64; 2],
+    /// Whether the dam stands: the run completed with every position
+    /// finite, and at the end no dam particle is displaced more than
+    /// [`STANDING_LIMIT_M`] relative to the base.
+    pub dam_standing: bool,
+    /// The largest displacement (m) of a dam particle relative to the base
+    /// at the end (`None` if a position is not finite).
+    pub largest_dam_displacement_m: Option<f64>,
+    /// Whether the neck crack cuts the section (see
+    /// `sph_fracture::scenes::DamCracks`; cracked: D ≥ 0.9).
+    pub neck_cut_through: bool,
+    pub neck_crack_downstream_y_m: Option<f64>,
+    pub neck_crack_upstream_y_m: Option<f64>,
+    pub base_crack_start_x_m: Option<f64>,
+    pub base_crack_interface_length_m: Option<f64>,
+    pub base_crack_downstream_y_m: Option<f64>,
+    pub vertical_split_depth_m: Option<f64>,
+    /// Broken dam bonds by direction (0°, 45°, 90°, other).
+    pub broken_bond_directions: BondDirections,
+    /// Every model option that ran, by name.
+    pub options: std::collections::BTreeMap<String, String>,
     pub config: DamConfig,
 }
+
+/// Displacement (m) relative to the base beyond which a dam particle shows
+/// that the dam no longer stands (a block sliding or falling): about ten
+/// times the crest's elastic sway under the Koyna record.
+pub const STANDING_LIMIT_M: f64 = 1.0;
 
 /// What the run knows besides the simulation: counts, probes and
 /// histories.
@@ -135,6 +160,24 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         ],
         &rows,
     )?;
+    // Whether the dam stands, from the end state relative to the base.
+    let p = sim.particles();
+    let p0 = r.p0;
+    let base = history
+        .last()
+        .map_or(DVec2::ZERO, |r| DVec2::new(r[3], r[4]));
+    let dam: Vec<usize> = (0..p.len()).filter(|&i| p.region[i] == DAM).collect();
+    let (xd, x0d): (Vec<DVec2>, Vec<DVec2>) = dam.iter().map(|&i| (p.position[i], p0[i])).unzip();
+    let largest = largest_displacement(&xd, &x0d, base);
+    let standing = stopped.is_none() && largest.is_some_and(|m| m <= STANDING_LIMIT_M);
+    let fallen = if standing {
+        String::new()
+    } else {
+        match largest {
+            Some(m) => format!(" — DAM NOT STANDING: a dam particle moved {m:.1} m"),
+            None => " — DAM NOT STANDING: the state is not finite".into(),
+        }
+    };
     let tag = if r.synthetic {
         " (SYNTHETIC record)"
     } else {
@@ -146,7 +189,7 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         ""
     };
     LineChart {
-        title: format!("Crest displacement relative to the ground{tag}{early}"),
+        title: format!("Crest displacement relative to the ground{tag}{early}{fallen}"),
         x: Axis::linear("time (s)"),
         y: Axis::linear("displacement (m)"),
         series: vec![
@@ -165,7 +208,6 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         )],
     }
     .write_png(&out.join("base_acceleration.png"), (900, 450))?;
-    let p = sim.particles();
     let damage = sim.formulation().damage().ok_or("no damage state")?;
     if finite {
         // Maps of a state that went wrong may fail to draw: say so in the
@@ -182,7 +224,6 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     // base. Length = the band's cracked area over its width dx (each cracked
     // particle a crack-band cell of side dx); extent = the bounding box, in
     // the reference configuration, of the largest connected crack.
-    let p0 = r.p0;
     let crack = |lo: f64, hi: f64| -> Result<Crack, Box<dyn std::error::Error>> {
         let x: Vec<DVec2> = (0..p.len())
             .filter(|&i| {
@@ -195,6 +236,12 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     let neck = k.section.neck_height;
     let neck_crack = crack(neck - 12.0, neck + 12.0)?;
     let base_crack = crack(0.0, 15.0)?;
+    let cracked: Vec<bool> = dam.iter().map(|&i| damage.damage[i] >= 0.9).collect();
+    let cracks = DamCracks::measure(&k.section, &x0d, &cracked, k.dx)?;
+    let directions = match sim.formulation().bonds() {
+        Some(b) => BondDirections::of_broken(b, p0, |i| p.region[i] == DAM)?,
+        None => BondDirections::default(),
+    };
     let peak = |f: &dyn Fn(&HistoryRow) -> f64| history.iter().fold(0.0_f64, |m, r| m.max(f(r)));
     let last = history.last().map_or([0.0; 2], |r| [r[1], r[2]]);
     let summary = Summary {
@@ -225,6 +272,17 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         peak_crest_horizontal_m: peak(&|r| r[1].abs()),
         peak_crest_vertical_m: peak(&|r| r[2].abs()),
         final_crest_displacement_m: last,
+        dam_standing: standing,
+        largest_dam_displacement_m: largest,
+        neck_cut_through: cracks.neck_cut_through,
+        neck_crack_downstream_y_m: cracks.neck_crack_downstream_y_m,
+        neck_crack_upstream_y_m: cracks.neck_crack_upstream_y_m,
+        base_crack_start_x_m: cracks.base_crack_start_x_m,
+        base_crack_interface_length_m: cracks.base_crack_interface_length_m,
+        base_crack_downstream_y_m: cracks.base_crack_downstream_y_m,
+        vertical_split_depth_m: cracks.vertical_split_depth_m,
+        broken_bond_directions: directions,
+        options: r.cfg.options(),
         config: r.cfg.clone(),
     };
     write_json(&out.join("summary.json"), &summary)?;
@@ -323,6 +381,26 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
         s.final_crest_displacement_m[0],
         s.final_crest_displacement_m[1]
     );
+    let y = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.1} m"));
+    println!(
+        "neck crack: cut through {}, meets the downstream face at y {}, the upstream face at y {}; \
+         base crack from x {} along {} of the interface, meets the downstream face at y {}; \
+         deepest interior crack {} below the neck",
+        s.neck_cut_through,
+        y(s.neck_crack_downstream_y_m),
+        y(s.neck_crack_upstream_y_m),
+        y(s.base_crack_start_x_m),
+        y(s.base_crack_interface_length_m),
+        y(s.base_crack_downstream_y_m),
+        y(s.vertical_split_depth_m),
+    );
+    match (s.dam_standing, s.largest_dam_displacement_m) {
+        (true, Some(m)) => println!("the dam stands (largest dam displacement {m:.3} m)"),
+        (false, Some(m)) => println!(
+            "THE DAM DOES NOT STAND: a dam particle moved {m:.2} m relative to the base (limit {STANDING_LIMIT_M} m)"
+        ),
+        (_, None) => println!("THE DAM DOES NOT STAND: the state is not finite"),
+    }
     println!(
         "{} steps in {:.1} s; wrote {}{label}",
         s.steps,

@@ -2,6 +2,7 @@
 //! by the examples, the tests and users who want to reproduce them.
 
 mod bar;
+mod dam_cracks;
 mod koyna;
 mod measure;
 mod notched;
@@ -11,6 +12,9 @@ mod rings;
 mod stability;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
+pub use dam_cracks::{
+    largest_displacement, BondDirections, DamCracks, CUT_THROUGH_M, INTERIOR_M, NECK_BAND_M,
+};
 pub use koyna::{KoynaDam, DAM, FOUNDATION};
 pub use measure::FreeVibration;
 pub use notched::NotchedPlate;
