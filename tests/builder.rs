@@ -1,6 +1,7 @@
 //! The builder refuses bad parts and bad combinations with actionable errors.
 
 use glam::DVec2;
+use sph_fracture::damage::StressSplit;
 use sph_fracture::formulation::{TotalLagrangian, UlStress, UpdatedLagrangian};
 use sph_fracture::geometry::{Lattice, Rectangle};
 use sph_fracture::integrator::TimeStep;
@@ -272,6 +273,18 @@ fn incompatible_options_are_refused() {
     let mut ul = UpdatedLagrangian::seed();
     ul.xsph = Some(2.0);
     assert!(complete().formulation(ul).build().is_err());
+    // A stress split degrades by damage: without a damage law it is a
+    // mistake, not a silent no-op.
+    let e = complete()
+        .stress_split(StressSplit::Spectral)
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
+    assert!(e.to_string().contains("spectral"), "{e}");
+    assert!(complete()
+        .stress_split(StressSplit::Isotropic)
+        .build()
+        .is_ok());
 }
 
 #[test]

@@ -114,6 +114,7 @@ fn dam_examples_write_everything() {
         assert!(v["largest_dam_displacement_m"].as_f64().unwrap() < 0.1);
         assert_eq!(v["broken_bond_directions"]["deg_0"], 0);
         assert_eq!(v["options"]["bond_rule"], "max");
+        assert_eq!(v["options"]["stress_split"], "isotropic");
     }
 }
 

@@ -9,7 +9,7 @@ use crate::run_folder::{self, FolderUse};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use sph_fracture::bonds::BondDamageRule;
-use sph_fracture::damage::Kurumatani;
+use sph_fracture::damage::{Kurumatani, StressSplit};
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
@@ -56,6 +56,10 @@ pub struct DamConfig {
     /// default) or `mean`.
     #[serde(default = "max_bond_rule")]
     pub bond_rule: String,
+    /// How damage degrades the stress: `isotropic` (the default) or
+    /// `spectral` (tension only).
+    #[serde(default = "isotropic")]
+    pub stress_split: String,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
     pub record_horizontal: Option<String>,
     /// Vertical record file; Koyna only.
@@ -85,6 +89,7 @@ impl DamConfig {
             dt_policy: "seed".into(),
             hourglass: 0.0,
             bond_rule: max_bond_rule(),
+            stress_split: isotropic(),
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -111,7 +116,7 @@ impl DamConfig {
             ("bond_rule", self.bond_rule.clone()),
             ("damage_law", "kurumatani".into()),
             ("equivalent_strain", "modified-von-mises".into()),
-            ("stress_degradation", "isotropic".into()),
+            ("stress_split", self.stress_split.clone()),
             ("plane", "strain".into()),
             ("h_over_dx", self.scene.h_ratio.to_string()),
         ]
@@ -119,6 +124,10 @@ impl DamConfig {
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
+}
+
+fn isotropic() -> String {
+    "isotropic".into()
 }
 
 fn max_bond_rule() -> String {
@@ -151,6 +160,11 @@ pub struct DamFlags {
     /// A bond's damage from its two particles: max (default) or mean.
     #[arg(long, value_parser = ["max", "mean"])]
     bond_rule: Option<String>,
+    /// How damage degrades the stress: isotropic (default; compression
+    /// too) or spectral (tension only; a damaged particle still carries
+    /// compression).
+    #[arg(long, value_parser = ["isotropic", "spectral"])]
+    stress_split: Option<String>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
@@ -260,6 +274,9 @@ impl DamFlags {
         cfg.scene.h_ratio = self.h_ratio.unwrap_or(cfg.scene.h_ratio);
         if let Some(r) = self.bond_rule {
             cfg.bond_rule = r;
+        }
+        if let Some(s) = self.stress_split {
+            cfg.stress_split = s;
         }
         if let Some(p) = self.dt {
             cfg.dt_policy = p;
@@ -494,6 +511,11 @@ fn simulate<Fs: FormulationSpec>(
         "mean" => BondDamageRule::Mean,
         other => return Err(format!("--bond-rule {other}: use max or mean").into()),
     };
+    let stress_split = match cfg.stress_split.as_str() {
+        "isotropic" => StressSplit::Isotropic,
+        "spectral" => StressSplit::Spectral,
+        other => return Err(format!("--stress-split {other}: use isotropic or spectral").into()),
+    };
     let identity = checkpoint_identity(&cfg)?;
     let motion = ground(&cfg)?;
     let synthetic = motion.is_synthetic();
@@ -513,6 +535,7 @@ fn simulate<Fs: FormulationSpec>(
         .damage(Kurumatani::new(k.concrete)?)
         .undamaged_region(FOUNDATION)
         .bonds(bond_rule, DEFAULT_CRITICAL_DAMAGE)
+        .stress_split(stress_split)
         .damping(k.damping)
         .gravity(DVec2::new(0.0, -9.81))
         .time_step(time_step)

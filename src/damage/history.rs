@@ -1,6 +1,6 @@
 //! Per-particle damage state: history variable, damage, dissipated energy.
 
-use super::DamageLaw;
+use super::{DamageLaw, StressSplit};
 use crate::material::Constitutive;
 use crate::parallel;
 use crate::tensor::SymTensor2;
@@ -82,11 +82,14 @@ impl DamageHistory {
     /// Updates every particle from its in-plane small strain `strain[i]`
     /// (the out-of-plane part follows from `material`'s plane condition)
     /// and volume `volume(i)` (m²), in parallel; particles with
-    /// `can_damage[i] == false` stay undamaged.
+    /// `can_damage[i] == false` stay undamaged. The dissipated energy
+    /// counts the energy that `split` lets damage release.
+    #[allow(clippy::too_many_arguments)]
     pub fn update_all<D, C, V>(
         &mut self,
         law: &D,
         material: &C,
+        split: StressSplit,
         strain: &[SymTensor2],
         volume: V,
         can_damage: Option<&[bool]>,
@@ -102,7 +105,7 @@ impl DamageHistory {
             if can_damage.is_some_and(|c| !c[i]) {
                 return;
             }
-            advance_particle(law, material, &strain[i], volume(i), k, d, w);
+            advance_particle(law, material, split, &strain[i], volume(i), k, d, w);
         });
         self.kappa = kappa;
         self.damage = damage;
@@ -117,14 +120,17 @@ impl DamageHistory {
 
 /// Updates one particle's history `kappa`, damage `damage` and dissipated
 /// energy `dissipated` (J/m) for its in-plane small strain `strain` and
-/// volume `volume` (m²); returns whether the damage changed.
+/// volume `volume` (m²); returns whether the damage changed. The energy
+/// dissipated is `split`'s driving energy times the damage increment.
 ///
 /// The common case, a strain that does not raise the history variable, is
 /// a test inlined into the caller; the update itself is out of line.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     law: &D,
     material: &C,
+    split: StressSplit,
     strain: &SymTensor2,
     volume: f64,
     kappa: &mut f64,
@@ -136,15 +142,19 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
         // damage with it.
         return false;
     }
-    grow_damage(law, material, strain, volume, kappa, damage, dissipated)
+    grow_damage(
+        law, material, split, strain, volume, kappa, damage, dissipated,
+    )
 }
 
 /// [`advance_particle`] once the strain is known to raise `kappa`.
 #[cold]
 #[inline(never)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
     law: &D,
     material: &C,
+    split: StressSplit,
     strain: &SymTensor2,
     volume: f64,
     kappa: &mut f64,
@@ -153,7 +163,7 @@ pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
 ) -> bool {
     let full = material.full_strain(strain);
     let (k1, d1) = step(law, *kappa, *damage, &full);
-    *dissipated += material.energy_density(strain) * (d1 - *damage) * volume;
+    *dissipated += split.driving_energy(material, strain) * (d1 - *damage) * volume;
     let changed = d1 != *damage;
     *kappa = k1;
     *damage = d1;

@@ -12,12 +12,14 @@ pub(crate) mod history;
 mod kurumatani;
 mod no_damage;
 mod oliver;
+mod stress_split;
 
 pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds};
 pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;
 pub use oliver::Oliver;
+pub use stress_split::StressSplit;
 
 use crate::error::{require_poisson, require_positive, Error, Result};
 use crate::tensor::SymTensor2;

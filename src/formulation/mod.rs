@@ -35,7 +35,7 @@ pub use total::{StrainMeasure, TotalLagrangian, TotalLagrangianSolver};
 pub use updated::{UlStress, UpdatedLagrangian, UpdatedLagrangianSolver};
 
 use crate::bonds::{BondDamageRule, BondStore};
-use crate::damage::DamageLaw;
+use crate::damage::{DamageLaw, StressSplit};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
@@ -60,6 +60,8 @@ pub struct SolverParts<K, C, S, D> {
     pub stiffness_damping: f64,
     /// Damage law, with its crack-band width set.
     pub damage: D,
+    /// How damage degrades the stress.
+    pub stress_split: StressSplit,
     /// How bond damage follows from the particles' damage.
     pub bond_rule: BondDamageRule,
     /// Bond damage at which a bond breaks for good.
@@ -83,6 +85,7 @@ impl<K, C, S> SolverParts<K, C, S, crate::damage::NoDamage> {
             dx,
             stiffness_damping: 0.0,
             damage: crate::damage::NoDamage,
+            stress_split: StressSplit::Isotropic,
             bond_rule: BondDamageRule::Max,
             critical_damage: crate::bonds::DEFAULT_CRITICAL_DAMAGE,
             pre_cracks: Vec::new(),

@@ -42,6 +42,7 @@ pub(crate) fn concrete_parts<S, D>(
         dx,
         stiffness_damping: beta,
         damage,
+        stress_split: crate::damage::StressSplit::Isotropic,
         bond_rule: BondDamageRule::Max,
         critical_damage: 0.9,
         pre_cracks: vec![],

@@ -2,7 +2,7 @@
 
 use super::{screen_limit2, Built, Simulation, DEFAULT_CRITICAL_DAMAGE};
 use crate::bonds::BondDamageRule;
-use crate::damage::{DamageLaw, NoDamage};
+use crate::damage::{DamageLaw, NoDamage, StressSplit};
 use crate::error::{require_positive, Error, Result};
 use crate::formulation::{FormulationSpec, SolverParts, UpdatedLagrangian};
 use crate::integrator::{
@@ -83,6 +83,7 @@ struct Common {
     motion: Option<Box<dyn PrescribedMotion>>,
     bond_rule: Option<BondDamageRule>,
     critical_damage: Option<f64>,
+    stress_split: StressSplit,
     pre_cracks: Vec<(DVec2, DVec2)>,
     base_acceleration: Option<Box<dyn PrescribedMotion>>,
     absorbing: Option<AbsorbingBoundary>,
@@ -241,6 +242,13 @@ where
         self
     }
 
+    /// How damage degrades the stress (default [`StressSplit::Isotropic`]);
+    /// a split other than the default needs a damage law.
+    pub fn stress_split(mut self, split: StressSplit) -> Self {
+        self.common.stress_split = split;
+        self
+    }
+
     /// Rigid-base (relative) excitation: the body force `-a_g(t)` of the
     /// ground acceleration on every free particle; fix the base particles.
     /// Displacements are then relative to the ground.
@@ -310,7 +318,8 @@ where
     /// non-finite spacing, smoothing length, damping or time step
     /// ([`Error::InvalidParameter`]); an empty or non-finite particle set
     /// ([`Error::InvalidParticles`]); a kernel whose support does not reach
-    /// the nearest neighbour ([`Error::IncompatibleParts`]); a fixed time
+    /// the nearest neighbour, or a stress split without a damage law
+    /// ([`Error::IncompatibleParts`]); a fixed time
     /// step above the stable limit ([`Error::TimeStepAboveLimit`]).
     pub fn build(self) -> Result<Built<Fs, K, C, N, D, I>> {
         let common = self.common;
@@ -396,6 +405,13 @@ where
                 require_positive(name, v)?;
             }
         }
+        if common.stress_split != StressSplit::Isotropic && !D::ACTIVE {
+            return Err(Error::IncompatibleParts(format!(
+                "the {} stress split degrades stress by damage, and this simulation has no \
+                 damage law: set one with `damage`",
+                common.stress_split.name()
+            )));
+        }
         let mut formulation = spec.into_solver(
             SolverParts {
                 kernel,
@@ -404,6 +420,7 @@ where
                 dx,
                 stiffness_damping: common.damping.beta,
                 damage: self.damage.with_band_width(dx)?,
+                stress_split: common.stress_split,
                 bond_rule: common.bond_rule.unwrap_or(BondDamageRule::Max),
                 critical_damage: common.critical_damage.unwrap_or(DEFAULT_CRITICAL_DAMAGE),
                 pre_cracks: common.pre_cracks,

@@ -264,6 +264,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     let changed = grow_damage(
                         &self.law,
                         &self.material,
+                        self.split,
                         &strain_of(l),
                         p.volume[i],
                         &mut out.kappa[row],
@@ -282,11 +283,20 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         } else {
             one - V::zero(cap)
         };
-        let [sxx, syy, sxy] = self.material_stress(strain);
-        let mut s = if D::ACTIVE {
-            LaneMat2::symmetric(sxx * keep, syy * keep, sxy * keep)
+        // The spectral split degrades by its own rule, lane by lane, where
+        // a row is damaged (undamaged, it is the material's stress).
+        let spectral = D::ACTIVE
+            && self.split == StressSplit::Spectral
+            && out.damage[r..r + n].iter().any(|&d| d != 0.0);
+        let mut s = if spectral {
+            self.split_stress(strain, &out.damage[r..r + n], 1.0)
         } else {
-            LaneMat2::symmetric(sxx, syy, sxy)
+            let [sxx, syy, sxy] = self.material_stress(strain);
+            if D::ACTIVE {
+                LaneMat2::symmetric(sxx * keep, syy * keep, sxy * keep)
+            } else {
+                LaneMat2::symmetric(sxx, syy, sxy)
+            }
         };
         if DAMP {
             let rate = if green {
@@ -294,9 +304,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             } else {
                 g_dot.symmetric_part()
             };
-            let [rxx, ryy, rxy] = self.material_stress(rate);
-            let bk = V::splat(cap, self.beta) * keep;
-            s = s.add(&LaneMat2::symmetric(rxx, ryy, rxy).scale(bk));
+            let damping = if spectral {
+                self.split_stress(rate, &out.damage[r..r + n], self.beta)
+            } else {
+                let [rxx, ryy, rxy] = self.material_stress(rate);
+                let bk = V::splat(cap, self.beta) * keep;
+                LaneMat2::symmetric(rxx, ryy, rxy).scale(bk)
+            };
+            s = s.add(&damping);
         }
         let pk = if green { f.mul(&s) } else { s };
         // SAFETY: rows `i0..i0 + N` are below the particle count, the
@@ -364,6 +379,27 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 V::from_fn(cap, |l| s[l].xy),
             ]
         }
+    }
+
+    /// `scale` times the stress split's degraded in-plane stress
+    /// ([`StressSplit::stress`]) of the in-plane strains `e` (`[xx, yy,
+    /// xy]`, one lane per row) at the rows' damage `damage`.
+    #[inline(always)]
+    fn split_stress<V: Lanes>(&self, e: [V; 3], damage: &[f64], scale: f64) -> LaneMat2<V> {
+        let cap = e[0].cap();
+        let e = [lanes_of(e[0]), lanes_of(e[1]), lanes_of(e[2])];
+        let s: [SymTensor2; 8] = std::array::from_fn(|l| match l < V::N {
+            true => {
+                let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
+                self.split.stress(&self.material, &strain, damage[l]) * scale
+            }
+            false => SymTensor2::ZERO,
+        });
+        LaneMat2::symmetric(
+            V::from_fn(cap, |l| s[l].xx),
+            V::from_fn(cap, |l| s[l].yy),
+            V::from_fn(cap, |l| s[l].xy),
+        )
     }
 
     /// The strain measure of deformation gradient `f`.

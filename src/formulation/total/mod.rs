@@ -14,7 +14,7 @@ use super::{
 use crate::bonds::{BondStore, PseudoSprings};
 use crate::columns::{MatrixChunk, MatrixColumns};
 use crate::damage::history::grow_damage;
-use crate::damage::{DamageHistory, DamageLaw};
+use crate::damage::{DamageHistory, DamageLaw, StressSplit};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::Constitutive;
@@ -155,6 +155,8 @@ impl<BS: BondStore> FormulationSpec for TotalLagrangian<BS> {
 pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
     opts: TotalLagrangian<BS>,
     law: D,
+    /// How damage degrades the stress.
+    split: StressSplit,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
     /// Per block of the lane table: whether a particle of it may be
@@ -309,6 +311,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             can_damage: parts.can_damage.clone(),
             block_can_damage,
             law: parts.damage,
+            split: parts.stress_split,
             springs,
             opts,
             kernel: std::marker::PhantomData,
@@ -372,15 +375,13 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// Elastic stress for deformation gradient `f` and damage `damage`,
     /// damping excluded: the Cauchy stress `σ = (1 - D) C : ε` for small
     /// strain, the second Piola–Kirchhoff stress `S = (1 - D) C : E` for
-    /// Green–Lagrange (Pa).
+    /// Green–Lagrange (Pa), degraded as the stress split says.
     #[inline]
     fn elastic_stress(&self, strain: &SymTensor2, damage: f64) -> SymTensor2 {
-        // Secant damage: σ = (1 - D) C : ε.
-        let s = self.material.stress(strain);
         if D::ACTIVE {
-            s * (1.0 - damage)
+            self.split.stress(&self.material, strain, damage)
         } else {
-            s
+            self.material.stress(strain)
         }
     }
 

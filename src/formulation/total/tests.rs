@@ -39,7 +39,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// `damage`: `S = (1 - D) C : ε + β (1 - D) C : ε̇`, `P = S` or `F S`.
     fn reference_piola(&self, f: DMat2, f_dot: DMat2, damage: f64) -> DMat2 {
         let keep = 1.0 - damage;
-        let mut s = (self.material.stress(&self.strain_of(f)) * keep).to_mat2();
+        let spectral = self.split == StressSplit::Spectral;
+        let split = |e: &SymTensor2| self.split.stress(&self.material, e, damage);
+        let mut s = match spectral {
+            true => split(&self.strain_of(f)).to_mat2(),
+            false => (self.material.stress(&self.strain_of(f)) * keep).to_mat2(),
+        };
         if self.beta > 0.0 {
             let rate = match self.opts.strain {
                 StrainMeasure::Small => SymTensor2::from_mat2_sym(f_dot, 0.0),
@@ -47,7 +52,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
                 }
             };
-            s += self.material.stress(&rate).to_mat2() * (self.beta * keep);
+            s += match spectral {
+                true => (split(&rate) * self.beta).to_mat2(),
+                false => self.material.stress(&rate).to_mat2() * (self.beta * keep),
+            };
         }
         match self.opts.strain {
             StrainMeasure::Small => s,
@@ -244,15 +252,19 @@ fn lane_passes_in(build: lanes::Build) {
     let some: Vec<bool> = (0..n).map(|i| i % 3 == 0 && i < n / 2).collect();
     let small = TotalLagrangian::small_strain();
     let svk = TotalLagrangian::st_venant_kirchhoff;
-    for (ratio, beta, spec, can_damage) in [
-        (0.9, 3e-4, svk(), None),
-        (1.3, 3e-4, svk(), None),
-        (0.9, 0.0, svk(), None),
-        (0.9, 3e-4, small.clone(), None),
-        (1.3, 0.0, small, Some(some)),
+    let (iso, spectral) = (StressSplit::Isotropic, StressSplit::Spectral);
+    for (ratio, beta, spec, can_damage, split) in [
+        (0.9, 3e-4, svk(), None, iso),
+        (1.3, 3e-4, svk(), None, iso),
+        (0.9, 0.0, svk(), None, iso),
+        (0.9, 3e-4, small.clone(), None, iso),
+        (1.3, 0.0, small.clone(), Some(some), iso),
+        (0.9, 3e-4, svk(), None, spectral),
+        (0.9, 3e-4, small, None, spectral),
     ] {
         let (mut s, p) = solver_with(ratio, beta, spec, can_damage);
         s.build = build;
+        s.split = split;
         assert!(s.lanes.blocks() > 0 && s.damaged_row.contains(&true));
         if let Some(c) = &s.block_can_damage {
             assert!(c.contains(&true) && c.contains(&false));
@@ -284,7 +296,17 @@ fn lane_passes_in(build: lanes::Build) {
             if s.can_damage.as_ref().is_none_or(|c| c[i]) {
                 let (law, m) = (&s.law, &s.material);
                 let e = s.strain_of(f);
-                crate::damage::advance_particle(law, m, &e, p.volume[i], &mut k, &mut d, &mut w);
+                let split = s.split;
+                crate::damage::advance_particle(
+                    law,
+                    m,
+                    split,
+                    &e,
+                    p.volume[i],
+                    &mut k,
+                    &mut d,
+                    &mut w,
+                );
             }
             let h = &s.history;
             assert_eq!(
@@ -402,4 +424,48 @@ fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
     let parts = concrete_parts(0.5, 0.9, PastTheEnd, NoDamage, 0.0);
     let r = TotalLagrangian::st_venant_kirchhoff().into_solver(parts, &p);
     assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
+}
+
+#[test]
+fn a_fully_damaged_block_keeps_its_compression_only_with_the_spectral_split() {
+    let dx = 0.5;
+    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
+        .unwrap()
+        .with_band_width(dx)
+        .unwrap();
+    for split in [StressSplit::Isotropic, StressSplit::Spectral] {
+        for strain in [-1e-4, 1e-4] {
+            let mut p = concrete_block(dx, DVec2::new(10.5, 5.5));
+            let parts = SolverParts {
+                stress_split: split,
+                ..concrete_parts(dx, 0.9, CellGrid::new(), law, 0.0)
+            };
+            let mut s = TotalLagrangian::small_strain()
+                .into_solver(parts, &p)
+                .unwrap();
+            // Damage 1 everywhere, with a history no strain here raises.
+            s.history.damage.fill(1.0);
+            s.history.kappa.fill(1.0);
+            // Uniaxial strain along x.
+            for x in &mut p.position {
+                x.x *= 1.0 + strain;
+            }
+            let mut acc = vec![DVec2::ZERO; p.len()];
+            s.compute_rates(&p).unwrap();
+            s.accelerations(&p, &mut acc);
+            let intact = s.material.stress(&SymTensor2::new(strain, 0.0, 0.0, 0.0));
+            let want = match (split, strain < 0.0) {
+                (StressSplit::Spectral, true) => intact,
+                _ => SymTensor2::ZERO,
+            };
+            let tol = 1e-6 * intact.xx.abs();
+            for (i, sigma) in s.stress().iter().enumerate() {
+                let d = [sigma.xx - want.xx, sigma.yy - want.yy, sigma.xy - want.xy];
+                assert!(
+                    d.iter().all(|d| d.abs() < tol),
+                    "{split:?} strain {strain}: particle {i} has {sigma:?}, want {want:?}"
+                );
+            }
+        }
+    }
 }

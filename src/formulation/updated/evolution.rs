@@ -90,12 +90,9 @@ impl<
             let asr = this.opts.artificial_stress;
             parallel::fill3(&mut stress, &mut scaled, &mut art, |i, s, t, r| {
                 let rho = p.density[i];
-                *s = this.elastic_stress(&this.state[i], rho);
+                *s = this.elastic_stress(i, rho);
                 let total = if beta > 0.0 {
-                    *s + this
-                        .material
-                        .stress(&SymTensor2::from_mat2_sym(this.grad_v[i], 0.0))
-                        * beta
+                    *s + this.damping_stress(i) * beta
                 } else {
                     *s
                 };

@@ -406,6 +406,7 @@ impl<
         self.history.update_all(
             &self.law,
             &self.material,
+            self.split,
             &self.state,
             |i| p.mass[i] / p.density[i],
             self.can_damage.as_deref(),

@@ -6,7 +6,7 @@ use super::{
     FormulationSpec, SolverParts, StateIo,
 };
 use crate::bonds::{BondStore, PseudoSprings};
-use crate::damage::{DamageHistory, DamageLaw};
+use crate::damage::{DamageHistory, DamageLaw, StressSplit};
 use crate::error::{Error, Result};
 use crate::kernel::Kernel;
 use crate::material::{
@@ -221,6 +221,10 @@ pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos, BS = PseudoSprings
     /// The equation of state of [`UlStress::EosDeviator`].
     eos: E,
     law: D,
+    /// How damage degrades the stress: [`StressSplit::Spectral`] degrades
+    /// the tensile part; [`StressSplit::Isotropic`] leaves the stress
+    /// whole (the bond factors carry the damage).
+    split: StressSplit,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
     springs: Option<BS>,
@@ -336,6 +340,7 @@ impl<
             history: DamageHistory::new(n, parts.damage.threshold()),
             can_damage: parts.can_damage.clone(),
             law: parts.damage.clone(),
+            split: parts.stress_split,
             springs,
             dx: parts.dx,
             inv_w_dx: 1.0 / parts.kernel.value(parts.dx),
@@ -417,13 +422,41 @@ impl<
         self.correction = correction;
     }
 
-    /// Cauchy stress of the internal state at density `rho`.
+    /// Cauchy stress (Pa) of particle `i`'s internal state at density
+    /// `rho`: with the spectral split, its tensile part degraded by the
+    /// particle's damage.
     #[inline]
-    fn elastic_stress(&self, state: &SymTensor2, rho: f64) -> SymTensor2 {
+    fn elastic_stress(&self, i: usize, rho: f64) -> SymTensor2 {
+        let state = &self.state[i];
         match self.opts.stress {
+            UlStress::TotalStrain if self.spectral() => {
+                self.split
+                    .stress(&self.material, state, self.history.damage[i])
+            }
             UlStress::TotalStrain => self.material.stress(state),
             UlStress::EosDeviator => *state - SymTensor2::IDENTITY * self.eos.pressure(rho),
         }
+    }
+
+    /// The stiffness-proportional damping stress (Pa) of particle `i` per
+    /// unit `β`: `C : sym(L)`, split as the elastic stress where the split
+    /// is spectral.
+    #[inline]
+    fn damping_stress(&self, i: usize) -> SymTensor2 {
+        let rate = SymTensor2::from_mat2_sym(self.grad_v[i], 0.0);
+        if self.spectral() {
+            self.split
+                .stress(&self.material, &rate, self.history.damage[i])
+        } else {
+            self.material.stress(&rate)
+        }
+    }
+
+    /// Whether the stress is degraded by the spectral split (only with a
+    /// damage law).
+    #[inline]
+    fn spectral(&self) -> bool {
+        D::ACTIVE && self.split == StressSplit::Spectral
     }
 }
 

@@ -338,3 +338,46 @@ fn a_malformed_list_from_a_later_search_is_an_error_not_a_panic() {
     let r = s.compute_rates(&p);
     assert!(matches!(r, Err(Error::IncompatibleParts(_))), "{r:?}");
 }
+
+#[test]
+fn the_spectral_split_keeps_a_damaged_particles_compression_and_no_tension() {
+    let dx = 0.5;
+    let p = concrete_block(dx, DVec2::new(10.5, 5.5));
+    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
+        .unwrap()
+        .with_band_width(dx)
+        .unwrap();
+    for split in [StressSplit::Isotropic, StressSplit::Spectral] {
+        for strain in [-1e-4, 1e-4] {
+            let parts = SolverParts {
+                stress_split: split,
+                ..concrete_parts(dx, 1.3, CellGrid::new(), law, 0.0)
+            };
+            let mut s = UpdatedLagrangian::seed().into_solver(parts, &p).unwrap();
+            // Damage 1 everywhere, with a history no strain here raises,
+            // and a uniaxial total strain along x.
+            s.history.damage.fill(1.0);
+            s.history.kappa.fill(1.0);
+            let e = SymTensor2::new(strain, 0.0, 0.0, 0.0);
+            s.state.fill(e);
+            let mut acc = vec![DVec2::ZERO; p.len()];
+            s.compute_rates(&p).unwrap();
+            s.accelerations(&p, &mut acc);
+            let intact = s.material.stress(&e);
+            // Isotropic: the stress stays whole (the bonds carry the
+            // damage); spectral: compression whole, tension gone.
+            let want = match (split, strain < 0.0) {
+                (StressSplit::Spectral, false) => SymTensor2::ZERO,
+                _ => intact,
+            };
+            let tol = 1e-6 * intact.xx.abs();
+            for (i, sigma) in s.stress().iter().enumerate() {
+                let d = [sigma.xx - want.xx, sigma.yy - want.yy, sigma.xy - want.xy];
+                assert!(
+                    d.iter().all(|d| d.abs() < tol),
+                    "{split:?} strain {strain}: particle {i} has {sigma:?}, want {want:?}"
+                );
+            }
+        }
+    }
+}

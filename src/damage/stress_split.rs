@@ -1,0 +1,251 @@
+//! How a particle's damage degrades its stress: in every direction, or
+//! only in tension (a spectral split of the strain).
+
+use crate::material::Constitutive;
+use crate::tensor::SymTensor2;
+use serde::{Deserialize, Serialize};
+
+/// How damage `D` degrades the stress of the strain `ε` (the out-of-plane
+/// strain `ε_zz` set by the material's plane condition; `λ`, `μ` the
+/// material's Lamé constants from its bulk and shear moduli).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StressSplit {
+    /// `σ = (1 - D) C : ε`: compression is degraded as much as tension.
+    /// The total-Lagrangian default. The updated-Lagrangian formulation
+    /// does not degrade its stress with this choice: the bond factors carry
+    /// the damage into every pair sum.
+    #[default]
+    Isotropic,
+    /// `σ = λ [(1 - D) ⟨tr ε⟩₊ + ⟨tr ε⟩₋] I + 2μ [(1 - D) ε₊ + ε₋]`, with
+    /// `ε₊`, `ε₋` the parts of `ε` with its positive and negative
+    /// principal strains (`ε_zz` one of them): a damaged particle carries
+    /// compression as if intact, tension `(1 - D)` of it. Damage is driven
+    /// by the tensile energy `ψ⁺` only, and the stiffness-proportional
+    /// damping stress is this split of the strain rate.
+    Spectral,
+}
+
+impl StressSplit {
+    /// The name the examples and `summary.json` use (`isotropic`,
+    /// `spectral`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Isotropic => "isotropic",
+            Self::Spectral => "spectral",
+        }
+    }
+
+    /// The degraded Cauchy stress (Pa), in-plane components and `zz`, of
+    /// the in-plane small strain `strain` (its `zz` is ignored and set by
+    /// the plane condition) at damage `d` ∈ [0, 1]. Isotropic:
+    /// `(1 - d)` times [`Constitutive::stress`]; spectral, undamaged:
+    /// [`Constitutive::stress`] itself (the split's value, which it
+    /// rounds differently).
+    pub fn stress<C: Constitutive>(self, material: &C, strain: &SymTensor2, d: f64) -> SymTensor2 {
+        match self {
+            Self::Isotropic => material.stress(strain) * (1.0 - d),
+            Self::Spectral if d == 0.0 => material.stress(strain),
+            Self::Spectral => {
+                let (lambda, mu) = lame(material);
+                let parts = Parts::of(&material.full_strain(strain));
+                let keep = 1.0 - d;
+                let a = lambda * (keep * parts.tr.max(0.0) + parts.tr.min(0.0));
+                let (p, n) = (&parts.pos, &parts.neg);
+                let m = 2.0 * mu;
+                SymTensor2::new(
+                    a + m * (keep * p.xx + n.xx),
+                    a + m * (keep * p.yy + n.yy),
+                    m * (keep * p.xy + n.xy),
+                    a + m * (keep * p.zz + n.zz),
+                )
+            }
+        }
+    }
+
+    /// The tensile and compressive parts `(ψ⁺, ψ⁻)` (J/m³) of the strain
+    /// energy density of `strain` (in-plane; `zz` from the plane
+    /// condition): `ψ± = λ/2 ⟨tr ε⟩±² + μ ε± : ε±`. They sum to
+    /// [`Constitutive::energy_density`] for a linear isotropic material.
+    pub fn energy_parts<C: Constitutive>(material: &C, strain: &SymTensor2) -> (f64, f64) {
+        let (lambda, mu) = lame(material);
+        let parts = Parts::of(&material.full_strain(strain));
+        let sq = |e: &SymTensor2| e.double_dot(e);
+        (
+            0.5 * lambda * parts.tr.max(0.0).powi(2) + mu * sq(&parts.pos),
+            0.5 * lambda * parts.tr.min(0.0).powi(2) + mu * sq(&parts.neg),
+        )
+    }
+
+    /// The energy density (J/m³) that damage dissipates as it grows: the
+    /// whole [`Constitutive::energy_density`] (isotropic) or its tensile
+    /// part `ψ⁺` (spectral).
+    pub fn driving_energy<C: Constitutive>(self, material: &C, strain: &SymTensor2) -> f64 {
+        match self {
+            Self::Isotropic => material.energy_density(strain),
+            Self::Spectral => Self::energy_parts(material, strain).0,
+        }
+    }
+}
+
+/// The Lamé constants `(λ, μ)` (Pa) of a material from its bulk and shear
+/// moduli.
+fn lame<C: Constitutive>(material: &C) -> (f64, f64) {
+    let mu = material.shear_modulus();
+    (material.bulk_modulus() - 2.0 * mu / 3.0, mu)
+}
+
+/// A strain's trace and its positive and negative parts.
+struct Parts {
+    tr: f64,
+    pos: SymTensor2,
+    neg: SymTensor2,
+}
+
+impl Parts {
+    /// The split of the full strain `e`: in plane through the projector on
+    /// the larger principal direction, `zz` by its sign.
+    fn of(e: &SymTensor2) -> Self {
+        let centre = 0.5 * (e.xx + e.yy);
+        let radius = (0.5 * (e.xx - e.yy)).hypot(e.xy);
+        let (e1, e2) = (centre + radius, centre - radius);
+        let pos = |v: f64| v.max(0.0);
+        // ε₊ = s (ε - e2 I) + ⟨e2⟩₊ I with s = (⟨e1⟩₊ - ⟨e2⟩₊) / (e1 - e2),
+        // the divided difference (its limit where e1 = e2).
+        let s = if e1 > e2 {
+            (pos(e1) - pos(e2)) / (e1 - e2)
+        } else if e1 > 0.0 {
+            1.0
+        } else {
+            0.0
+        };
+        let plus = SymTensor2::new(
+            s * (e.xx - e2) + pos(e2),
+            s * (e.yy - e2) + pos(e2),
+            s * e.xy,
+            pos(e.zz),
+        );
+        Self {
+            tr: e.xx + e.yy + e.zz,
+            pos: plus,
+            neg: *e - plus,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::{ElasticMaterial, LinearElastic};
+    use approx::assert_relative_eq;
+
+    fn concrete() -> ElasticMaterial {
+        ElasticMaterial {
+            young_modulus: 31.027e9,
+            poisson_ratio: 0.2,
+            density: 2643.0,
+        }
+    }
+
+    fn models() -> [LinearElastic; 2] {
+        [
+            LinearElastic::plane_strain(concrete()).unwrap(),
+            LinearElastic::plane_stress(concrete()).unwrap(),
+        ]
+    }
+
+    fn close(a: &SymTensor2, b: &SymTensor2, scale: f64) {
+        for (x, y) in [(a.xx, b.xx), (a.yy, b.yy), (a.xy, b.xy), (a.zz, b.zz)] {
+            assert_relative_eq!(x, y, epsilon = 1e-12 * scale);
+        }
+    }
+
+    /// Strains with every sign pattern of the principal values, rotated.
+    fn strains() -> Vec<SymTensor2> {
+        let mut out = Vec::new();
+        for (e1, e2) in [
+            (1e-4, 5e-5),
+            (1e-4, -3e-4),
+            (-1e-4, -2e-4),
+            (2e-4, 2e-4),
+            (0.0, 0.0),
+        ] {
+            for t in [0.0, 0.3, 1.1, 2.0] {
+                let (c, s) = (f64::cos(t), f64::sin(t));
+                out.push(SymTensor2::new(
+                    e1 * c * c + e2 * s * s,
+                    e1 * s * s + e2 * c * c,
+                    (e1 - e2) * c * s,
+                    0.0,
+                ));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn undamaged_the_split_is_the_material_stress() {
+        for m in models() {
+            for e in strains() {
+                let s = StressSplit::Spectral.stress(&m, &e, 0.0);
+                close(&s, &m.stress(&e), 1e7);
+                let iso = StressSplit::Isotropic.stress(&m, &e, 0.3);
+                close(&iso, &(m.stress(&e) * 0.7), 1e7);
+            }
+        }
+    }
+
+    #[test]
+    fn a_fully_damaged_particle_carries_uniaxial_compression_and_no_tension() {
+        let m = LinearElastic::plane_strain(concrete()).unwrap();
+        // Uniaxial strain along x (plane strain: ε_yy = ε_zz = 0).
+        let c = SymTensor2::new(-1e-4, 0.0, 0.0, 0.0);
+        let s = StressSplit::Spectral.stress(&m, &c, 1.0);
+        close(&s, &m.stress(&c), 1e7);
+        let t = SymTensor2::new(1e-4, 0.0, 0.0, 0.0);
+        for d in [0.0, 0.4, 1.0] {
+            let s = StressSplit::Spectral.stress(&m, &t, d);
+            close(&s, &(m.stress(&t) * (1.0 - d)), 1e7);
+        }
+        // Isotropic degradation takes the compression too.
+        assert_eq!(StressSplit::Isotropic.stress(&m, &c, 1.0).xx, 0.0);
+    }
+
+    #[test]
+    fn mixed_strain_keeps_the_compressive_principal_stress() {
+        // Tension along x, compression along y, rotated by 30°: a fully
+        // damaged particle keeps the compressive part, `λ ⟨tr⟩₋ + 2μ e2`
+        // along y' (here tr < 0).
+        let m = LinearElastic::plane_strain(concrete()).unwrap();
+        let (lambda, mu) = lame(&m);
+        let (e1, e2, t) = (1e-4, -3e-4, 30f64.to_radians());
+        let (c, s) = (t.cos(), t.sin());
+        let e = SymTensor2::new(
+            e1 * c * c + e2 * s * s,
+            e1 * s * s + e2 * c * c,
+            (e1 - e2) * c * s,
+            0.0,
+        );
+        let sigma = StressSplit::Spectral.stress(&m, &e, 1.0);
+        let p = sigma.principal();
+        let tr = e1 + e2;
+        assert_relative_eq!(p.min, lambda * tr + 2.0 * mu * e2, max_relative = 1e-12);
+        assert_relative_eq!(p.max, lambda * tr, max_relative = 1e-12);
+        assert_relative_eq!(sigma.zz, lambda * tr, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn the_energy_parts_sum_to_the_strain_energy() {
+        for m in models() {
+            for e in strains() {
+                let (plus, minus) = StressSplit::energy_parts(&m, &e);
+                assert!(plus >= 0.0 && minus >= 0.0);
+                assert_relative_eq!(plus + minus, m.energy_density(&e), epsilon = 1e-9);
+            }
+        }
+        // Pure compression drives no damage with the split.
+        let m = models()[0];
+        let c = SymTensor2::new(-1e-4, -2e-4, 0.0, 0.0);
+        assert_eq!(StressSplit::Spectral.driving_energy(&m, &c), 0.0);
+        assert!(StressSplit::Isotropic.driving_energy(&m, &c) > 0.0);
+    }
+}
