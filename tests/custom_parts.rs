@@ -336,8 +336,11 @@ impl BondStore for MySprings {
                 }
                 let j = self.list.indices[c] as usize;
                 let d = match self.rule {
-                    BondDamageRule::Max => damage[i].max(damage[j]),
                     BondDamageRule::Mean => 0.5 * (damage[i] + damage[j]),
+                    // This store reads no stretch: `Tensile` acts as `Max`.
+                    BondDamageRule::Max | BondDamageRule::Tensile { .. } => {
+                        damage[i].max(damage[j])
+                    }
                 };
                 let f = if d >= self.critical {
                     self.broken[c] = true;

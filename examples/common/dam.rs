@@ -53,9 +53,13 @@ pub struct DamConfig {
     #[serde(default)]
     pub hourglass: f64,
     /// How a bond's damage follows its two particles: `max` (the library's
-    /// default) or `mean`.
+    /// default), `mean` or `tensile` (acting only while stretched).
     #[serde(default = "max_bond_rule")]
     pub bond_rule: String,
+    /// Under the `tensile` rule, the stretch at which a fully damaged bond
+    /// breaks, in threshold strains.
+    #[serde(default = "ten")]
+    pub tensile_break_multiple: f64,
     /// How damage degrades the stress: `isotropic` (the default) or
     /// `spectral` (tension only).
     #[serde(default = "isotropic")]
@@ -89,6 +93,7 @@ impl DamConfig {
             dt_policy: "seed".into(),
             hourglass: 0.0,
             bond_rule: max_bond_rule(),
+            tensile_break_multiple: ten(),
             stress_split: isotropic(),
             record_horizontal: None,
             record_vertical: None,
@@ -121,9 +126,19 @@ impl DamConfig {
             ("h_over_dx", self.scene.h_ratio.to_string()),
         ]
         .into_iter()
+        .chain((self.bond_rule == "tensile").then(|| {
+            (
+                "tensile_break_multiple",
+                self.tensile_break_multiple.to_string(),
+            )
+        }))
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
+}
+
+fn ten() -> f64 {
+    10.0
 }
 
 fn isotropic() -> String {
@@ -157,8 +172,10 @@ pub struct DamFlags {
     /// Smoothing length over spacing; default 0.9 (the seed's h = 0.45 m at 0.5 m).
     #[arg(long, value_name = "R")]
     h_ratio: Option<f64>,
-    /// A bond's damage from its two particles: max (default) or mean.
-    #[arg(long, value_parser = ["max", "mean"])]
+    /// A bond's damage from its two particles: max (default), mean, or
+    /// tensile (max, acting only while the bond is stretched; breaks when
+    /// fully damaged and stretched 10 threshold strains).
+    #[arg(long, value_parser = ["max", "mean", "tensile"])]
     bond_rule: Option<String>,
     /// How damage degrades the stress: isotropic (default; compression
     /// too) or spectral (tension only; a damaged particle still carries
@@ -509,7 +526,10 @@ fn simulate<Fs: FormulationSpec>(
     let bond_rule = match cfg.bond_rule.as_str() {
         "max" => BondDamageRule::Max,
         "mean" => BondDamageRule::Mean,
-        other => return Err(format!("--bond-rule {other}: use max or mean").into()),
+        "tensile" => BondDamageRule::Tensile {
+            break_multiple: cfg.tensile_break_multiple,
+        },
+        other => return Err(format!("--bond-rule {other}: use max, mean or tensile").into()),
     };
     let stress_split = match cfg.stress_split.as_str() {
         "isotropic" => StressSplit::Isotropic,

@@ -2,6 +2,7 @@
 //! factor of each pair and break for good when the pair is damaged.
 
 mod pseudo_springs;
+mod tensile;
 
 pub use pseudo_springs::{BondDamageRule, PseudoSprings};
 
@@ -22,8 +23,11 @@ pub const DEFAULT_CRITICAL_DAMAGE: f64 = crate::damage::D_MAX;
 /// ([`BondStore::from_pairs`]), read the factors in CSR order of that list
 /// ([`BondStore::factors`]), and after each damage update ask it to
 /// refresh the factors ([`BondStore::update_rows`] or
-/// [`BondStore::update_around`]). A factor must stay in `[0, 1]` and may
-/// only fall (no healing); a broken bond's factor is 0. Choose the store
+/// [`BondStore::update_around`]), and at every force evaluation with a
+/// rule that reads the stretch, [`BondStore::update_stretch`]. A factor
+/// must stay in `[0, 1]` and, but for a stretch rule's damaged bond under
+/// compression, may only fall (no healing); a broken bond's factor is 0
+/// for good. Choose the store
 /// with `TotalLagrangian::with_bond_store` or
 /// `UpdatedLagrangian::with_bond_store`; [`PseudoSprings`] is the
 /// default. The store is written into checkpoints, hence the serde bounds.
@@ -95,6 +99,17 @@ pub trait BondStore:
         let broke = self.update_rows(damage, Some(&mask), &mut t);
         touched.extend((0..n).filter(|&i| t[i]));
         broke
+    }
+
+    /// Updates the factors that depend on the bonds' current stretch, at
+    /// the positions `x` (m), for a rule that reads it (the `Tensile`
+    /// rule; `threshold` is the damage law's threshold strain): appends
+    /// the rows whose factors changed to `touched` (a row possibly more
+    /// than once) and returns the number of bonds (counted from both
+    /// ends) that broke. The default reads no stretch.
+    fn update_stretch(&mut self, x: &[DVec2], threshold: f64, touched: &mut Vec<usize>) -> usize {
+        let _ = (x, threshold, touched);
+        0
     }
 
     /// Updates the factors from the particles' damage; returns the number

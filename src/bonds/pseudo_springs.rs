@@ -7,7 +7,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 /// How a bond's damage follows from its two particles' damage.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum BondDamageRule {
     /// `D_ij = max(D_i, D_j)`: a crack band one particle wide cuts every
     /// bond of its particles, so the band opens into two free faces. The
@@ -16,20 +16,67 @@ pub enum BondDamageRule {
     /// `D_ij = (D_i + D_j) / 2`: a bond breaks only when both ends are
     /// damaged; a one-particle band leaves its bonds half intact.
     Mean,
+    /// `D_ij = max(D_i, D_j)`, acting only while the pair is stretched
+    /// beyond its rest length (`f_ij = 1 - D_ij` then, 1 while it is not):
+    /// a damaged bond carries compression in full. It breaks for good only
+    /// when `D_ij` reaches the breaking damage *and* its stretch
+    /// `(r - r0) / r0` exceeds `break_multiple` times the damage law's
+    /// threshold strain. The stretch is read at every force evaluation
+    /// ([`super::BondStore::update_stretch`]).
+    Tensile {
+        /// The stretch to break, in threshold strains (10 in the dam
+        /// examples).
+        break_multiple: f64,
+    },
+}
+
+impl BondDamageRule {
+    /// The `Tensile` rule breaking at ten threshold strains.
+    pub const TENSILE: Self = Self::Tensile {
+        break_multiple: 10.0,
+    };
+
+    /// The name the examples and `summary.json` use (`max`, `mean`,
+    /// `tensile`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Max => "max",
+            Self::Mean => "mean",
+            Self::Tensile { .. } => "tensile",
+        }
+    }
+
+    /// Whether bond factors depend on the current stretch.
+    pub fn reads_stretch(self) -> bool {
+        matches!(self, Self::Tensile { .. })
+    }
 }
 
 /// Pseudo-springs: one bond per initial neighbour pair (within the kernel
 /// support at t = 0), with its reference length, `f_ij = 1 - D_ij`, broken
-/// permanently (`f_ij = 0`) once `D_ij ≥ critical`.
+/// permanently (`f_ij = 0`) once `D_ij ≥ critical` (under the `Tensile`
+/// rule, once stretched far enough as well).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PseudoSprings {
-    list: NeighbourList,
-    length: Vec<f64>,
-    factor: Vec<f64>,
-    broken: Vec<bool>,
-    rule: BondDamageRule,
-    critical: f64,
-    broken_count: usize,
+    pub(super) list: NeighbourList,
+    pub(super) length: Vec<f64>,
+    pub(super) factor: Vec<f64>,
+    pub(super) broken: Vec<bool>,
+    pub(super) rule: BondDamageRule,
+    pub(super) critical: f64,
+    pub(super) broken_count: usize,
+    /// Under the `Tensile` rule (empty otherwise): each bond's damage
+    /// `D_ij`, and whether it was stretched at the last stretch update.
+    #[serde(default)]
+    pub(super) bond_damage: Vec<f64>,
+    #[serde(default)]
+    pub(super) stretched: Vec<bool>,
+    /// The damaged, unbroken bonds `(row, bond)` whose stretch is read;
+    /// rebuilt from `bond_damage` where not `watch_valid`.
+    #[serde(skip)]
+    pub(super) watch: Vec<(u32, u32)>,
+    #[serde(skip)]
+    pub(super) watch_valid: bool,
 }
 
 impl PseudoSprings {
@@ -54,14 +101,29 @@ impl PseudoSprings {
                 length[c] = (x0[i] - x0[list.indices[c] as usize]).length();
             }
         }
+        if let BondDamageRule::Tensile { break_multiple } = rule {
+            if !(break_multiple.is_finite() && break_multiple > 0.0) {
+                return Err(Error::invalid(
+                    "tensile break multiple",
+                    break_multiple,
+                    "must be positive and finite",
+                ));
+            }
+        }
+        let n = length.len();
+        let tensile = rule.reads_stretch();
         Ok(Self {
             list: list.clone(),
-            factor: vec![1.0; length.len()],
-            broken: vec![false; length.len()],
+            factor: vec![1.0; n],
+            broken: vec![false; n],
             length,
             rule,
             critical,
             broken_count: 0,
+            bond_damage: if tensile { vec![0.0; n] } else { Vec::new() },
+            stretched: if tensile { vec![true; n] } else { Vec::new() },
+            watch: Vec::new(),
+            watch_valid: false,
         })
     }
 
@@ -128,6 +190,24 @@ impl PseudoSprings {
                 self.factor[c], self.broken[c]
             ));
         }
+        let m = if self.rule.reads_stretch() { n } else { 0 };
+        if self.bond_damage.len() != m || self.stretched.len() != m {
+            return bad(format!(
+                "hold {} bond damages and {} stretch flags for {m}",
+                self.bond_damage.len(),
+                self.stretched.len()
+            ));
+        }
+        if let Some(c) = self
+            .bond_damage
+            .iter()
+            .position(|d| !(0.0..=1.0).contains(d))
+        {
+            return bad(format!(
+                "hold bond damage {} at bond {c}; it lies in [0, 1]",
+                self.bond_damage[c]
+            ));
+        }
         let broken = self.broken.iter().filter(|&&b| b).count();
         if broken != self.broken_count {
             return bad(format!(
@@ -155,6 +235,9 @@ impl PseudoSprings {
         let (rule, critical) = (self.rule, self.critical);
         let factor = crate::parallel::SharedSlice::new(&mut self.factor);
         let broken = crate::parallel::SharedSlice::new(&mut self.broken);
+        let bond_damage = crate::parallel::SharedSlice::new(&mut self.bond_damage);
+        let stretched = &self.stretched;
+        let tensile = rule.reads_stretch();
         // Chunks with a plain loop inside: item by item, this pass, which
         // runs in every step in which damage grows, cost more than its work.
         const CHUNK: usize = crate::parallel::CHUNK;
@@ -169,7 +252,15 @@ impl PseudoSprings {
             // SAFETY: row `i`'s entries are read and written by this task
             // only.
             let (f, b) = unsafe { (factor.range_mut(row.clone()), broken.range_mut(row.clone())) };
-            let (n, t_row) = refresh_row(rule, critical, damage, i, &list.indices[row], f, b);
+            // SAFETY: as above (the arrays are empty unless `tensile`).
+            let tb = tensile.then(|| {
+                (
+                    unsafe { bond_damage.range_mut(row.clone()) },
+                    &stretched[row.clone()],
+                )
+            });
+            let (n, t_row, _) =
+                refresh_row(rule, critical, damage, i, &list.indices[row], f, b, tb);
             *t = t_row;
             n
         };
@@ -185,6 +276,9 @@ impl PseudoSprings {
             })
             .sum();
         self.broken_count += newly;
+        // The damaged bonds to watch are found again at the next stretch
+        // update.
+        self.watch_valid = false;
         newly
     }
 
@@ -208,18 +302,30 @@ impl PseudoSprings {
                 let row = list.offsets[r]..list.offsets[r + 1];
                 // A row visited a second time finds its factors up to date
                 // and is not appended again.
-                let (n, t) = refresh_row(
+                let tensile = self.rule.reads_stretch().then(|| {
+                    (
+                        &mut self.bond_damage[row.clone()],
+                        &self.stretched[row.clone()],
+                    )
+                });
+                let (n, t, new_damaged) = refresh_row(
                     self.rule,
                     self.critical,
                     damage,
                     r,
                     &list.indices[row.clone()],
                     &mut self.factor[row.clone()],
-                    &mut self.broken[row],
+                    &mut self.broken[row.clone()],
+                    tensile,
                 );
                 newly += n;
                 if t {
                     touched.push(r);
+                }
+                if self.watch_valid {
+                    let first = row.start;
+                    self.watch
+                        .extend(new_damaged.iter().map(|&k| (r as u32, (first + k) as u32)));
                 }
             }
         }
@@ -230,8 +336,11 @@ impl PseudoSprings {
 
 /// Sets the factors `factor` and broken flags `broken` of the bonds of
 /// particle `i` to its neighbours `neighbours` from the damage; returns
-/// how many bonds broke and whether any factor changed.
+/// how many bonds broke, whether any factor changed, and (under the
+/// `Tensile` rule, whose bond damage and stretch flags are `tensile`) the
+/// positions in the row of the bonds first damaged now.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn refresh_row(
     rule: BondDamageRule,
     critical: f64,
@@ -240,29 +349,48 @@ fn refresh_row(
     neighbours: &[u32],
     factor: &mut [f64],
     broken: &mut [bool],
-) -> (usize, bool) {
-    let (mut n, mut touched) = (0, false);
-    for ((&j, f), b) in neighbours.iter().zip(factor).zip(broken) {
+    mut tensile: Option<(&mut [f64], &[bool])>,
+) -> (usize, bool, Vec<usize>) {
+    let (mut n, mut touched, mut first) = (0, false, Vec::new());
+    for (k, ((&j, f), b)) in neighbours.iter().zip(factor).zip(broken).enumerate() {
         if *b {
             continue;
         }
-        let d = match rule {
-            BondDamageRule::Max => damage[i].max(damage[j as usize]),
-            BondDamageRule::Mean => 0.5 * (damage[i] + damage[j as usize]),
-        };
-        let new = if d >= critical {
-            *b = true;
-            n += 1;
-            0.0
-        } else {
-            1.0 - d
+        let (di, dj) = (damage[i], damage[j as usize]);
+        let new = match (rule, tensile.as_mut()) {
+            (BondDamageRule::Tensile { .. }, Some((bond_damage, stretched))) => {
+                // Breaks only at a stretch update; acts while stretched.
+                let d = di.max(dj);
+                if bond_damage[k] == 0.0 && d > 0.0 {
+                    first.push(k);
+                }
+                bond_damage[k] = d;
+                if stretched[k] {
+                    1.0 - d
+                } else {
+                    1.0
+                }
+            }
+            _ => {
+                let d = match rule {
+                    BondDamageRule::Mean => 0.5 * (di + dj),
+                    _ => di.max(dj),
+                };
+                if d >= critical {
+                    *b = true;
+                    n += 1;
+                    0.0
+                } else {
+                    1.0 - d
+                }
+            }
         };
         if new != *f {
             *f = new;
             touched = true;
         }
     }
-    (n, touched)
+    (n, touched, first)
 }
 
 fn segments_cross(p1: DVec2, p2: DVec2, q1: DVec2, q2: DVec2) -> bool {
@@ -324,6 +452,10 @@ impl BondStore for PseudoSprings {
         touched: &mut Vec<usize>,
     ) -> usize {
         PseudoSprings::update_around(self, damage, changed, touched)
+    }
+
+    fn update_stretch(&mut self, x: &[DVec2], threshold: f64, touched: &mut Vec<usize>) -> usize {
+        PseudoSprings::update_stretch(self, x, threshold, touched)
     }
 
     fn broken_fraction(&self) -> f64 {

@@ -413,16 +413,23 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         }
     }
 
-    /// New bond factors from the damage of the particles that changed; the
-    /// particles whose factors changed get their correction recomputed
-    /// before the next force evaluation.
-    pub(super) fn update_bonds(&mut self) {
+    /// New bond factors from the damage of the particles that changed (and,
+    /// under a rule that reads it, from the bonds' stretch at the
+    /// positions `p`); the particles whose factors changed get their
+    /// correction recomputed before the next force evaluation.
+    pub(super) fn update_bonds(&mut self, p: &Particles) {
         if let Some(s) = &mut self.springs {
             let changed = &mut self.changed_rows;
             set_indices(&self.damage_changed, changed);
             // Rows already stale (all of them, after a restore) are
             // recomputed anyway; only the newly touched are listed.
             s.update_around(&self.history.damage, changed, &mut self.stale_rows);
+            if self.reads_stretch {
+                let threshold = self.law.threshold();
+                s.update_stretch(&p.position, threshold, &mut self.stale_rows);
+                self.stale_rows.sort_unstable();
+                self.stale_rows.dedup();
+            }
             if self.stale_all {
                 self.stale_rows.clear();
             }

@@ -157,6 +157,9 @@ pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
     law: D,
     /// How damage degrades the stress.
     split: StressSplit,
+    /// Whether the bond factors follow the bonds' stretch (the `Tensile`
+    /// rule, with a damage law): read at every force evaluation.
+    reads_stretch: bool,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
     /// Per block of the lane table: whether a particle of it may be
@@ -312,6 +315,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             block_can_damage,
             law: parts.damage,
             split: parts.stress_split,
+            reads_stretch: D::ACTIVE && parts.bond_rule.reads_stretch(),
             springs,
             opts,
             kernel: std::marker::PhantomData,
@@ -499,8 +503,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         if !std::mem::take(&mut self.displacement_current) {
             self.displacement.copy_from(p);
         }
-        if self.update_particles(p) > 0 {
-            self.update_bonds();
+        if self.update_particles(p) > 0 || self.reads_stretch {
+            self.update_bonds(p);
         }
         if self.has_extra_force {
             let mut extra = std::mem::take(&mut self.extra_force);

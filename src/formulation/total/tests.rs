@@ -4,6 +4,7 @@
 
 use super::super::test_block::{concrete_block, concrete_parts};
 use super::*;
+use crate::bonds::BondDamageRule;
 use crate::damage::{FractureMaterial, Kurumatani, NoDamage};
 use crate::kernel::CubicSpline;
 use crate::material::LinearElastic;
@@ -468,4 +469,53 @@ fn a_fully_damaged_block_keeps_its_compression_only_with_the_spectral_split() {
             }
         }
     }
+}
+
+#[test]
+fn tensile_bonds_of_a_damaged_block_hold_in_compression_and_break_when_pulled_apart() {
+    let dx = 0.5;
+    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
+        .unwrap()
+        .with_band_width(dx)
+        .unwrap();
+    let p0 = concrete_block(dx, DVec2::new(10.5, 5.5));
+    let parts = SolverParts {
+        bond_rule: BondDamageRule::TENSILE,
+        critical_damage: 0.999,
+        ..concrete_parts(dx, 0.9, CellGrid::new(), law, 0.0)
+    };
+    let mut s = TotalLagrangian::small_strain()
+        .into_solver(parts, &p0)
+        .unwrap();
+    assert!(s.reads_stretch);
+    // Every particle fully damaged.
+    s.history.damage.fill(0.999);
+    s.damage_changed.fill(true);
+    let strained = |e: f64| {
+        let mut p = p0.clone();
+        for x in &mut p.position {
+            *x *= 1.0 + e;
+        }
+        p
+    };
+    let springs = |s: &TotalLagrangianSolver<_, _, _, _>| s.springs.clone().unwrap();
+    // Compressed: every bond whole, none broken.
+    s.update_bonds(&strained(-1e-3));
+    let b = springs(&s);
+    assert!(b.factors().iter().all(|&f| f == 1.0));
+    assert_eq!(b.broken_fraction(), 0.0);
+    // Stretched a little: each follows its damage, none broken.
+    s.damage_changed.fill(false);
+    s.update_bonds(&strained(1e-5));
+    let b = springs(&s);
+    assert!(b.factors().iter().all(|&f| (f - 0.001).abs() < 1e-12));
+    assert_eq!(b.broken_fraction(), 0.0);
+    assert!(!s.stale_rows.is_empty());
+    // Stretched past ten threshold strains: broken for good.
+    let e0 = s.law.threshold();
+    s.update_bonds(&strained(11.0 * e0));
+    s.update_bonds(&strained(-1e-3));
+    let b = springs(&s);
+    assert_eq!(b.broken_fraction(), 1.0);
+    assert!(b.factors().iter().all(|&f| f == 0.0));
 }

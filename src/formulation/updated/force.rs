@@ -413,6 +413,10 @@ impl<
         );
         if let Some(s) = &mut self.springs {
             s.update(&self.history.damage);
+            if self.reads_stretch {
+                let threshold = self.law.threshold();
+                s.update_stretch(&p.position, threshold, &mut Vec::new());
+            }
         }
     }
 }

@@ -225,6 +225,9 @@ pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos, BS = PseudoSprings
     /// the tensile part; [`StressSplit::Isotropic`] leaves the stress
     /// whole (the bond factors carry the damage).
     split: StressSplit,
+    /// Whether the bond factors follow the bonds' stretch (the `Tensile`
+    /// rule, with a damage law).
+    reads_stretch: bool,
     history: DamageHistory,
     can_damage: Option<Vec<bool>>,
     springs: Option<BS>,
@@ -341,6 +344,7 @@ impl<
             can_damage: parts.can_damage.clone(),
             law: parts.damage.clone(),
             split: parts.stress_split,
+            reads_stretch: D::ACTIVE && parts.bond_rule.reads_stretch(),
             springs,
             dx: parts.dx,
             inv_w_dx: 1.0 / parts.kernel.value(parts.dx),
