@@ -137,6 +137,48 @@ fn seed_preset_is_unchanged(name: &str, summary: &serde_json::Value) {
 }
 
 #[test]
+fn the_model_options_run_and_are_reported() {
+    // Every model option of both dam examples, in one --quick run each.
+    let options = [
+        ("stress_split", "--stress-split", "spectral"),
+        ("bond_rule", "--bond-rule", "tensile"),
+        ("equivalent_strain", "--equivalent-strain", "rankine"),
+        ("plane", "--plane", "stress"),
+    ];
+    let args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
+    for name in ["koyna_earthquake", "niwa_sinusoidal"] {
+        let out = std::env::temp_dir().join(format!("sph_options_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let summary = run_in(name, &out, &args, &["summary.json"]);
+        std::fs::remove_dir_all(&out).ok();
+        let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        assert_eq!(v["completed"], true, "{name}");
+        for (key, _, value) in options {
+            assert_eq!(v["options"][key], value, "{name}: {key}");
+            assert_eq!(v["config"][key], value, "{name}: {key} in the config");
+        }
+        assert_eq!(v["options"]["tensile_break_multiple"], "10");
+        // Plane stress is softer than plane strain: a larger stable step.
+        let seed: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(format!(
+                "{}/tests/fixtures/{name}_quick_summary.json",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        let (dt, dt_seed) = (
+            v["stable_dt_limit_s"].as_f64(),
+            seed["stable_dt_limit_s"].as_f64(),
+        );
+        assert!(
+            dt.unwrap() > dt_seed.unwrap(),
+            "{name}: {dt:?} vs {dt_seed:?}"
+        );
+    }
+}
+
+#[test]
 fn validation_examples_write_everything() {
     let plate = run_quick(
         "oscillating_plate",

@@ -9,7 +9,7 @@ use crate::run_folder::{self, FolderUse};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use sph_fracture::bonds::BondDamageRule;
-use sph_fracture::damage::{Kurumatani, StressSplit};
+use sph_fracture::damage::{EquivalentStrain, Kurumatani, StressSplit};
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
@@ -64,6 +64,13 @@ pub struct DamConfig {
     /// `spectral` (tension only).
     #[serde(default = "isotropic")]
     pub stress_split: String,
+    /// The equivalent strain that drives damage: `modified-von-mises`
+    /// (the default), `rankine` or `mazars`.
+    #[serde(default = "modified_von_mises")]
+    pub equivalent_strain: String,
+    /// `strain` (plane strain, the default) or `stress` (plane stress).
+    #[serde(default = "plane_strain")]
+    pub plane: String,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
     pub record_horizontal: Option<String>,
     /// Vertical record file; Koyna only.
@@ -95,6 +102,8 @@ impl DamConfig {
             bond_rule: max_bond_rule(),
             tensile_break_multiple: ten(),
             stress_split: isotropic(),
+            equivalent_strain: modified_von_mises(),
+            plane: plane_strain(),
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -120,9 +129,9 @@ impl DamConfig {
             ("hourglass", self.hourglass.to_string()),
             ("bond_rule", self.bond_rule.clone()),
             ("damage_law", "kurumatani".into()),
-            ("equivalent_strain", "modified-von-mises".into()),
+            ("equivalent_strain", self.equivalent_strain.clone()),
             ("stress_split", self.stress_split.clone()),
-            ("plane", "strain".into()),
+            ("plane", self.plane.clone()),
             ("h_over_dx", self.scene.h_ratio.to_string()),
         ]
         .into_iter()
@@ -135,6 +144,14 @@ impl DamConfig {
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
+}
+
+fn modified_von_mises() -> String {
+    "modified-von-mises".into()
+}
+
+fn plane_strain() -> String {
+    "strain".into()
 }
 
 fn ten() -> f64 {
@@ -182,6 +199,13 @@ pub struct DamFlags {
     /// compression).
     #[arg(long, value_parser = ["isotropic", "spectral"])]
     stress_split: Option<String>,
+    /// The equivalent strain that drives damage: modified-von-mises
+    /// (default), rankine (largest principal strain) or mazars.
+    #[arg(long, value_parser = ["modified-von-mises", "rankine", "mazars"])]
+    equivalent_strain: Option<String>,
+    /// Plane strain (default) or plane stress.
+    #[arg(long, value_parser = ["strain", "stress"])]
+    plane: Option<String>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
@@ -294,6 +318,12 @@ impl DamFlags {
         }
         if let Some(s) = self.stress_split {
             cfg.stress_split = s;
+        }
+        if let Some(e) = self.equivalent_strain {
+            cfg.equivalent_strain = e;
+        }
+        if let Some(p) = self.plane {
+            cfg.plane = p;
         }
         if let Some(p) = self.dt {
             cfg.dt_policy = p;
@@ -536,6 +566,22 @@ fn simulate<Fs: FormulationSpec>(
         "spectral" => StressSplit::Spectral,
         other => return Err(format!("--stress-split {other}: use isotropic or spectral").into()),
     };
+    let measure = match cfg.equivalent_strain.as_str() {
+        "modified-von-mises" => EquivalentStrain::ModifiedVonMises,
+        "rankine" => EquivalentStrain::Rankine,
+        "mazars" => EquivalentStrain::Mazars,
+        other => {
+            return Err(format!(
+                "--equivalent-strain {other}: use modified-von-mises, rankine or mazars"
+            )
+            .into())
+        }
+    };
+    let material = match cfg.plane.as_str() {
+        "strain" => LinearElastic::plane_strain(k.concrete_elastic())?,
+        "stress" => LinearElastic::plane_stress(k.concrete_elastic())?,
+        other => return Err(format!("--plane {other}: use strain or stress").into()),
+    };
     let identity = checkpoint_identity(&cfg)?;
     let motion = ground(&cfg)?;
     let synthetic = motion.is_synthetic();
@@ -550,9 +596,9 @@ fn simulate<Fs: FormulationSpec>(
         .spacing(k.dx)
         .kernel(CubicSpline::new(k.h_ratio * k.dx, Dimension::Two)?)
         .neighbour_search(CellGrid::new())
-        .material(LinearElastic::plane_strain(k.concrete_elastic())?)
+        .material(material)
         .formulation(spec)
-        .damage(Kurumatani::new(k.concrete)?)
+        .damage(Kurumatani::new(k.concrete)?.with_equivalent_strain(measure))
         .undamaged_region(FOUNDATION)
         .bonds(bond_rule, DEFAULT_CRITICAL_DAMAGE)
         .stress_split(stress_split)

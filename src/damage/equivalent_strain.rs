@@ -1,6 +1,49 @@
 //! Equivalent strains.
 
 use crate::tensor::SymTensor2;
+use serde::{Deserialize, Serialize};
+
+/// Which scalar measure of a full strain drives damage, chosen apart from
+/// the softening curve (`Kurumatani::with_equivalent_strain`,
+/// `Oliver::with_equivalent_strain`). Each gives `σ/E` under uniaxial
+/// tension `σ`, so that damage starts at `f_t` there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum EquivalentStrain {
+    /// [`modified_von_mises`] with `k = f_c / f_t` (the default): tension
+    /// and, `k` times less, compression.
+    #[default]
+    ModifiedVonMises,
+    /// Rankine: the largest principal strain, its positive part
+    /// (`ε_zz` one of the three).
+    Rankine,
+    /// Mazars: `sqrt(Σ_k ⟨ε_k⟩₊²)` over the three principal strains.
+    Mazars,
+}
+
+impl EquivalentStrain {
+    /// The name the examples and `summary.json` use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ModifiedVonMises => "modified-von-mises",
+            Self::Rankine => "rankine",
+            Self::Mazars => "mazars",
+        }
+    }
+
+    /// The Rankine or Mazars strain of a full strain (dimensionless);
+    /// `None` for the modified von Mises strain, which needs the
+    /// material's constants ([`modified_von_mises`]).
+    #[inline]
+    pub fn principal_measure(self, strain: &SymTensor2) -> Option<f64> {
+        let [e1, e2, e3] = strain.principal_values_3d();
+        let pos = |v: f64| v.max(0.0);
+        match self {
+            Self::ModifiedVonMises => None,
+            Self::Rankine => Some(pos(e1)),
+            Self::Mazars => Some((pos(e1).powi(2) + pos(e2).powi(2) + pos(e3).powi(2)).sqrt()),
+        }
+    }
+}
 
 /// Modified von Mises equivalent strain (de Vree et al. 1995) of a full
 /// strain tensor, for strength ratio `k = f_c / f_t` and Poisson's ratio
@@ -144,5 +187,36 @@ mod tests {
         // Rotating the axes does not change it.
         let s = SymTensor2::from_principal(3.0e6 / e, -nu * 3.0e6 / e, 0.7, -nu * 3.0e6 / e);
         assert!((modified_von_mises(&s, k, nu) - t).abs() < 1e-18);
+    }
+
+    #[test]
+    fn rankine_and_mazars_give_the_uniaxial_stress_strain_and_ignore_compression() {
+        let (e, nu) = (31.03e9, 0.2);
+        let t = uniaxial_stress_strain(3.19e6, e, nu);
+        for m in [EquivalentStrain::Rankine, EquivalentStrain::Mazars] {
+            let v = m.principal_measure(&t).unwrap();
+            assert!((v - 3.19e6 / e).abs() < 1e-15, "{m:?}: {v}");
+            let c = uniaxial_stress_strain(-3.19e6, e, nu);
+            // Compression along x stretches y and z by ν σ / E.
+            let v = m.principal_measure(&c).unwrap();
+            let lateral = nu * 3.19e6 / e;
+            let want = match m {
+                EquivalentStrain::Rankine => lateral,
+                _ => lateral * 2f64.sqrt(),
+            };
+            assert!((v - want).abs() < 1e-15, "{m:?}: {v} vs {want}");
+        }
+        // Equibiaxial in-plane tension with ε_zz = 0: Rankine sees one
+        // principal strain, Mazars both.
+        let b = SymTensor2::new(1e-4, 1e-4, 0.0, 0.0);
+        assert_eq!(EquivalentStrain::Rankine.principal_measure(&b), Some(1e-4));
+        let m = EquivalentStrain::Mazars.principal_measure(&b).unwrap();
+        assert!((m - 1e-4 * 2f64.sqrt()).abs() < 1e-18);
+        let all = SymTensor2::new(-1e-4, -2e-4, 0.0, -1e-5);
+        assert_eq!(EquivalentStrain::Mazars.principal_measure(&all), Some(0.0));
+        assert_eq!(
+            EquivalentStrain::ModifiedVonMises.principal_measure(&b),
+            None
+        );
     }
 }

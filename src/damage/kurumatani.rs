@@ -1,12 +1,13 @@
 //! Kurumatani et al. (2016), the seed paper's eq. (7).
 
-use super::{DamageLaw, FractureMaterial, D_MAX};
+use super::{DamageLaw, EquivalentStrain, FractureMaterial, D_MAX};
 use crate::error::{require_positive, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
 
 /// `D(κ) = 1 - (κ0/κ) exp(-(E κ0 h / G_f)(κ - κ0))` for `κ > κ0`, else 0,
-/// driven by the modified von Mises equivalent strain with `k = f_c/f_t`.
+/// driven by the modified von Mises equivalent strain with `k = f_c/f_t`
+/// unless another is chosen ([`Kurumatani::with_equivalent_strain`]).
 ///
 /// With secant unloading it dissipates `G_f + h f_t²/(2E)` per unit crack
 /// area: `1 + h/(2 ℓ_ch)` times `G_f` (1.82 for the seed's concrete at
@@ -14,6 +15,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Kurumatani {
     material: FractureMaterial,
+    /// The equivalent strain that drives the history.
+    #[serde(default)]
+    measure: EquivalentStrain,
     band_width: Option<f64>,
 }
 
@@ -24,6 +28,7 @@ impl Kurumatani {
         material.validate()?;
         Ok(Self {
             material,
+            measure: EquivalentStrain::ModifiedVonMises,
             band_width: None,
         })
     }
@@ -31,6 +36,18 @@ impl Kurumatani {
     /// The fracture properties.
     pub fn material(&self) -> &FractureMaterial {
         &self.material
+    }
+
+    /// The same law driven by another equivalent strain (the softening
+    /// curve and threshold unchanged).
+    pub fn with_equivalent_strain(mut self, measure: EquivalentStrain) -> Self {
+        self.measure = measure;
+        self
+    }
+
+    /// The equivalent strain that drives the law.
+    pub fn equivalent_strain_measure(&self) -> EquivalentStrain {
+        self.measure
     }
 
     /// The crack-band width (m), once set.
@@ -64,17 +81,33 @@ impl DamageLaw for Kurumatani {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        self.material.equivalent_strain(strain)
+        match self.measure.principal_measure(strain) {
+            Some(e) => e,
+            None => self.material.equivalent_strain(strain),
+        }
     }
 
     #[inline]
     fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
-        self.material.equivalent_strain_exceeds(strain, kappa)
+        match self.measure.principal_measure(strain) {
+            Some(e) => e > kappa,
+            None => self.material.equivalent_strain_exceeds(strain, kappa),
+        }
     }
 
     #[inline(always)]
     fn exceeds_x4(&self, strain: [[f64; 4]; 4], kappa: [f64; 4]) -> [bool; 4] {
-        self.material.equivalent_strain_exceeds_x4(strain, kappa)
+        match self.measure {
+            EquivalentStrain::ModifiedVonMises => {
+                self.material.equivalent_strain_exceeds_x4(strain, kappa)
+            }
+            _ => {
+                let [xx, yy, xy, zz] = strain;
+                std::array::from_fn(|l| {
+                    self.exceeds(&SymTensor2::new(xx[l], yy[l], xy[l], zz[l]), kappa[l])
+                })
+            }
+        }
     }
 
     #[inline]

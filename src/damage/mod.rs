@@ -14,7 +14,7 @@ mod no_damage;
 mod oliver;
 mod stress_split;
 
-pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds};
+pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds, EquivalentStrain};
 pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;

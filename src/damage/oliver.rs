@@ -1,6 +1,6 @@
 //! Oliver's (1996) energy-exact exponential softening.
 
-use super::{DamageLaw, FractureMaterial, D_MAX};
+use super::{DamageLaw, EquivalentStrain, FractureMaterial, D_MAX};
 use crate::error::{require_positive, Error, Result};
 use crate::tensor::SymTensor2;
 use serde::{Deserialize, Serialize};
@@ -12,6 +12,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Oliver {
     material: FractureMaterial,
+    /// The equivalent strain that drives the history.
+    #[serde(default)]
+    measure: EquivalentStrain,
     a: f64,
 }
 
@@ -21,6 +24,7 @@ impl Oliver {
         material.validate()?;
         Ok(Self {
             material,
+            measure: EquivalentStrain::ModifiedVonMises,
             a: f64::NAN,
         })
     }
@@ -28,6 +32,18 @@ impl Oliver {
     /// The fracture properties.
     pub fn material(&self) -> &FractureMaterial {
         &self.material
+    }
+
+    /// The same law driven by another equivalent strain (the softening
+    /// curve and threshold unchanged).
+    pub fn with_equivalent_strain(mut self, measure: EquivalentStrain) -> Self {
+        self.measure = measure;
+        self
+    }
+
+    /// The equivalent strain that drives the law.
+    pub fn equivalent_strain_measure(&self) -> EquivalentStrain {
+        self.measure
     }
 }
 
@@ -65,17 +81,33 @@ impl DamageLaw for Oliver {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        self.material.equivalent_strain(strain)
+        match self.measure.principal_measure(strain) {
+            Some(e) => e,
+            None => self.material.equivalent_strain(strain),
+        }
     }
 
     #[inline]
     fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
-        self.material.equivalent_strain_exceeds(strain, kappa)
+        match self.measure.principal_measure(strain) {
+            Some(e) => e > kappa,
+            None => self.material.equivalent_strain_exceeds(strain, kappa),
+        }
     }
 
     #[inline(always)]
     fn exceeds_x4(&self, strain: [[f64; 4]; 4], kappa: [f64; 4]) -> [bool; 4] {
-        self.material.equivalent_strain_exceeds_x4(strain, kappa)
+        match self.measure {
+            EquivalentStrain::ModifiedVonMises => {
+                self.material.equivalent_strain_exceeds_x4(strain, kappa)
+            }
+            _ => {
+                let [xx, yy, xy, zz] = strain;
+                std::array::from_fn(|l| {
+                    self.exceeds(&SymTensor2::new(xx[l], yy[l], xy[l], zz[l]), kappa[l])
+                })
+            }
+        }
     }
 
     #[inline]
