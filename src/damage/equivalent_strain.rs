@@ -219,4 +219,37 @@ mod tests {
             None
         );
     }
+
+    #[test]
+    fn a_law_answers_its_measure_one_and_four_at_a_time_alike() {
+        use crate::damage::{DamageLaw, FractureMaterial, Kurumatani};
+        let m = FractureMaterial::koyna_concrete();
+        let k0 = m.threshold();
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 8.0 * k0
+        };
+        for measure in [
+            EquivalentStrain::ModifiedVonMises,
+            EquivalentStrain::Rankine,
+            EquivalentStrain::Mazars,
+        ] {
+            let law = Kurumatani::new(m).unwrap().with_equivalent_strain(measure);
+            for _ in 0..200 {
+                let e: [[f64; 4]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+                let four = law.exceeds_x4(e, [k0; 4]);
+                for l in 0..4 {
+                    let t = SymTensor2::new(e[0][l], e[1][l], e[2][l], e[3][l]);
+                    assert_eq!(four[l], law.exceeds(&t, k0), "{measure:?}");
+                    let by_value = law.equivalent_strain(&t) > k0;
+                    if (law.equivalent_strain(&t) - k0).abs() > 1e-12 * k0 {
+                        assert_eq!(four[l], by_value, "{measure:?}");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -81,33 +81,17 @@ impl DamageLaw for Kurumatani {
 
     #[inline]
     fn equivalent_strain(&self, strain: &SymTensor2) -> f64 {
-        match self.measure.principal_measure(strain) {
-            Some(e) => e,
-            None => self.material.equivalent_strain(strain),
-        }
+        self.material.equivalent_strain_by(self.measure, strain)
     }
 
     #[inline]
     fn exceeds(&self, strain: &SymTensor2, kappa: f64) -> bool {
-        match self.measure.principal_measure(strain) {
-            Some(e) => e > kappa,
-            None => self.material.equivalent_strain_exceeds(strain, kappa),
-        }
+        self.material.exceeds_by(self.measure, strain, kappa)
     }
 
     #[inline(always)]
     fn exceeds_x4(&self, strain: [[f64; 4]; 4], kappa: [f64; 4]) -> [bool; 4] {
-        match self.measure {
-            EquivalentStrain::ModifiedVonMises => {
-                self.material.equivalent_strain_exceeds_x4(strain, kappa)
-            }
-            _ => {
-                let [xx, yy, xy, zz] = strain;
-                std::array::from_fn(|l| {
-                    self.exceeds(&SymTensor2::new(xx[l], yy[l], xy[l], zz[l]), kappa[l])
-                })
-            }
-        }
+        self.material.exceeds_x4_by(self.measure, strain, kappa)
     }
 
     #[inline]

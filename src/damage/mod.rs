@@ -192,6 +192,45 @@ impl FractureMaterial {
         )
     }
 
+    /// The equivalent strain `measure` of a full strain with this
+    /// material's constants (dimensionless).
+    #[inline]
+    pub fn equivalent_strain_by(&self, measure: EquivalentStrain, strain: &SymTensor2) -> f64 {
+        match measure.principal_measure(strain) {
+            Some(e) => e,
+            None => self.equivalent_strain(strain),
+        }
+    }
+
+    /// Whether [`Self::equivalent_strain_by`] exceeds `kappa` (for the
+    /// modified von Mises strain, without a division or a square root).
+    #[inline]
+    pub fn exceeds_by(&self, measure: EquivalentStrain, strain: &SymTensor2, kappa: f64) -> bool {
+        match measure.principal_measure(strain) {
+            Some(e) => e > kappa,
+            None => self.equivalent_strain_exceeds(strain, kappa),
+        }
+    }
+
+    /// [`Self::exceeds_by`] for four full strains at once (see
+    /// [`DamageLaw::exceeds_x4`]).
+    #[inline(always)]
+    pub fn exceeds_x4_by(
+        &self,
+        measure: EquivalentStrain,
+        strain: [[f64; 4]; 4],
+        kappa: [f64; 4],
+    ) -> [bool; 4] {
+        if measure == EquivalentStrain::ModifiedVonMises {
+            return self.equivalent_strain_exceeds_x4(strain, kappa);
+        }
+        let [xx, yy, xy, zz] = strain;
+        std::array::from_fn(|l| {
+            let e = SymTensor2::new(xx[l], yy[l], xy[l], zz[l]);
+            self.exceeds_by(measure, &e, kappa[l])
+        })
+    }
+
     /// Characteristic length `ℓ_ch = E G_f / f_t²` (m).
     pub fn characteristic_length(&self) -> f64 {
         self.young_modulus * self.fracture_energy / (self.tensile_strength * self.tensile_strength)
