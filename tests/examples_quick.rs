@@ -145,7 +145,8 @@ fn the_model_options_run_and_are_reported() {
         ("equivalent_strain", "--equivalent-strain", "rankine"),
         ("plane", "--plane", "stress"),
     ];
-    let args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
+    let mut args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
+    args.extend(["--lattice-jitter", "0.1"]);
     for name in ["koyna_earthquake", "niwa_sinusoidal"] {
         let out = std::env::temp_dir().join(format!("sph_options_{name}_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
@@ -158,24 +159,34 @@ fn the_model_options_run_and_are_reported() {
             assert_eq!(v["config"][key], value, "{name}: {key} in the config");
         }
         assert_eq!(v["options"]["tensile_break_multiple"], "10");
-        // Plane stress is softer than plane strain: a larger stable step.
-        let seed: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(format!(
-                "{}/tests/fixtures/{name}_quick_summary.json",
-                env!("CARGO_MANIFEST_DIR")
-            ))
-            .unwrap(),
-        )
-        .unwrap();
-        let (dt, dt_seed) = (
-            v["stable_dt_limit_s"].as_f64(),
-            seed["stable_dt_limit_s"].as_f64(),
-        );
-        assert!(
-            dt.unwrap() > dt_seed.unwrap(),
-            "{name}: {dt:?} vs {dt_seed:?}"
-        );
+        assert_eq!(v["options"]["lattice_jitter"], "0.1");
+        assert_eq!(v["config"]["scene"]["lattice_jitter"], 0.1);
     }
+    // Plane stress alone is softer than plane strain: a larger stable
+    // step than the seed preset's.
+    let out = std::env::temp_dir().join(format!("sph_plane_stress_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let summary = run_in(
+        "koyna_earthquake",
+        &out,
+        &["--plane", "stress"],
+        &["summary.json"],
+    );
+    std::fs::remove_dir_all(&out).ok();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let seed: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!(
+            "{}/tests/fixtures/koyna_earthquake_quick_summary.json",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let (dt, dt_seed) = (
+        v["stable_dt_limit_s"].as_f64(),
+        seed["stable_dt_limit_s"].as_f64(),
+    );
+    assert!(dt.unwrap() > dt_seed.unwrap(), "{dt:?} vs {dt_seed:?}");
 }
 
 #[test]

@@ -8,7 +8,7 @@ use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::prelude::*;
 use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
-use sph_fracture::SimulationBuilder;
+use sph_fracture::{ParticleFlags, SimulationBuilder};
 
 #[test]
 fn seed_scene_particle_counts() {
@@ -23,6 +23,43 @@ fn seed_scene_particle_counts() {
     assert_eq!(k.dam_on_rigid_base().unwrap().len(), 14_547);
     let area = p.total_volume();
     assert!((area - (k.section.area() + 70.0 * 30.0)).abs() < 1e-9 * area);
+}
+
+#[test]
+fn a_jittered_lattice_moves_every_free_particle_a_little_and_repeats_with_its_seed() {
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 2.0;
+    let regular = k.dam_and_foundation().unwrap();
+    k.lattice_jitter = 0.2;
+    k.jitter_seed = 7;
+    let jittered = k.dam_and_foundation().unwrap();
+    assert_eq!(jittered.len(), regular.len());
+    let mut moved = 0;
+    for i in 0..regular.len() {
+        let d = jittered.position[i] - regular.position[i];
+        // Up to ±0.1 dx in each component; the driven row stays.
+        assert!(
+            d.x.abs() <= 0.2 && d.y.abs() <= 0.2,
+            "particle {i} moved {d}"
+        );
+        if regular.flags[i].contains(ParticleFlags::DRIVEN) {
+            assert_eq!(d, DVec2::ZERO);
+        } else if d.x != 0.0 && d.y != 0.0 {
+            moved += 1;
+        }
+        assert_eq!(jittered.mass[i], regular.mass[i]);
+    }
+    let driven = (0..regular.len())
+        .filter(|&i| regular.flags[i].contains(ParticleFlags::DRIVEN))
+        .count();
+    assert_eq!(moved, regular.len() - driven);
+    // The same seed, the same lattice; another seed, another.
+    assert_eq!(k.dam_and_foundation().unwrap().position, jittered.position);
+    k.jitter_seed = 8;
+    assert_ne!(k.dam_and_foundation().unwrap().position, jittered.position);
+    // Half a spacing could put two particles on one site: refused.
+    k.lattice_jitter = 0.5;
+    assert!(k.dam_and_foundation().is_err());
 }
 
 #[test]

@@ -133,6 +133,8 @@ impl DamConfig {
             ("stress_split", self.stress_split.clone()),
             ("plane", self.plane.clone()),
             ("h_over_dx", self.scene.h_ratio.to_string()),
+            ("lattice_jitter", self.scene.lattice_jitter.to_string()),
+            ("jitter_seed", self.scene.jitter_seed.to_string()),
         ]
         .into_iter()
         .chain((self.bond_rule == "tensile").then(|| {
@@ -206,6 +208,11 @@ pub struct DamFlags {
     /// Plane strain (default) or plane stress.
     #[arg(long, value_parser = ["strain", "stress"])]
     plane: Option<String>,
+    /// Seeded jitter of the lattice, a fraction of dx in [0, 0.5); default
+    /// 0 (the regular lattice). The seed is the config key
+    /// scene.jitter_seed.
+    #[arg(long, value_name = "FRACTION_OF_DX")]
+    lattice_jitter: Option<f64>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
@@ -325,6 +332,7 @@ impl DamFlags {
         if let Some(p) = self.plane {
             cfg.plane = p;
         }
+        cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
         if let Some(p) = self.dt {
             cfg.dt_policy = p;
         }

@@ -49,6 +49,15 @@ pub struct KoynaDam {
     pub dt: f64,
     /// Simulated time (s), 10.
     pub duration: f64,
+    /// Seeded jitter of the lattice, as a fraction of `dx` in `[0, 0.5)`:
+    /// each particle but the driven bottom row moves by up to half this
+    /// times `dx` in x and in y (0, the seed's regular lattice), to test a
+    /// crack path for the lattice's bias.
+    #[serde(default)]
+    pub lattice_jitter: f64,
+    /// Seed of the jitter.
+    #[serde(default)]
+    pub jitter_seed: u64,
 }
 
 impl KoynaDam {
@@ -68,6 +77,8 @@ impl KoynaDam {
             damping: RayleighDamping::seed(),
             dt: 5e-6,
             duration: 10.0,
+            lattice_jitter: 0.0,
+            jitter_seed: 0,
         }
     }
 
@@ -99,6 +110,13 @@ impl KoynaDam {
             crate::error::require_positive(name, v)?;
         }
         self.concrete.validate()?;
+        if !(0.0..0.5).contains(&self.lattice_jitter) {
+            return Err(crate::error::Error::invalid(
+                "lattice_jitter",
+                self.lattice_jitter,
+                "must lie in [0, 0.5) (a fraction of dx)",
+            ));
+        }
         Ok(())
     }
 
@@ -153,9 +171,27 @@ impl KoynaDam {
         for i in 0..p.len() {
             if p.position[i].y < d + 0.25 * self.dx {
                 p.flags[i] = ParticleFlags::DRIVEN;
+            } else if self.lattice_jitter > 0.0 {
+                p.position[i] += self.jitter(i);
             }
         }
         Ok(p)
+    }
+
+    /// The jitter (m) of particle `i`: each component uniform in
+    /// `±lattice_jitter dx / 2`, from `jitter_seed` and `i` alone.
+    fn jitter(&self, i: usize) -> DVec2 {
+        // SplitMix64 of the seed and the index, one draw per component.
+        let draw = |k: u64| {
+            let mut z = self
+                .jitter_seed
+                .wrapping_add((2 * i as u64 + k).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        DVec2::new(draw(0), draw(1)) * (self.lattice_jitter * self.dx)
     }
 
     /// Natural frequencies of the dam on a rigid base, empty reservoir,

@@ -190,3 +190,78 @@ fn the_largest_displacement_is_relative_to_the_base_and_fails_on_nan() {
     let bad = [DVec2::new(f64::NAN, 0.0), DVec2::ZERO];
     assert_eq!(largest_displacement(&bad, &x0, DVec2::ZERO), None);
 }
+
+#[test]
+fn a_one_particle_band_separates_the_lattice_at_0_and_90_degrees_but_not_at_45() {
+    // The seed's lattice bias, counted: a band one particle wide, all of
+    // its particles fully damaged, under the `Max` rule (every bond of a
+    // damaged particle breaks). Across a band at 0° or 90° no bond is
+    // left; across one at 45° each particle of the band leaves the
+    // anti-diagonal bond of its two neighbours on either side intact, so
+    // the faces stay joined (0.71 bonds per metre of band).
+    type OnBand = fn(DVec2) -> bool;
+    let bands: [(&str, OnBand, OnBand, usize, BondDirections); 3] = [
+        (
+            "0°",
+            |p| p.y == 10.0,
+            |p| p.y > 10.0,
+            0,
+            BondDirections {
+                deg_0: 19,
+                deg_45: 76,
+                deg_90: 40,
+                other: 0,
+            },
+        ),
+        (
+            "90°",
+            |p| p.x == 10.0,
+            |p| p.x > 10.0,
+            0,
+            BondDirections {
+                deg_0: 40,
+                deg_45: 76,
+                deg_90: 19,
+                other: 0,
+            },
+        ),
+        (
+            "45°",
+            |p| p.x == p.y,
+            |p| p.y > p.x,
+            19,
+            BondDirections {
+                deg_0: 38,
+                deg_45: 55,
+                deg_90: 38,
+                other: 0,
+            },
+        ),
+    ];
+    for (name, on_band, above, crossing, broken) in bands {
+        let (mut b, x) = lattice_bonds();
+        let damage: Vec<f64> = x
+            .iter()
+            .map(|p| if on_band(*p) { 1.0 } else { 0.0 })
+            .collect();
+        b.update(&damage);
+        let list = b.bonds().clone();
+        let mut intact_across = 0;
+        for i in 0..x.len() {
+            for c in list.offsets[i]..list.offsets[i + 1] {
+                let j = list.indices[c] as usize;
+                let off = |k: usize| !on_band(x[k]);
+                let across = off(i) && off(j) && above(x[i]) != above(x[j]);
+                if j > i && across && !b.is_broken(c) {
+                    intact_across += 1;
+                }
+            }
+        }
+        assert_eq!(
+            intact_across, crossing,
+            "{name}: intact bonds across the band"
+        );
+        let d = BondDirections::of_broken(&b, &x, |_| true).unwrap();
+        assert_eq!(d, broken, "{name}: broken bonds by direction");
+    }
+}
