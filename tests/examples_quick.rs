@@ -146,7 +146,7 @@ fn the_model_options_run_and_are_reported() {
         ("plane", "--plane", "stress"),
     ];
     let mut args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
-    args.extend(["--lattice-jitter", "0.1"]);
+    args.extend(["--lattice-jitter", "0.1", "--lattice-rotation", "30"]);
     for name in ["koyna_earthquake", "niwa_sinusoidal"] {
         let out = std::env::temp_dir().join(format!("sph_options_{name}_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
@@ -161,6 +161,7 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["options"]["tensile_break_multiple"], "10");
         assert_eq!(v["options"]["lattice_jitter"], "0.1");
         assert_eq!(v["config"]["scene"]["lattice_jitter"], 0.1);
+        assert_eq!(v["options"]["lattice_rotation_deg"], "30");
     }
     // Plane stress alone is softer than plane strain: a larger stable
     // step than the seed preset's.

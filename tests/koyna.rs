@@ -63,6 +63,48 @@ fn a_jittered_lattice_moves_every_free_particle_a_little_and_repeats_with_its_se
 }
 
 #[test]
+fn a_rotated_lattice_fills_the_same_area_along_turned_rows() {
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 2.0;
+    let regular = k.dam_and_foundation().unwrap();
+    k.lattice_rotation_deg = 30.0;
+    let p = k.dam_and_foundation().unwrap();
+    // The fill's areas add up to the outline's whatever the rotation.
+    let area = k.section.area() + 70.0 * 30.0;
+    assert!((p.total_volume() - area).abs() < 1e-9 * area);
+    // About one particle per dx² (the regular lattice has more: its
+    // nodes on the straight edges).
+    let n = k.estimated_particles().unwrap();
+    assert!((p.len() as f64 - n).abs() < 0.02 * n, "{} vs {n}", p.len());
+    assert!(p.len() < regular.len());
+    // Each particle's nearest neighbour lies along a turned row: at 30°
+    // or 120° from the x axis.
+    let x = &p.position;
+    let i = (0..p.len())
+        .min_by(|&a, &b| {
+            let c = DVec2::new(35.0, 20.0);
+            (x[a] - c).length().total_cmp(&(x[b] - c).length())
+        })
+        .unwrap();
+    let j = (0..p.len())
+        .filter(|&j| j != i)
+        .min_by(|&a, &b| (x[a] - x[i]).length().total_cmp(&(x[b] - x[i]).length()))
+        .unwrap();
+    let d = x[j] - x[i];
+    assert!((d.length() - 2.0).abs() < 1e-9);
+    let angle = d.y.atan2(d.x).to_degrees().rem_euclid(90.0);
+    assert!((angle - 30.0).abs() < 1e-6, "{angle}");
+    // A driven strip at the bottom, dam and rock both present.
+    let driven = (0..p.len())
+        .filter(|&i| p.flags[i].contains(ParticleFlags::DRIVEN))
+        .count();
+    assert!((30..=45).contains(&driven), "{driven}");
+    assert!(!p.indices_in_region(DAM).is_empty() && !p.indices_in_region(FOUNDATION).is_empty());
+    k.lattice_rotation_deg = f64::NAN;
+    assert!(k.dam_and_foundation().is_err());
+}
+
+#[test]
 fn fundamental_frequency_on_a_rigid_base() {
     let mut k = KoynaDam::seed_paper();
     k.dx = 1.0;

@@ -135,6 +135,10 @@ impl DamConfig {
             ("h_over_dx", self.scene.h_ratio.to_string()),
             ("lattice_jitter", self.scene.lattice_jitter.to_string()),
             ("jitter_seed", self.scene.jitter_seed.to_string()),
+            (
+                "lattice_rotation_deg",
+                self.scene.lattice_rotation_deg.to_string(),
+            ),
         ]
         .into_iter()
         .chain((self.bond_rule == "tensile").then(|| {
@@ -213,6 +217,9 @@ pub struct DamFlags {
     /// scene.jitter_seed.
     #[arg(long, value_name = "FRACTION_OF_DX")]
     lattice_jitter: Option<f64>,
+    /// Rotation of the lattice (degrees, counter-clockwise); default 0.
+    #[arg(long, value_name = "DEG")]
+    lattice_rotation: Option<f64>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
@@ -333,6 +340,9 @@ impl DamFlags {
             cfg.plane = p;
         }
         cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
+        cfg.scene.lattice_rotation_deg = self
+            .lattice_rotation
+            .unwrap_or(cfg.scene.lattice_rotation_deg);
         if let Some(p) = self.dt {
             cfg.dt_policy = p;
         }

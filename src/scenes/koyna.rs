@@ -58,6 +58,11 @@ pub struct KoynaDam {
     /// Seed of the jitter.
     #[serde(default)]
     pub jitter_seed: u64,
+    /// Rotation (degrees, counter-clockwise) of the lattice the dam and
+    /// its foundation are filled with (0, the seed's axis-aligned
+    /// lattice), to test a crack path for the lattice's bias.
+    #[serde(default)]
+    pub lattice_rotation_deg: f64,
 }
 
 impl KoynaDam {
@@ -79,6 +84,7 @@ impl KoynaDam {
             duration: 10.0,
             lattice_jitter: 0.0,
             jitter_seed: 0,
+            lattice_rotation_deg: 0.0,
         }
     }
 
@@ -110,6 +116,13 @@ impl KoynaDam {
             crate::error::require_positive(name, v)?;
         }
         self.concrete.validate()?;
+        if !self.lattice_rotation_deg.is_finite() {
+            return Err(crate::error::Error::invalid(
+                "lattice_rotation_deg",
+                self.lattice_rotation_deg,
+                "must be finite",
+            ));
+        }
         if !(0.0..0.5).contains(&self.lattice_jitter) {
             return Err(crate::error::Error::invalid(
                 "lattice_jitter",
@@ -145,7 +158,10 @@ impl KoynaDam {
     }
 
     /// Dam and foundation on one lattice: the interface row belongs to the
-    /// foundation, whose bottom row is driven (base excitation).
+    /// foundation, whose bottom row is driven (base excitation). On a
+    /// rotated lattice (`lattice_rotation_deg`) the particles within 0.25
+    /// dx above the interface belong to the foundation, and those within
+    /// dx of its bottom are driven (about one row's worth).
     pub fn dam_and_foundation(&self) -> Result<Particles> {
         self.validate()?;
         let s = &self.section;
@@ -161,21 +177,45 @@ impl KoynaDam {
             outline.push(DVec2::new(x0, 0.0));
         }
         let system = Polygon::new(outline)?;
-        let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&system)?;
+        let sites = self.fill(&system)?;
         let (rock, dam): (Vec<_>, Vec<_>) = sites
             .into_iter()
             .partition(|s| s.position.y <= 0.25 * self.dx);
         let mut p = Particles::new();
         p.add_sites(&rock, self.rock.density, FOUNDATION, ParticleFlags::NONE)?;
         p.add_sites(&dam, self.density, DAM, ParticleFlags::NONE)?;
+        let driven = if self.lattice_rotation_deg == 0.0 {
+            0.25 * self.dx
+        } else {
+            self.dx
+        };
         for i in 0..p.len() {
-            if p.position[i].y < d + 0.25 * self.dx {
+            if p.position[i].y < d + driven {
                 p.flags[i] = ParticleFlags::DRIVEN;
             } else if self.lattice_jitter > 0.0 {
                 p.position[i] += self.jitter(i);
             }
         }
         Ok(p)
+    }
+
+    /// The lattice sites of `shape`, on the lattice rotated by
+    /// `lattice_rotation_deg`: the shape turned back, filled on the
+    /// axis-aligned lattice, and its sites turned forward (their areas
+    /// are unchanged by the rotation).
+    fn fill(&self, shape: &Polygon) -> Result<Vec<crate::geometry::LatticeSite>> {
+        let lattice = Lattice::new(self.dx, DVec2::ZERO)?;
+        if self.lattice_rotation_deg == 0.0 {
+            return lattice.fill(shape);
+        }
+        let turn = DVec2::from_angle(self.lattice_rotation_deg.to_radians());
+        let back = DVec2::new(turn.x, -turn.y);
+        let turned = Polygon::new(shape.vertices().iter().map(|v| back.rotate(*v)).collect())?;
+        let mut sites = lattice.fill(&turned)?;
+        for s in &mut sites {
+            s.position = turn.rotate(s.position);
+        }
+        Ok(sites)
     }
 
     /// The jitter (m) of particle `i`: each component uniform in
