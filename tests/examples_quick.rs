@@ -108,6 +108,7 @@ fn dam_examples_write_everything() {
             "base_crack_interface_length_m",
             "base_crack_downstream_y_m",
             "vertical_split_depth_m",
+            "base_reaction_over_water_force",
         ] {
             assert!(v[k].is_null(), "{name}: {k} = {}", v[k]);
         }
@@ -147,6 +148,7 @@ fn the_model_options_run_and_are_reported() {
     ];
     let mut args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
     args.extend(["--lattice-jitter", "0.1", "--lattice-rotation", "30"]);
+    args.extend(["--reservoir", "91.75", "--westergaard", "--uplift"]);
     for name in ["koyna_earthquake", "niwa_sinusoidal"] {
         let out = std::env::temp_dir().join(format!("sph_options_{name}_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
@@ -162,6 +164,13 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["options"]["lattice_jitter"], "0.1");
         assert_eq!(v["config"]["scene"]["lattice_jitter"], 0.1);
         assert_eq!(v["options"]["lattice_rotation_deg"], "30");
+        assert_eq!(v["options"]["reservoir_level_m"], "91.75");
+        assert_eq!(v["options"]["westergaard"], "true");
+        assert_eq!(v["options"]["uplift"], "true");
+        assert_eq!(v["config"]["scene"]["reservoir"]["level"], 91.75);
+        // The static state carries the water's force to the base.
+        let w = v["base_reaction_over_water_force"].as_f64().unwrap();
+        assert!((w - 1.0).abs() < 0.01, "{name}: reaction / water force {w}");
     }
     // Plane stress alone is softer than plane strain: a larger stable
     // step than the seed preset's.

@@ -45,6 +45,10 @@ pub struct Summary {
     pub stable_dt_limit_s: f64,
     pub wall_time_s: f64,
     pub base_reaction_over_weight: f64,
+    /// With a reservoir: the static state's horizontal base reaction over
+    /// the hydrostatic force on the face (1 when the water's load reaches
+    /// the base); `None` without water.
+    pub base_reaction_over_water_force: Option<f64>,
     pub first_damage_time_s: Option<f64>,
     pub first_damage_xy_m: Option<[f64; 2]>,
     pub neck_crack_length_m: f64,
@@ -100,6 +104,7 @@ pub struct RunRecord<'a> {
     pub n_rock: usize,
     pub relax_steps: u64,
     pub reaction: f64,
+    pub water_reaction: Option<f64>,
     pub first_damage: Option<(f64, DVec2)>,
     pub history: Vec<HistoryRow>,
     /// Reference positions (m).
@@ -261,6 +266,7 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         stable_dt_limit_s: sim.stability_limit().limit,
         wall_time_s: r.wall_time_s,
         base_reaction_over_weight: r.reaction,
+        base_reaction_over_water_force: r.water_reaction,
         first_damage_time_s: r.first_damage.map(|f| f.0),
         first_damage_xy_m: r.first_damage.map(|f| [f.1.x, f.1.y]),
         neck_crack_length_m: neck_crack.length_m,

@@ -11,7 +11,7 @@ pub use time_step::{predict_stability_limit, StabilityLimit, TimeStep};
 
 use crate::error::Result;
 use crate::formulation::{DisplacementColumns, Formulation};
-use crate::loads::PrescribedMotion;
+use crate::loads::{HorizontalAddedMass, ParticleLoads, PrescribedMotion};
 use crate::particles::{ParticleFlags, Particles};
 use crate::tensor::SymTensor2;
 use glam::DVec2;
@@ -34,6 +34,10 @@ pub struct Loads {
     pub base_acceleration: Option<Box<dyn PrescribedMotion>>,
     /// Lysmer–Kuhlemeyer dashpots on boundary particles.
     pub absorbing: Option<AbsorbingBoundary>,
+    /// Constant forces on chosen particles (a reservoir's pressure).
+    pub particle_loads: Option<ParticleLoads>,
+    /// Mass that moves with chosen particles horizontally (Westergaard).
+    pub added_mass: Option<HorizontalAddedMass>,
 }
 
 /// Viscous boundary (Lysmer & Kuhlemeyer 1969) that absorbs waves leaving
@@ -184,6 +188,11 @@ impl<F: Formulation> System<F> {
                 self.acc[i] += traction * (b.length[k] / p.mass[i]);
             }
         }
+        if let Some(l) = &self.loads.particle_loads {
+            for (&i, f) in l.particles.iter().zip(&l.forces) {
+                self.acc[i] += *f / p.mass[i];
+            }
+        }
         // The support supplies what keeps a supported particle on its path:
         // summed in index order, before those accelerations are zeroed.
         let mut reaction = DVec2::ZERO;
@@ -191,6 +200,11 @@ impl<F: Formulation> System<F> {
             reaction -= (self.acc[i] + g) * p.mass[i];
         }
         self.reaction = reaction;
+        if let Some(m) = &self.loads.added_mass {
+            for (&i, &ma) in m.particles.iter().zip(&m.mass) {
+                self.acc[i].x *= p.mass[i] / (p.mass[i] + ma);
+            }
+        }
         self.acc_valid = true;
         (g, alpha, vg)
     }

@@ -1,5 +1,6 @@
 //! The Koyna dam of the seed paper: every number it uses, named.
 
+use super::reservoir::{Reservoir, ReservoirLoads};
 use crate::damage::FractureMaterial;
 use crate::error::Result;
 use crate::excitation::Sinusoid;
@@ -63,6 +64,10 @@ pub struct KoynaDam {
     /// lattice), to test a crack path for the lattice's bias.
     #[serde(default)]
     pub lattice_rotation_deg: f64,
+    /// The reservoir against the upstream face (none in the seed: the
+    /// seed's analyses run with an empty reservoir).
+    #[serde(default)]
+    pub reservoir: Reservoir,
 }
 
 impl KoynaDam {
@@ -85,6 +90,7 @@ impl KoynaDam {
             lattice_jitter: 0.0,
             jitter_seed: 0,
             lattice_rotation_deg: 0.0,
+            reservoir: Reservoir::empty(),
         }
     }
 
@@ -130,7 +136,15 @@ impl KoynaDam {
                 "must lie in [0, 0.5) (a fraction of dx)",
             ));
         }
-        Ok(())
+        self.reservoir.validate(&self.section)
+    }
+
+    /// The reservoir's loads on `particles` (this scene's, from
+    /// [`Self::dam_and_foundation`] or [`Self::dam_on_rigid_base`]) under
+    /// gravity `g` (m/s²); empty without a reservoir.
+    pub fn reservoir_loads(&self, particles: &Particles, g: f64) -> Result<ReservoirLoads> {
+        self.reservoir
+            .loads(particles, DAM, &self.section, self.dx, g)
     }
 
     /// The number of particles of the dam and its foundation at this

@@ -8,6 +8,7 @@ mod measure;
 mod notched;
 mod plate;
 mod probes;
+mod reservoir;
 mod rings;
 mod stability;
 
@@ -20,5 +21,6 @@ pub use measure::FreeVibration;
 pub use notched::NotchedPlate;
 pub use plate::{OscillatingPlate, PlateLattice};
 pub use probes::period_from_crossings;
+pub use reservoir::{Reservoir, ReservoirLoads};
 pub use rings::{cluster_labels, count_clusters, CollidingRings};
 pub use stability::{StabilityProbe, StabilityTrial};

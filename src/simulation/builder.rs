@@ -9,7 +9,7 @@ use crate::integrator::{
     predict_stability_limit, AbsorbingBoundary, Leapfrog, Loads, System, TimeIntegrator, TimeStep,
 };
 use crate::kernel::{CubicSpline, Kernel};
-use crate::loads::{PrescribedMotion, RayleighDamping};
+use crate::loads::{HorizontalAddedMass, ParticleLoads, PrescribedMotion, RayleighDamping};
 use crate::material::{Constitutive, LinearElastic};
 use crate::neighbour::{CellGrid, NeighbourSearch};
 use crate::particles::Particles;
@@ -87,6 +87,8 @@ struct Common {
     pre_cracks: Vec<(DVec2, DVec2)>,
     base_acceleration: Option<Box<dyn PrescribedMotion>>,
     absorbing: Option<AbsorbingBoundary>,
+    particle_loads: Option<ParticleLoads>,
+    added_mass: Option<HorizontalAddedMass>,
     undamaged_regions: Vec<u32>,
 }
 
@@ -270,6 +272,24 @@ where
         self
     }
 
+    /// Constant forces on chosen particles (N/m), e.g. a reservoir's
+    /// hydrostatic pressure ([`crate::scenes::Reservoir`]); loads given
+    /// twice add up.
+    pub fn particle_loads(mut self, loads: ParticleLoads) -> Self {
+        match &mut self.common.particle_loads {
+            Some(l) => l.extend(&loads),
+            None => self.common.particle_loads = Some(loads),
+        }
+        self
+    }
+
+    /// Mass (kg/m) that moves with chosen particles horizontally only,
+    /// e.g. a reservoir's Westergaard added mass.
+    pub fn horizontal_added_mass(mut self, mass: HorizontalAddedMass) -> Self {
+        self.common.added_mass = Some(mass);
+        self
+    }
+
     /// Cuts every bond crossing the segment from `a` to `b` (m) before the
     /// start: a pre-existing crack (needs bonds, i.e. any formulation; the
     /// cut pairs never interact except through crack closure).
@@ -317,7 +337,10 @@ where
     /// Errors: a missing part ([`Error::MissingPart`]); a non-positive or
     /// non-finite spacing, smoothing length, damping or time step
     /// ([`Error::InvalidParameter`]); an empty or non-finite particle set
-    /// ([`Error::InvalidParticles`]); a kernel whose support does not reach
+    /// ([`Error::InvalidParticles`]); particle loads or added mass naming
+    /// a particle that is not there, a non-finite load, a negative added
+    /// mass or one given twice ([`Error::InvalidParameter`]); a kernel
+    /// whose support does not reach
     /// the nearest neighbour, or a stress split without a damage law
     /// ([`Error::IncompatibleParts`]); a fixed time
     /// step above the stable limit ([`Error::TimeStepAboveLimit`]).
@@ -405,6 +428,12 @@ where
                 require_positive(name, v)?;
             }
         }
+        if let Some(l) = &common.particle_loads {
+            l.check(particles.len())?;
+        }
+        if let Some(m) = &common.added_mass {
+            m.check(particles.len())?;
+        }
         if common.stress_split != StressSplit::Isotropic && !D::ACTIVE {
             return Err(Error::IncompatibleParts(format!(
                 "the {} stress split degrades stress by damage, and this simulation has no \
@@ -486,6 +515,8 @@ where
             motion: common.motion,
             base_acceleration: common.base_acceleration,
             absorbing: common.absorbing,
+            particle_loads: common.particle_loads.filter(|l| !l.is_empty()),
+            added_mass: common.added_mass,
         };
         let mut system = System::new(particles, formulation, loads);
         system.screen_limit2 = screen_limit2(speed_limit);

@@ -1,4 +1,9 @@
-//! Loads and constraints: gravity, Rayleigh mass damping, prescribed motion.
+//! Loads and constraints: gravity, Rayleigh mass damping, prescribed
+//! motion, dead loads on chosen particles and horizontal added mass.
+
+mod particle_loads;
+
+pub use particle_loads::{HorizontalAddedMass, ParticleLoads};
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,393 @@
+//! The dam studies' configuration: what a run needs, the seed's values,
+//! and the command-line flags that change them.
+
+use crate::run_folder::FolderUse;
+use serde::{Deserialize, Serialize};
+use sph_fracture::scenes::KoynaDam;
+use std::path::{Path, PathBuf};
+/// Which of the seed's two studies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Study {
+    /// Sinusoidal base shaking (Niwa & Clough shaking-table test).
+    Niwa,
+    /// The Koyna 1967 earthquake, both components.
+    Koyna,
+}
+
+/// Everything a run needs; written to `summary.json` and readable with
+/// `--config FILE` (a configuration, or the `summary.json` of a run).
+/// Unknown keys are refused.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DamConfig {
+    /// The study.
+    pub study: Study,
+    /// The scene, with the seed's numbers unless changed.
+    pub scene: KoynaDam,
+    /// `total-lagrangian` or `updated-lagrangian`.
+    pub formulation: String,
+    /// `seed` (the seed's fixed 5e-6 s) or `stable` (half the predicted limit).
+    pub dt_policy: String,
+    /// Hourglass-control coefficient of the total-Lagrangian formulation
+    /// (0: off).
+    #[serde(default)]
+    pub hourglass: f64,
+    /// How a bond's damage follows its two particles: `max` (the library's
+    /// default), `mean` or `tensile` (acting only while stretched).
+    #[serde(default = "max_bond_rule")]
+    pub bond_rule: String,
+    /// Under the `tensile` rule, the stretch at which a fully damaged bond
+    /// breaks, in threshold strains.
+    #[serde(default = "ten")]
+    pub tensile_break_multiple: f64,
+    /// How damage degrades the stress: `isotropic` (the default) or
+    /// `spectral` (tension only).
+    #[serde(default = "isotropic")]
+    pub stress_split: String,
+    /// The equivalent strain that drives damage: `modified-von-mises`
+    /// (the default), `rankine` or `mazars`.
+    #[serde(default = "modified_von_mises")]
+    pub equivalent_strain: String,
+    /// `strain` (plane strain, the default) or `stress` (plane stress).
+    #[serde(default = "plane_strain")]
+    pub plane: String,
+    /// Horizontal record file (`.AT2` or two columns); Koyna only.
+    pub record_horizontal: Option<String>,
+    /// Vertical record file; Koyna only.
+    pub record_vertical: Option<String>,
+    /// Seed of the synthetic record used when no file is given.
+    pub synthetic_seed: u64,
+    /// Sinusoid peak (g) and period (s); Niwa only.
+    pub sinusoid_peak_g: f64,
+    /// Sinusoid period (s).
+    pub sinusoid_period_s: f64,
+    /// VTK frames over the run.
+    pub frames: u64,
+    /// Write `checkpoint.json` in the output folder every this many steps
+    /// (0: never).
+    pub checkpoint_every: u64,
+    /// Output folder.
+    pub out: String,
+}
+
+impl DamConfig {
+    /// The seed's configuration of a study.
+    pub fn seed(study: Study) -> Self {
+        Self {
+            study,
+            scene: KoynaDam::seed_paper(),
+            formulation: "total-lagrangian".into(),
+            dt_policy: "seed".into(),
+            hourglass: 0.0,
+            bond_rule: max_bond_rule(),
+            tensile_break_multiple: ten(),
+            stress_split: isotropic(),
+            equivalent_strain: modified_von_mises(),
+            plane: plane_strain(),
+            record_horizontal: None,
+            record_vertical: None,
+            synthetic_seed: 1967,
+            sinusoid_peak_g: 0.1,
+            sinusoid_period_s: 0.3,
+            frames: 40,
+            checkpoint_every: 100_000,
+            out: match study {
+                Study::Niwa => "out/niwa_sinusoidal".into(),
+                Study::Koyna => "out/koyna_earthquake".into(),
+            },
+        }
+    }
+}
+
+impl DamConfig {
+    /// Every model option of the run, by name, as `summary.json` lists
+    /// them.
+    pub fn options(&self) -> std::collections::BTreeMap<String, String> {
+        [
+            ("formulation", self.formulation.clone()),
+            ("time_step", self.dt_policy.clone()),
+            ("hourglass", self.hourglass.to_string()),
+            ("bond_rule", self.bond_rule.clone()),
+            ("damage_law", "kurumatani".into()),
+            ("equivalent_strain", self.equivalent_strain.clone()),
+            ("stress_split", self.stress_split.clone()),
+            ("plane", self.plane.clone()),
+            ("h_over_dx", self.scene.h_ratio.to_string()),
+            ("lattice_jitter", self.scene.lattice_jitter.to_string()),
+            ("jitter_seed", self.scene.jitter_seed.to_string()),
+            (
+                "lattice_rotation_deg",
+                self.scene.lattice_rotation_deg.to_string(),
+            ),
+        ]
+        .into_iter()
+        .chain([
+            ("reservoir_level_m", self.scene.reservoir.level.to_string()),
+            ("westergaard", self.scene.reservoir.westergaard.to_string()),
+            ("uplift", self.scene.reservoir.uplift.to_string()),
+        ])
+        .chain((self.bond_rule == "tensile").then(|| {
+            (
+                "tensile_break_multiple",
+                self.tensile_break_multiple.to_string(),
+            )
+        }))
+        .map(|(k, v)| (k.to_string(), v))
+        .collect()
+    }
+}
+
+fn modified_von_mises() -> String {
+    "modified-von-mises".into()
+}
+
+fn plane_strain() -> String {
+    "strain".into()
+}
+
+fn ten() -> f64 {
+    10.0
+}
+
+fn isotropic() -> String {
+    "isotropic".into()
+}
+
+fn max_bond_rule() -> String {
+    "max".into()
+}
+
+/// The flags both dam studies take; each overrides the seed's value (or
+/// the `--config` file's).
+#[derive(clap::Args, Debug)]
+pub struct DamFlags {
+    /// total-lagrangian (default) or updated-lagrangian (the seed's scheme).
+    #[arg(long, value_parser = ["total-lagrangian", "updated-lagrangian"])]
+    formulation: Option<String>,
+    /// Particle spacing (m); default 0.5, the seed's.
+    #[arg(long, value_name = "M")]
+    dx: Option<f64>,
+    /// Simulated time (s); default 10.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Time step: seed (the seed's fixed 5e-6 s, default) or stable (half
+    /// the predicted limit).
+    #[arg(long, value_parser = ["seed", "stable"])]
+    dt: Option<String>,
+    /// Total-Lagrangian hourglass-control coefficient; default 0 (off).
+    #[arg(long, value_name = "C")]
+    hourglass: Option<f64>,
+    /// Smoothing length over spacing; default 0.9 (the seed's h = 0.45 m at 0.5 m).
+    #[arg(long, value_name = "R")]
+    h_ratio: Option<f64>,
+    /// A bond's damage from its two particles: max (default), mean, or
+    /// tensile (max, acting only while the bond is stretched; breaks when
+    /// fully damaged and stretched 10 threshold strains).
+    #[arg(long, value_parser = ["max", "mean", "tensile"])]
+    bond_rule: Option<String>,
+    /// How damage degrades the stress: isotropic (default; compression
+    /// too) or spectral (tension only; a damaged particle still carries
+    /// compression).
+    #[arg(long, value_parser = ["isotropic", "spectral"])]
+    stress_split: Option<String>,
+    /// The equivalent strain that drives damage: modified-von-mises
+    /// (default), rankine (largest principal strain) or mazars.
+    #[arg(long, value_parser = ["modified-von-mises", "rankine", "mazars"])]
+    equivalent_strain: Option<String>,
+    /// Plane strain (default) or plane stress.
+    #[arg(long, value_parser = ["strain", "stress"])]
+    plane: Option<String>,
+    /// Seeded jitter of the lattice, a fraction of dx in [0, 0.5); default
+    /// 0 (the regular lattice). The seed is the config key
+    /// scene.jitter_seed.
+    #[arg(long, value_name = "FRACTION_OF_DX")]
+    lattice_jitter: Option<f64>,
+    /// Rotation of the lattice (degrees, counter-clockwise); default 0.
+    #[arg(long, value_name = "DEG")]
+    lattice_rotation: Option<f64>,
+    /// Water level of the reservoir above the base (m); default 0, no
+    /// reservoir (the seed's). Koyna in 1967: 91.75.
+    #[arg(long, value_name = "LEVEL_M")]
+    reservoir: Option<f64>,
+    /// With --reservoir: the Westergaard added mass on the upstream face.
+    #[arg(long)]
+    westergaard: bool,
+    /// With --reservoir: uplift under the base (the full head at the heel,
+    /// falling to zero at the toe).
+    #[arg(long)]
+    uplift: bool,
+    /// VTK frames over the run; default 40.
+    #[arg(long, value_name = "N")]
+    frames: Option<u64>,
+    /// Write OUT/checkpoint.json every N steps; default 100000, 0: never.
+    #[arg(long, value_name = "N")]
+    checkpoint_every: Option<u64>,
+    /// Continue from OUT/checkpoint.json (same configuration).
+    #[arg(long, conflicts_with = "overwrite")]
+    resume: bool,
+    /// Delete the files of the run already in OUT first (a new run into
+    /// a folder that holds one is refused without it).
+    #[arg(long)]
+    overwrite: bool,
+    /// Refuse a run of more steps than this (a typo in --duration or
+    /// --dx would otherwise run for days); default 20000000.
+    #[arg(long, value_name = "N", default_value_t = 20_000_000)]
+    max_steps: u64,
+    /// Read the whole configuration from a JSON file (as in summary.json).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Output folder; default out/koyna_earthquake or out/niwa_sinusoidal.
+    #[arg(long, value_name = "DIR")]
+    out: Option<String>,
+    /// A short coarse run that exercises everything (2 m spacing, 0.3 s).
+    #[arg(long)]
+    quick: bool,
+}
+
+/// The Koyna dam under the 1967 earthquake (the seed paper's §5.2), dam and
+/// foundation, both components of the ground motion.
+#[derive(clap::Parser, Debug)]
+#[command(name = "koyna_earthquake")]
+pub struct KoynaCli {
+    #[command(flatten)]
+    flags: DamFlags,
+    /// Horizontal record (.AT2, or two columns: time s, acceleration g).
+    #[arg(long, value_name = "FILE")]
+    record_h: Option<String>,
+    /// Vertical record (needs --record-h).
+    #[arg(long, value_name = "FILE")]
+    record_v: Option<String>,
+    /// Seed of the synthetic record used without files; default 1967.
+    #[arg(long, value_name = "N")]
+    seed: Option<u64>,
+}
+
+/// The Koyna dam under sinusoidal base shaking (the seed paper's §5.1, the
+/// Niwa & Clough shaking-table test), dam and foundation.
+#[derive(clap::Parser, Debug)]
+#[command(name = "niwa_sinusoidal")]
+pub struct NiwaCli {
+    #[command(flatten)]
+    flags: DamFlags,
+}
+
+impl KoynaCli {
+    /// The configuration these flags ask for, and how to start.
+    pub fn config(self) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
+        let (mut cfg, launch) = self.flags.config(Study::Koyna)?;
+        if let Some(h) = self.record_h {
+            cfg.record_horizontal = Some(h);
+        }
+        if let Some(v) = self.record_v {
+            cfg.record_vertical = Some(v);
+        }
+        if let Some(seed) = self.seed {
+            cfg.synthetic_seed = seed;
+        }
+        Ok((cfg, launch))
+    }
+}
+
+impl NiwaCli {
+    /// The configuration these flags ask for, and how to start.
+    pub fn config(self) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
+        self.flags.config(Study::Niwa)
+    }
+}
+
+impl DamFlags {
+    /// The seed's configuration of `study` (or the `--config` file's), with
+    /// these flags applied.
+    fn config(self, study: Study) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
+        let mut cfg = match &self.config {
+            Some(path) => read_config(path)?,
+            None => DamConfig::seed(study),
+        };
+        if cfg.study != study {
+            return Err(format!(
+                "the configuration is of the {:?} study; this example runs the {study:?} study",
+                cfg.study
+            )
+            .into());
+        }
+        if self.quick {
+            cfg.scene.dx = 2.0;
+            cfg.scene.duration = 0.3;
+            cfg.dt_policy = "stable".into();
+            cfg.frames = 3;
+        }
+        if let Some(f) = self.formulation {
+            cfg.formulation = f;
+        }
+        cfg.scene.dx = self.dx.unwrap_or(cfg.scene.dx);
+        cfg.scene.duration = self.duration.unwrap_or(cfg.scene.duration);
+        cfg.hourglass = self.hourglass.unwrap_or(cfg.hourglass);
+        cfg.scene.h_ratio = self.h_ratio.unwrap_or(cfg.scene.h_ratio);
+        if let Some(r) = self.bond_rule {
+            cfg.bond_rule = r;
+        }
+        if let Some(s) = self.stress_split {
+            cfg.stress_split = s;
+        }
+        if let Some(e) = self.equivalent_strain {
+            cfg.equivalent_strain = e;
+        }
+        if let Some(p) = self.plane {
+            cfg.plane = p;
+        }
+        cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
+        cfg.scene.lattice_rotation_deg = self
+            .lattice_rotation
+            .unwrap_or(cfg.scene.lattice_rotation_deg);
+        if let Some(level) = self.reservoir {
+            cfg.scene.reservoir.level = level;
+        }
+        cfg.scene.reservoir.westergaard |= self.westergaard;
+        cfg.scene.reservoir.uplift |= self.uplift;
+        if let Some(p) = self.dt {
+            cfg.dt_policy = p;
+        }
+        cfg.frames = self.frames.unwrap_or(cfg.frames);
+        cfg.checkpoint_every = self.checkpoint_every.unwrap_or(cfg.checkpoint_every);
+        if let Some(o) = self.out {
+            cfg.out = o;
+        }
+        cfg.scene.validate()?;
+        if cfg.frames == 0 {
+            return Err("--frames must be at least 1".into());
+        }
+        let folder = match (self.resume, self.overwrite) {
+            (true, _) => FolderUse::Resume,
+            (false, true) => FolderUse::Overwrite,
+            (false, false) => FolderUse::New,
+        };
+        Ok((
+            cfg,
+            Launch {
+                folder,
+                max_steps: self.max_steps,
+            },
+        ))
+    }
+}
+
+/// How a run starts, besides its configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct Launch {
+    /// New, overwriting or resumed.
+    pub folder: FolderUse,
+    /// The most steps a run may take.
+    pub max_steps: u64,
+}
+
+/// A configuration from `path`: a configuration file, or a run's
+/// `summary.json` (its `config`), unknown keys refused.
+fn read_config(path: &Path) -> Result<DamConfig, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if let Some(c) = v.get_mut("config") {
+        v = c.take();
+    }
+    Ok(serde_json::from_value(v).map_err(|e| format!("{}: {e}", path.display()))?)
+}
