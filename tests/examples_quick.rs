@@ -149,6 +149,7 @@ fn the_model_options_run_and_are_reported() {
     let mut args: Vec<&str> = options.iter().flat_map(|(_, f, v)| [*f, *v]).collect();
     args.extend(["--lattice-jitter", "0.1", "--lattice-rotation", "30"]);
     args.extend(["--reservoir", "91.75", "--westergaard", "--uplift"]);
+    args.extend(["--contact", "0.9"]);
     for name in ["koyna_earthquake", "niwa_sinusoidal"] {
         let out = std::env::temp_dir().join(format!("sph_options_{name}_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
@@ -167,6 +168,7 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["options"]["reservoir_level_m"], "91.75");
         assert_eq!(v["options"]["westergaard"], "true");
         assert_eq!(v["options"]["uplift"], "true");
+        assert_eq!(v["options"]["contact"], "0.9");
         assert_eq!(v["config"]["scene"]["reservoir"]["level"], 91.75);
         // The static state carries the water's force to the base.
         let w = v["base_reaction_over_water_force"].as_f64().unwrap();
@@ -400,6 +402,13 @@ fn dam_example_refuses_impossible_runs_before_starting() {
         (&["--duration", "1e9"][..], "--max-steps"),
         (&["--dx", "0.002"][..], "GB"),
         (&["--dx=-1"][..], "dx"),
+        (&["--reservoir", "200"][..], "reservoir level"),
+        (&["--westergaard"][..], "level above 0"),
+        (
+            &["--formulation", "updated-lagrangian", "--contact", "0.9"][..],
+            "total-lagrangian option",
+        ),
+        (&["--contact", "5"][..], "contact_distance"),
     ] {
         let t0 = std::time::Instant::now();
         let e = run_failing("koyna_earthquake", &out, args);

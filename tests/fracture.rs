@@ -1,5 +1,6 @@
 //! Fracture with pseudo-springs: crack path from a notch, crack closure,
-//! and the damage machinery's silence where nothing can break.
+//! the interlock of a closed crack, and the damage machinery's silence
+//! where nothing can break.
 
 use glam::DVec2;
 use sph_fracture::bonds::BondStore;
@@ -151,6 +152,78 @@ fn closed_crack_transmits_compression_but_not_tension() {
     assert!(
         pull.abs() < 0.02 * v,
         "tension transmitted across a cut crack: {pull}"
+    );
+}
+
+/// Mean horizontal slide (m) after 0.01 s of a 1 m × 0.5 m concrete block
+/// (dx = 5 cm, the seed's h = 0.9 dx) resting on a fixed one across a
+/// pre-cut horizontal crack, under a body force of `ratio` times
+/// 981 m/s² along the crack and 981 m/s² pressing it shut; and the slide
+/// of a frictionless block, `ratio · 981 · 0.01² / 2`.
+fn slide_on_closed_crack(ratio: f64) -> (f64, f64) {
+    let (dx, g) = (0.05, 981.0);
+    let (nx, below, above) = (21, 3, 10);
+    let mut p = Particles::new();
+    for j in 0..below + above {
+        for i in 0..nx {
+            p.push(ParticleInit {
+                position: DVec2::new(i as f64, j as f64) * dx,
+                velocity: DVec2::ZERO,
+                volume: dx * dx,
+                density: 2400.0,
+                region: 0,
+                flags: match j < below {
+                    true => ParticleFlags::FIXED,
+                    false => ParticleFlags::NONE,
+                },
+            });
+        }
+    }
+    let crack_y = (below as f64 - 0.5) * dx;
+    let m = FractureMaterial::koyna_concrete();
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(0.9 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(elastic(&m, 2400.0))
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0 + dx, crack_y))
+        .gravity(DVec2::new(ratio * g, -g))
+        .build()
+        .unwrap();
+    let t = 0.01;
+    sim.run_until(t, 100, |_| Ok(())).unwrap();
+    let p = sim.particles();
+    let top: Vec<usize> = (0..p.len()).filter(|&i| p.flags[i].is_free()).collect();
+    let slide = top
+        .iter()
+        .map(|&i| p.position[i].x - (i % nx) as f64 * dx)
+        .sum::<f64>()
+        / top.len() as f64;
+    (slide, 0.5 * ratio * g * t * t)
+}
+
+#[test]
+fn a_closed_crack_on_the_lattice_interlocks_like_friction_near_one() {
+    // Closure acts along each cut bond. Across a horizontal crack on the
+    // 8-neighbour lattice the diagonal bonds make a saw-tooth: sliding
+    // compresses one diagonal, which pushes back and lifts the block. So
+    // a closed crack without any friction law holds a tangential load of
+    // half the normal one (a few tens of µm of elastic give), and slides,
+    // slower than a free block, under twice the normal load: an apparent
+    // friction coefficient between about 0.8 and 1.2
+    // (docs/physics.md, "Crack closure").
+    let (held, free_held) = slide_on_closed_crack(0.5);
+    let (slid, free_slid) = slide_on_closed_crack(2.0);
+    println!(
+        "closed crack: T/N = 0.5 slides {held:.2e} m (free {free_held:.2e} m); \
+         T/N = 2 slides {slid:.2e} m (free {free_slid:.2e} m)"
+    );
+    assert!(held.abs() < 1e-2 * free_held, "T/N = 0.5 slid {held} m");
+    assert!(
+        slid > 0.2 * free_slid && slid < 0.7 * free_slid,
+        "T/N = 2 slid {slid} m"
     );
 }
 

@@ -182,8 +182,16 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);
             tl.viscosity = Some(cfg.scene.viscosity);
+            if cfg.contact != 0.0 {
+                tl = tl.with_contact(cfg.contact);
+            }
             simulate(cfg, tl, launch)
         }
+        "updated-lagrangian" if cfg.contact != 0.0 => Err(
+            "--contact is a total-lagrangian option: the updated-lagrangian formulation \
+             has no contact search"
+                .into(),
+        ),
         "updated-lagrangian" => {
             let mut ul = UpdatedLagrangian::seed();
             ul.viscosity = Some(cfg.scene.viscosity);

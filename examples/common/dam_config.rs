@@ -32,6 +32,12 @@ pub struct DamConfig {
     /// (0: off).
     #[serde(default)]
     pub hourglass: f64,
+    /// Total-Lagrangian penalty contact between particles that were not
+    /// neighbours at the start and come closer than this many dx (0: off,
+    /// the seed's): what stops crack faces that slid past their bonds from
+    /// passing through each other.
+    #[serde(default)]
+    pub contact: f64,
     /// How a bond's damage follows its two particles: `max` (the library's
     /// default), `mean` or `tensile` (acting only while stretched).
     #[serde(default = "max_bond_rule")]
@@ -79,6 +85,7 @@ impl DamConfig {
             formulation: "total-lagrangian".into(),
             dt_policy: "seed".into(),
             hourglass: 0.0,
+            contact: 0.0,
             bond_rule: max_bond_rule(),
             tensile_break_multiple: ten(),
             stress_split: isotropic(),
@@ -107,6 +114,7 @@ impl DamConfig {
             ("formulation", self.formulation.clone()),
             ("time_step", self.dt_policy.clone()),
             ("hourglass", self.hourglass.to_string()),
+            ("contact", self.contact.to_string()),
             ("bond_rule", self.bond_rule.clone()),
             ("damage_law", "kurumatani".into()),
             ("equivalent_strain", self.equivalent_strain.clone()),
@@ -177,6 +185,10 @@ pub struct DamFlags {
     /// Total-Lagrangian hourglass-control coefficient; default 0 (off).
     #[arg(long, value_name = "C")]
     hourglass: Option<f64>,
+    /// Total-Lagrangian penalty contact below this many dx between
+    /// particles that were not neighbours at the start; default 0 (off).
+    #[arg(long, value_name = "FACTOR_OF_DX")]
+    contact: Option<f64>,
     /// Smoothing length over spacing; default 0.9 (the seed's h = 0.45 m at 0.5 m).
     #[arg(long, value_name = "R")]
     h_ratio: Option<f64>,
@@ -322,6 +334,7 @@ impl DamFlags {
         cfg.scene.dx = self.dx.unwrap_or(cfg.scene.dx);
         cfg.scene.duration = self.duration.unwrap_or(cfg.scene.duration);
         cfg.hourglass = self.hourglass.unwrap_or(cfg.hourglass);
+        cfg.contact = self.contact.unwrap_or(cfg.contact);
         cfg.scene.h_ratio = self.h_ratio.unwrap_or(cfg.scene.h_ratio);
         if let Some(r) = self.bond_rule {
             cfg.bond_rule = r;
