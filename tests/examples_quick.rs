@@ -100,6 +100,7 @@ fn dam_examples_write_everything() {
         // The crack measures and the standing verdict; a measure that does
         // not apply (no crack in 0.3 s) is null, not 0.
         assert_eq!(v["dam_standing"], true, "{name}");
+        assert_eq!(v["dam_particles_displaced"], 0, "{name}");
         assert_eq!(v["neck_cut_through"], false, "{name}");
         for k in [
             "neck_crack_downstream_y_m",

@@ -15,7 +15,9 @@ use sph_fracture::output::{
     write_csv, write_json, Axis, ColourScale, FieldMap, LineChart, PvdSeries, Series,
 };
 use sph_fracture::prelude::*;
-use sph_fracture::scenes::{cluster_labels, largest_displacement, BondDirections, DamCracks, DAM};
+use sph_fracture::scenes::{
+    cluster_labels, displaced_beyond, largest_displacement, BondDirections, DamCracks, DAM,
+};
 use sph_fracture::Simulation;
 use std::path::Path;
 
@@ -73,6 +75,10 @@ pub struct Summary {
     /// The largest displacement (m) of a dam particle relative to the base
     /// at the end (`None` if a position is not finite).
     pub largest_dam_displacement_m: Option<f64>,
+    /// How many dam particles end more than [`STANDING_LIMIT_M`] from
+    /// their place relative to the base (a few: loose fragments; many: a
+    /// block that slid or fell).
+    pub dam_particles_displaced: usize,
     /// Whether the neck crack cuts the section (see
     /// `sph_fracture::scenes::DamCracks`; cracked: D ≥ 0.9).
     pub neck_cut_through: bool,
@@ -174,12 +180,15 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     let dam: Vec<usize> = (0..p.len()).filter(|&i| p.region[i] == DAM).collect();
     let (xd, x0d): (Vec<DVec2>, Vec<DVec2>) = dam.iter().map(|&i| (p.position[i], p0[i])).unzip();
     let largest = largest_displacement(&xd, &x0d, base);
+    let displaced = displaced_beyond(&xd, &x0d, base, STANDING_LIMIT_M);
     let standing = stopped.is_none() && largest.is_some_and(|m| m <= STANDING_LIMIT_M);
     let fallen = if standing {
         String::new()
     } else {
         match largest {
-            Some(m) => format!(" — DAM NOT STANDING: a dam particle moved {m:.1} m"),
+            Some(m) => format!(
+                " — DAM NOT STANDING: {displaced} dam particles moved over {STANDING_LIMIT_M} m, one {m:.1} m"
+            ),
             None => " — DAM NOT STANDING: the state is not finite".into(),
         }
     };
@@ -280,6 +289,7 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         final_crest_displacement_m: last,
         dam_standing: standing,
         largest_dam_displacement_m: largest,
+        dam_particles_displaced: displaced,
         neck_cut_through: cracks.neck_cut_through,
         neck_crack_downstream_y_m: cracks.neck_crack_downstream_y_m,
         neck_crack_upstream_y_m: cracks.neck_crack_upstream_y_m,
@@ -403,7 +413,8 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
     match (s.dam_standing, s.largest_dam_displacement_m) {
         (true, Some(m)) => println!("the dam stands (largest dam displacement {m:.3} m)"),
         (false, Some(m)) => println!(
-            "THE DAM DOES NOT STAND: a dam particle moved {m:.2} m relative to the base (limit {STANDING_LIMIT_M} m)"
+            "THE DAM DOES NOT STAND: a dam particle moved {m:.2} m relative to the base (limit {STANDING_LIMIT_M} m); {} of {} dam particles moved more than that",
+            s.dam_particles_displaced, s.dam_particles
         ),
         (_, None) => println!("THE DAM DOES NOT STAND: the state is not finite"),
     }

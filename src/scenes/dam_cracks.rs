@@ -282,5 +282,15 @@ pub fn largest_displacement(x: &[DVec2], x0: &[DVec2], base: DVec2) -> Option<f6
     Some(m)
 }
 
+/// How many of the points `x` moved more than `limit` (m) from their
+/// reference positions `x0`, relative to a base that moved by `base` (m):
+/// a few loose fragments, or a block. A point that is not finite counts.
+pub fn displaced_beyond(x: &[DVec2], x0: &[DVec2], base: DVec2, limit: f64) -> usize {
+    x.iter()
+        .zip(x0)
+        .filter(|(x, x0)| !x.is_finite() || (**x - **x0 - base).length() > limit)
+        .count()
+}
+
 #[cfg(test)]
 mod tests;

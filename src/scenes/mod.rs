@@ -14,7 +14,8 @@ mod stability;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
 pub use dam_cracks::{
-    largest_displacement, BondDirections, DamCracks, CUT_THROUGH_M, INTERIOR_M, NECK_BAND_M,
+    displaced_beyond, largest_displacement, BondDirections, DamCracks, CUT_THROUGH_M, INTERIOR_M,
+    NECK_BAND_M,
 };
 pub use koyna::{KoynaDam, DAM, FOUNDATION};
 pub use measure::FreeVibration;

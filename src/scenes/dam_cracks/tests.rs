@@ -189,6 +189,9 @@ fn the_largest_displacement_is_relative_to_the_base_and_fails_on_nan() {
     assert_relative_eq!(m, 2.0, epsilon = 1e-12);
     let bad = [DVec2::new(f64::NAN, 0.0), DVec2::ZERO];
     assert_eq!(largest_displacement(&bad, &x0, DVec2::ZERO), None);
+    assert_eq!(displaced_beyond(&x, &x0, DVec2::new(0.1, 0.0), 1.0), 1);
+    assert_eq!(displaced_beyond(&x, &x0, DVec2::new(0.1, 0.0), 2.5), 0);
+    assert_eq!(displaced_beyond(&bad, &x0, DVec2::ZERO, 1.0), 1);
 }
 
 #[test]
