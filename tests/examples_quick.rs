@@ -170,11 +170,37 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["options"]["westergaard"], "true");
         assert_eq!(v["options"]["uplift"], "true");
         assert_eq!(v["options"]["contact"], "0.9");
+        assert_eq!(v["options"]["foundation"], "flush");
         assert_eq!(v["config"]["scene"]["reservoir"]["level"], 91.75);
         // The static state carries the water's force to the base.
         let w = v["base_reaction_over_water_force"].as_f64().unwrap();
         assert!((w - 1.0).abs() < 0.01, "{name}: reaction / water force {w}");
     }
+    // The dam on a rigid base holds its water too, and its base
+    // acceleration is the record's.
+    let out = std::env::temp_dir().join(format!("sph_rigid_base_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let rigid = ["--foundation", "rigid", "--reservoir", "91.75", "--uplift"];
+    let summary = run_in("koyna_earthquake", &out, &rigid, &["summary.json"]);
+    let csv = std::fs::read_to_string(out.join("crest_and_base.csv")).unwrap();
+    std::fs::remove_dir_all(&out).ok();
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(v["options"]["foundation"], "rigid");
+    assert_eq!(v["foundation_particles"], 0);
+    let w = v["base_reaction_over_water_force"].as_f64().unwrap();
+    assert!(
+        (w - 1.0).abs() < 0.01,
+        "rigid base: reaction / water force {w}"
+    );
+    let peak_base_g = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(5)?.parse::<f64>().ok())
+        .fold(0.0_f64, |m, a| m.max(a.abs()));
+    assert!(
+        peak_base_g > 1e-3,
+        "the rigid base's acceleration is flat: {peak_base_g} g"
+    );
     // Plane stress alone is softer than plane strain: a larger stable
     // step than the seed preset's.
     let out = std::env::temp_dir().join(format!("sph_plane_stress_{}", std::process::id()));

@@ -122,6 +122,43 @@ fn fundamental_frequency_on_a_rigid_base() {
 }
 
 #[test]
+fn the_fundamental_frequency_falls_on_flexible_rock_and_with_the_reservoir() {
+    // The first natural frequency of each scene from a free-vibration
+    // run at 2 m: the flush rock block's flexibility and the Westergaard
+    // added mass of a full reservoir both lower it.
+    use sph_fracture::scenes::{Foundation, Reservoir};
+    let f1 = |foundation: Foundation, westergaard: bool| {
+        let mut k = KoynaDam::seed_paper();
+        k.dx = 2.0;
+        k.foundation = foundation;
+        if westergaard {
+            k.reservoir = Reservoir {
+                westergaard: true,
+                ..Reservoir::hydrostatic(Reservoir::KOYNA_LEVEL_M)
+            };
+        }
+        let run = k
+            .measure_scene_fundamental(TotalLagrangian::st_venant_kirchhoff(), 1.3, 1.6)
+            .unwrap();
+        run.frequency_hz().expect("a full swing")
+    };
+    let rigid = f1(Foundation::Rigid, false);
+    let flush = f1(Foundation::Flush, false);
+    let water = f1(Foundation::Rigid, true);
+    println!(
+        "Koyna f1 at dx = 2 m: rigid base {rigid:.3} Hz, flush rock block {flush:.3} Hz, \
+         rigid base with Westergaard's added mass (91.75 m) {water:.3} Hz"
+    );
+    let f_fe = KoynaDam::FE_FREQUENCIES_HZ[0];
+    assert!((rigid / f_fe - 1.0).abs() < 0.1, "rigid {rigid} Hz");
+    assert!(flush < 0.97 * rigid, "flush {flush} Hz, rigid {rigid} Hz");
+    assert!(
+        water < 0.97 * rigid,
+        "with water {water} Hz, rigid {rigid} Hz"
+    );
+}
+
+#[test]
 fn static_gravity_base_reaction_equals_the_weight_and_nothing_cracks() {
     use sph_fracture::damage::Kurumatani;
     let mut k = KoynaDam::seed_paper();

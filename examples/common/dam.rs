@@ -24,7 +24,7 @@ use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::PvdSeries;
 use sph_fracture::prelude::*;
-use sph_fracture::scenes::{KoynaDam, DAM, FOUNDATION};
+use sph_fracture::scenes::{Foundation, KoynaDam, DAM, FOUNDATION};
 use sph_fracture::simulation::{content_digest, DEFAULT_CRITICAL_DAMAGE};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
@@ -255,7 +255,7 @@ fn simulate<Fs: FormulationSpec>(
     let synthetic = motion.is_synthetic();
     let description = motion.describe();
     run_folder::prepare(&out, launch.folder, is_run_file)?;
-    let particles = k.dam_and_foundation()?;
+    let particles = k.particles()?;
     let n_dam = particles.indices_in_region(DAM).len();
     let n_rock = particles.indices_in_region(FOUNDATION).len();
     let weight = particles.total_mass() * 9.81;
@@ -275,9 +275,12 @@ fn simulate<Fs: FormulationSpec>(
         .damping(k.damping)
         .gravity(DVec2::new(0.0, -9.81))
         .time_step(time_step)
-        .prescribed_motion(Ground(motion))
         .particle_loads(water.pressure)
         .particle_loads(water.uplift);
+    builder = match k.foundation {
+        Foundation::Flush => builder.prescribed_motion(Ground(motion)),
+        Foundation::Rigid => builder.rigid_base_excitation(Ground(motion)),
+    };
     if let Some(m) = water.added_mass {
         builder = builder.horizontal_added_mass(m);
     }
@@ -386,11 +389,21 @@ fn simulate<Fs: FormulationSpec>(
         },
         k.duration,
     );
+    // On a rigid base the ground moves only in the record: its velocity
+    // is read there, not off the (fixed) base.
+    let ground_probe = match k.foundation {
+        Foundation::Rigid => Some(ground(&cfg)?),
+        Foundation::Flush => None,
+    };
     let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
     let outcome = sim.run_until(k.duration, every, |s| {
         let g = ground_ref(s);
         let c = s.particles().position[crest] - p0[crest] - g;
-        let v_base = s.particles().velocity[base].x; // differentiated in the report
+        // Differentiated in the report.
+        let v_base = match &ground_probe {
+            Some(m) => m.velocity(s.time()).x,
+            None => s.particles().velocity[base].x,
+        };
         history.push([s.time(), c.x, c.y, g.x, g.y, v_base]);
         if first_damage.is_none() {
             if let Some(d) = s.formulation().damage() {

@@ -3,7 +3,7 @@
 
 use crate::run_folder::FolderUse;
 use serde::{Deserialize, Serialize};
-use sph_fracture::scenes::KoynaDam;
+use sph_fracture::scenes::{Foundation, KoynaDam};
 use std::path::{Path, PathBuf};
 /// Which of the seed's two studies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -133,6 +133,7 @@ impl DamConfig {
             ("reservoir_level_m", self.scene.reservoir.level.to_string()),
             ("westergaard", self.scene.reservoir.westergaard.to_string()),
             ("uplift", self.scene.reservoir.uplift.to_string()),
+            ("foundation", self.scene.foundation.name().to_string()),
         ])
         .chain((self.bond_rule == "tensile").then(|| {
             (
@@ -228,6 +229,11 @@ pub struct DamFlags {
     /// falling to zero at the toe).
     #[arg(long)]
     uplift: bool,
+    /// What the dam stands on: flush (the seed's 70 × 30 m rock block,
+    /// its bottom driven; default) or rigid (the base row fixed, the
+    /// record as a body force).
+    #[arg(long, value_parser = ["flush", "rigid"])]
+    foundation: Option<String>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
@@ -354,6 +360,11 @@ impl DamFlags {
             .unwrap_or(cfg.scene.lattice_rotation_deg);
         if let Some(level) = self.reservoir {
             cfg.scene.reservoir.level = level;
+        }
+        match self.foundation.as_deref() {
+            Some("rigid") => cfg.scene.foundation = Foundation::Rigid,
+            Some(_) => cfg.scene.foundation = Foundation::Flush,
+            None => {}
         }
         cfg.scene.reservoir.westergaard |= self.westergaard;
         cfg.scene.reservoir.uplift |= self.uplift;

@@ -17,6 +17,31 @@ pub const DAM: u32 = 0;
 /// Region id of the foundation's particles.
 pub const FOUNDATION: u32 = 1;
 
+/// What the dam stands on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Foundation {
+    /// The seed's elastic rock block, `foundation_width` by
+    /// `foundation_depth`, flush with the base, free sides, its bottom row
+    /// driven by the ground motion ([`KoynaDam::dam_and_foundation`]).
+    #[default]
+    Flush,
+    /// No rock: the dam's base row fixed, the ground motion applied as the
+    /// body force `-a_g(t)` on the dam ([`KoynaDam::dam_on_rigid_base`],
+    /// `SimulationBuilder::rigid_base_excitation`).
+    Rigid,
+}
+
+impl Foundation {
+    /// The name the examples and `summary.json` use (`flush`, `rigid`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Flush => "flush",
+            Self::Rigid => "rigid",
+        }
+    }
+}
+
 /// The Koyna dam–foundation scene with the seed paper's numbers
 /// (docs/validation.md, "The Koyna dam"). Every field is documented and can be changed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -64,6 +89,10 @@ pub struct KoynaDam {
     /// lattice), to test a crack path for the lattice's bias.
     #[serde(default)]
     pub lattice_rotation_deg: f64,
+    /// What the dam stands on: the seed's flush rock block (the default)
+    /// or a rigid base.
+    #[serde(default)]
+    pub foundation: Foundation,
     /// The reservoir against the upstream face (none in the seed: the
     /// seed's analyses run with an empty reservoir).
     #[serde(default)]
@@ -90,6 +119,7 @@ impl KoynaDam {
             lattice_jitter: 0.0,
             jitter_seed: 0,
             lattice_rotation_deg: 0.0,
+            foundation: Foundation::Flush,
             reservoir: Reservoir::empty(),
         }
     }
@@ -156,16 +186,34 @@ impl KoynaDam {
         Ok(area / (self.dx * self.dx))
     }
 
+    /// The particles of the scene on its [`Foundation`]:
+    /// [`Self::dam_and_foundation`] or [`Self::dam_on_rigid_base`].
+    pub fn particles(&self) -> Result<Particles> {
+        match self.foundation {
+            Foundation::Flush => self.dam_and_foundation(),
+            Foundation::Rigid => self.dam_on_rigid_base(),
+        }
+    }
+
     /// The dam alone on a rigid base: particles of the section, the base
-    /// row (y = 0) fixed.
+    /// row (y = 0) fixed. On a rotated lattice (`lattice_rotation_deg`) the
+    /// particles within dx of the base are fixed (about one row's worth);
+    /// a jitter moves the others.
     pub fn dam_on_rigid_base(&self) -> Result<Particles> {
         self.validate()?;
-        let sites = Lattice::new(self.dx, DVec2::ZERO)?.fill(&self.section.polygon()?)?;
+        let sites = self.fill(&self.section.polygon()?)?;
         let mut p = Particles::new();
         p.add_sites(&sites, self.density, DAM, ParticleFlags::NONE)?;
+        let fixed = if self.lattice_rotation_deg == 0.0 {
+            0.25 * self.dx
+        } else {
+            self.dx
+        };
         for i in 0..p.len() {
-            if p.position[i].y < 0.25 * self.dx {
+            if p.position[i].y < fixed {
                 p.flags[i] = ParticleFlags::FIXED;
+            } else if self.lattice_jitter > 0.0 {
+                p.position[i] += self.jitter(i);
             }
         }
         Ok(p)

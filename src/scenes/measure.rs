@@ -3,13 +3,14 @@
 //! frequency on a rigid base. Shared by the tests, the accuracy-against-
 //! speed example and users comparing their own formulations.
 
-use super::koyna::KoynaDam;
+use super::koyna::{KoynaDam, DAM};
 use super::plate::OscillatingPlate;
 use super::probes::period_from_crossings;
 use crate::error::{require_positive, Result};
 use crate::formulation::FormulationSpec;
 use crate::integrator::TimeStep;
 use crate::kernel::{CubicSpline, Dimension};
+use crate::loads::HorizontalAddedMass;
 use crate::material::LinearElastic;
 use crate::neighbour::CellGrid;
 use crate::simulation::SimulationBuilder;
@@ -54,19 +55,23 @@ fn free_vibration<Fs: FormulationSpec>(
     t_end: f64,
     probe: impl Fn(DVec2) -> f64 + Sync,
     index: usize,
+    added_mass: Option<HorizontalAddedMass>,
 ) -> Result<FreeVibration> {
     require_positive("h / dx", h_ratio)?;
     require_positive("duration", t_end)?;
     let started = Instant::now();
-    let mut sim = SimulationBuilder::new()
+    let mut builder = SimulationBuilder::new()
         .particles(particles)
         .spacing(dx)
         .kernel(CubicSpline::new(h_ratio * dx, Dimension::Two)?)
         .neighbour_search(CellGrid::new())
         .material(LinearElastic::plane_strain(material)?)
         .formulation(spec)
-        .time_step(TimeStep::StableFraction(0.5))
-        .build()?;
+        .time_step(TimeStep::StableFraction(0.5));
+    if let Some(m) = added_mass {
+        builder = builder.horizontal_added_mass(m);
+    }
+    let mut sim = builder.build()?;
     let y0 = probe(sim.particles().position[index]);
     let (mut t, mut y) = (vec![0.0], vec![0.0]);
     let e0 = sim.kinetic_energy() + sim.strain_energy();
@@ -105,6 +110,7 @@ impl OscillatingPlate {
             periods * Self::CONTINUUM_PERIOD,
             |x| x.y,
             tip,
+            None,
         )
     }
 }
@@ -144,6 +150,50 @@ impl KoynaDam {
             duration,
             |x| x.x,
             crest,
+            None,
+        )
+    }
+
+    /// [`Self::measure_fundamental`] for the scene as it stands: on its
+    /// [`super::Foundation`] (the flush block's bottom row held still, its
+    /// rock at rest), with the reservoir's Westergaard added mass where it
+    /// has one, released from `v_x = 0.01 (y/H)²` m/s in the dam. The
+    /// reported energy drift leaves the added mass's kinetic energy out.
+    pub fn measure_scene_fundamental<Fs: FormulationSpec>(
+        &self,
+        spec: Fs,
+        h_ratio: f64,
+        duration: f64,
+    ) -> Result<FreeVibration> {
+        let mut p = self.particles()?;
+        let added = match self.reservoir.westergaard {
+            true => self.reservoir_loads(&p, 9.81)?.added_mass,
+            false => None,
+        };
+        let h = self.section.height;
+        for i in 0..p.len() {
+            let y = p.position[i].y / h;
+            if p.flags[i].is_free() && p.region[i] == DAM && y > 0.0 {
+                p.velocity[i] = DVec2::new(0.01 * y * y, 0.0);
+            }
+        }
+        let crest = (0..p.len())
+            .filter(|&i| p.region[i] == DAM)
+            .max_by(|&a, &b| {
+                (p.position[a].y + 1e-3 * p.position[a].x)
+                    .total_cmp(&(p.position[b].y + 1e-3 * p.position[b].x))
+            })
+            .ok_or_else(|| crate::Error::InvalidGeometry("the dam has no particle".into()))?;
+        free_vibration(
+            spec,
+            p,
+            self.dx,
+            h_ratio,
+            self.concrete_elastic(),
+            duration,
+            |x| x.x,
+            crest,
+            added,
         )
     }
 }
