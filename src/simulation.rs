@@ -181,6 +181,47 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         Ok(steps)
     }
 
+    /// Frees the supported (fixed or driven) particles `which` and holds
+    /// each from now on with the force (N/m) its support carried at the
+    /// current state, as a constant load: the static state stays in
+    /// equilibrium, and the base can move. This is how a compliant base
+    /// starts: relax with the bottom fixed, then release it to its
+    /// dashpots ([`crate::integrator::AbsorbingBoundary`]). Returns the
+    /// loads it added (their sum is the support's share of the reaction).
+    ///
+    /// Errors: an index that is not a supported particle
+    /// ([`Error::InvalidParameter`]), or a force evaluation that fails.
+    pub fn release_supports(&mut self, which: &[usize]) -> Result<crate::loads::ParticleLoads> {
+        let sys = &mut self.system;
+        let n = sys.particles.len();
+        let mut release = vec![false; n];
+        for &i in which {
+            if i >= n || sys.particles.flags[i].is_free() {
+                return Err(Error::invalid(
+                    "released particle",
+                    i,
+                    "is not a fixed or driven particle of the scene",
+                ));
+            }
+            release[i] = true;
+        }
+        sys.discard_lent_columns();
+        sys.formulation.compute_rates(&sys.particles)?;
+        let (g, _, _) = sys.internal_forces(sys.time);
+        let mut loads = crate::loads::ParticleLoads::new();
+        for i in (0..n).filter(|&i| release[i]) {
+            loads.add(i, -(sys.acc[i] + g) * sys.particles.mass[i]);
+            sys.particles.flags[i] = crate::particles::ParticleFlags::NONE;
+        }
+        sys.supported.retain(|&i| !release[i]);
+        match &mut sys.loads.particle_loads {
+            Some(l) => l.extend(&loads),
+            None => sys.loads.particle_loads = Some(loads.clone()),
+        }
+        sys.acc_valid = false;
+        Ok(loads)
+    }
+
     /// Total linear momentum (kg·m/s per metre of thickness).
     pub fn linear_momentum(&self) -> DVec2 {
         let p = &self.system.particles;

@@ -201,6 +201,28 @@ fn the_model_options_run_and_are_reported() {
         peak_base_g > 1e-3,
         "the rigid base's acceleration is flat: {peak_base_g} g"
     );
+    // On the wide block with dashpots the water's load reaches the
+    // released bottom; such a run cannot resume.
+    let out = std::env::temp_dir().join(format!("sph_wide_block_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let wide = ["--foundation", "wide", "--reservoir", "91.75"];
+    let summary = run_in("koyna_earthquake", &out, &wide, &["summary.json"]);
+    let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    assert_eq!(v["options"]["foundation"], "wide");
+    assert_eq!(v["config"]["scene"]["foundation"]["wide"]["width"], 210.0);
+    assert_eq!(v["dam_standing"], true);
+    let w = v["base_reaction_over_water_force"].as_f64().unwrap();
+    assert!(
+        (w - 1.0).abs() < 0.01,
+        "wide block: reaction / water force {w}"
+    );
+    let e = run_failing(
+        "koyna_earthquake",
+        &out,
+        &[&wide[..], &["--resume"]].concat(),
+    );
+    assert!(e.contains("cannot resume"), "{e}");
+    std::fs::remove_dir_all(&out).ok();
     // Plane stress alone is softer than plane strain: a larger stable
     // step than the seed preset's.
     let out = std::env::temp_dir().join(format!("sph_plane_stress_{}", std::process::id()));

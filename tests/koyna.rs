@@ -289,6 +289,7 @@ fn energy_left(absorbing: bool) -> f64 {
             density: k.density,
             p_wave_speed: cp,
             s_wave_speed: cs,
+            free_field: None,
         });
     }
     let mut sim = b.build().unwrap();
@@ -358,4 +359,195 @@ fn rigid_base_relative_formulation_matches_a_driven_base() {
         worst < 0.01 * peak,
         "formulations differ by {worst} on {peak}"
     );
+}
+
+/// A vertical velocity half-sine of peak `v` (m/s) and `duration` (s).
+#[derive(Debug)]
+struct VerticalHalfSine {
+    v: f64,
+    duration: f64,
+}
+
+impl sph_fracture::loads::PrescribedMotion for VerticalHalfSine {
+    fn displacement(&self, t: f64) -> DVec2 {
+        let t = t.clamp(0.0, self.duration);
+        let w = std::f64::consts::PI / self.duration;
+        DVec2::new(0.0, self.v * (1.0 - (w * t).cos()) / w)
+    }
+    fn velocity(&self, t: f64) -> DVec2 {
+        let on = (0.0..self.duration).contains(&t);
+        let w = std::f64::consts::PI / self.duration;
+        DVec2::new(0.0, if on { self.v * (w * t).sin() } else { 0.0 })
+    }
+    fn acceleration(&self, t: f64) -> DVec2 {
+        let on = (0.0..self.duration).contains(&t);
+        let w = std::f64::consts::PI / self.duration;
+        DVec2::new(0.0, if on { self.v * w * (w * t).cos() } else { 0.0 })
+    }
+}
+
+#[test]
+fn an_incident_wave_through_the_dashpots_doubles_at_the_surface_and_leaves() {
+    // A rock block 80 m wide, 30 m deep (dx = 1 m) with dashpots on its
+    // sides and bottom and nothing driven. The ground motion v_g, a
+    // vertical pulse, enters through the bottom dashpots as an incident P
+    // wave of half its amplitude; the free surface doubles it back to
+    // v_g; the reflection leaves through the bottom. The side dashpots
+    // act relative to the layer's free field, so the wave passes them.
+    use sph_fracture::geometry::{Lattice, Rectangle};
+    use sph_fracture::integrator::{AbsorbingBoundary, FreeField, TimeStep};
+    use sph_fracture::material::Constitutive;
+    use sph_fracture::{ParticleFlags, Particles};
+    let (dx, width, depth) = (1.0, 80.0, 30.0);
+    let k = KoynaDam::seed_paper();
+    let block = Rectangle::new(DVec2::new(0.0, -depth), DVec2::new(width, 0.0)).unwrap();
+    let sites = Lattice::new(dx, DVec2::ZERO).unwrap().fill(&block).unwrap();
+    let mut p = Particles::new();
+    p.add_sites(&sites, k.density, FOUNDATION, ParticleFlags::NONE)
+        .unwrap();
+    let mat = LinearElastic::plane_strain(k.concrete_elastic()).unwrap();
+    let (cp, cs) = (mat.p_wave_speed(), mat.shear_wave_speed());
+    let mut dashpots = AbsorbingBoundary::block_sides_and_bottom(
+        &p,
+        |_| true,
+        0.0,
+        width,
+        -depth,
+        dx,
+        k.density,
+        cp,
+        cs,
+    );
+    dashpots.free_field = Some(FreeField {
+        surface_y: 0.0,
+        bottom_y: -depth,
+    });
+    let surface = (0..p.len())
+        .min_by(|&a, &b| {
+            let c = DVec2::new(0.5 * width, 0.0);
+            (p.position[a] - c)
+                .length()
+                .total_cmp(&(p.position[b] - c).length())
+        })
+        .unwrap();
+    let v_g = 0.01;
+    // A pulse 16 m (16 dx) long; an 8 m one is spread by the lattice and
+    // reaches the surface 27 % low.
+    let pulse = 16.0 / cp;
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(1.3 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(mat)
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .absorbing_boundary(dashpots)
+        .prescribed_motion(VerticalHalfSine {
+            v: v_g,
+            duration: pulse,
+        })
+        .time_step(TimeStep::StableFraction(0.5))
+        .build()
+        .unwrap();
+    let (mut peak_v, mut peak_e) = (0.0_f64, 0.0_f64);
+    let crossing = depth / cp;
+    sim.run_until(pulse + 3.0 * crossing, 2, |s| {
+        peak_v = peak_v.max(s.particles().velocity[surface].y);
+        peak_e = peak_e.max(s.kinetic_energy() + s.strain_energy());
+        Ok(())
+    })
+    .unwrap();
+    let left = (sim.kinetic_energy() + sim.strain_energy()) / peak_e;
+    println!(
+        "incident wave: surface peak {peak_v:.5} m/s for a ground motion of {v_g} m/s \
+         ({:+.1} %); energy left after the reflection went out {left:.3}",
+        100.0 * (peak_v / v_g - 1.0)
+    );
+    assert!(
+        (peak_v / v_g - 1.0).abs() < 0.1,
+        "surface peak {peak_v} m/s"
+    );
+    assert!(left < 0.1, "{left} of the energy stayed");
+}
+
+#[test]
+fn the_wide_block_is_the_section_on_a_wider_rock_with_dashpots_around_it() {
+    use sph_fracture::scenes::Foundation;
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 1.0;
+    k.foundation = Foundation::wide(&k.section);
+    let p = k.particles().unwrap();
+    let area = p.total_volume();
+    let expected = k.section.area() + 210.0 * 30.0;
+    assert!((area / expected - 1.0).abs() < 1e-9, "{area} vs {expected}");
+    // The upstream face stays vertical: no dam particle upstream of the
+    // heel.
+    for i in p.indices_in_region(DAM) {
+        assert!(p.position[i].x > -1e-9, "dam particle at {}", p.position[i]);
+    }
+    let b = k.foundation_dashpots(&p).unwrap();
+    for (&i, n) in b.particles.iter().zip(&b.normals) {
+        let x = p.position[i];
+        let on_edge = (n.x < 0.0 && x.x < -70.0 + 0.5)
+            || (n.x > 0.0 && x.x > 140.0 - 0.5)
+            || (n.y < 0.0 && x.y < -30.0 + 0.5);
+        assert!(on_edge, "{x} with normal {n}");
+    }
+    // The dashpots' lengths add up to the two sides and the bottom.
+    let total: f64 = b.length.iter().sum();
+    assert!((total - (2.0 * 30.0 + 210.0)).abs() < 1e-9, "{total}");
+    assert!(KoynaDam::seed_paper().foundation_dashpots(&p).is_none());
+    k.foundation = Foundation::Wide { width: 60.0 };
+    assert!(k.validate().is_err(), "a block narrower than the base");
+}
+
+#[test]
+fn released_supports_hold_the_static_state() {
+    // The wide-foundation scene relaxed on its fixed bottom, then
+    // released to its dashpots: the support's forces become the loads
+    // that hold it, the dam's weight still reaches them, and nothing
+    // moves.
+    use sph_fracture::scenes::Foundation;
+    let mut k = KoynaDam::seed_paper();
+    k.dx = 2.0;
+    k.foundation = Foundation::wide(&k.section);
+    let p = k.particles().unwrap();
+    let weight = p.total_mass() * 9.81;
+    let dashpots = k.foundation_dashpots(&p).unwrap();
+    let bottom: Vec<usize> = (0..p.len()).filter(|&i| !p.flags[i].is_free()).collect();
+    assert!(!bottom.is_empty());
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(k.dx)
+        .kernel(CubicSpline::new(k.h_ratio * k.dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(LinearElastic::plane_strain(k.concrete_elastic()).unwrap())
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .gravity(DVec2::new(0.0, -9.81))
+        .absorbing_boundary(dashpots)
+        .build()
+        .unwrap();
+    let omega1 = std::f64::consts::TAU * KoynaDam::FE_FREQUENCIES_HZ[0];
+    sim.relax(2.0 * omega1, 1e-8, 100_000, |_, _, _| {})
+        .unwrap();
+    let x0 = sim.particles().position.clone();
+    // Not a supported particle: refused, and nothing changes.
+    assert!(sim.release_supports(&[bottom[0] + 10_000_000]).is_err());
+    let held = sim.release_supports(&bottom).unwrap().total();
+    assert!(
+        (held.y / weight - 1.0).abs() < 1e-3,
+        "{} vs {weight}",
+        held.y
+    );
+    assert!(sim.release_supports(&bottom).is_err(), "released twice");
+    sim.run_until(0.2, 100, |_| Ok(())).unwrap();
+    let moved = sim
+        .particles()
+        .position
+        .iter()
+        .zip(&x0)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-4, "the released scene moved {moved} m");
+    assert_eq!(sim.base_reaction(), DVec2::ZERO);
 }

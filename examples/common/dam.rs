@@ -261,6 +261,7 @@ fn simulate<Fs: FormulationSpec>(
     let weight = particles.total_mass() * 9.81;
     let water = k.reservoir_loads(&particles, 9.81)?;
     let water_force = k.reservoir.hydrostatic_force(9.81);
+    let dashpots = k.foundation_dashpots(&particles);
     let mut builder = SimulationBuilder::new()
         .particles(particles)
         .spacing(k.dx)
@@ -278,9 +279,14 @@ fn simulate<Fs: FormulationSpec>(
         .particle_loads(water.pressure)
         .particle_loads(water.uplift);
     builder = match k.foundation {
-        Foundation::Flush => builder.prescribed_motion(Ground(motion)),
         Foundation::Rigid => builder.rigid_base_excitation(Ground(motion)),
+        // On the wide block no particle is driven: the motion is what the
+        // dashpots bring in.
+        Foundation::Flush | Foundation::Wide { .. } => builder.prescribed_motion(Ground(motion)),
     };
+    if let Some(d) = dashpots {
+        builder = builder.absorbing_boundary(d);
+    }
     if let Some(m) = water.added_mass {
         builder = builder.horizontal_added_mass(m);
     }
@@ -318,6 +324,13 @@ fn simulate<Fs: FormulationSpec>(
     let p0 = sim.particles().position.clone();
     let checkpoint = out.join("checkpoint.json");
     let state: RunState = if resume {
+        if let Foundation::Wide { .. } = k.foundation {
+            return Err(
+                "a run on the wide foundation cannot resume: the forces that hold \
+                        its bottom after the static state are not in the checkpoint"
+                    .into(),
+            );
+        }
         let st: RunState = sim.resume(&checkpoint, &identity)?;
         println!(
             "resumed from {} at t = {:.4} s, step {}",
@@ -338,12 +351,22 @@ fn simulate<Fs: FormulationSpec>(
             ));
         })?;
         spinner.finish();
+        let mut held = DVec2::ZERO;
+        if let Foundation::Wide { .. } = k.foundation {
+            // The static state stands on the fixed bottom; the shaking
+            // comes in through the dashpots, the bottom held by the
+            // forces its support carried.
+            let bottom: Vec<usize> = (0..sim.particles().len())
+                .filter(|&i| !sim.particles().flags[i].is_free())
+                .collect();
+            held = sim.release_supports(&bottom)?.total();
+        }
         sim.step()?;
-        let reaction = sim.base_reaction().y / weight;
-        let water_reaction = k
-            .reservoir
-            .is_active()
-            .then(|| -sim.base_reaction().x / water_force);
+        // On the wide block the support's force is the load that now
+        // holds its bottom.
+        let support = sim.base_reaction() + held;
+        let reaction = support.y / weight;
+        let water_reaction = k.reservoir.is_active().then(|| -support.x / water_force);
         let water_line = water_reaction.map_or(String::new(), |w| {
             format!(", horizontal base reaction / water force = {w:.4}")
         });
@@ -364,14 +387,28 @@ fn simulate<Fs: FormulationSpec>(
         .filter(|&i| sim.particles().region[i] == DAM)
         .max_by(|&a, &b| (p0[a].y + 1e-6 * p0[a].x).total_cmp(&(p0[b].y + 1e-6 * p0[b].x)))
         .ok_or("no dam particle")?;
+    // The ground: the driven or fixed particle nearest the middle of the
+    // bottom; on the wide block (no support once released) the rock
+    // under the middle of the dam's base.
+    let (ground_at, on_ground): (DVec2, Box<dyn Fn(usize) -> bool>) = match k.foundation {
+        Foundation::Wide { .. } => (
+            DVec2::new(0.5 * k.section.base_width, 0.0),
+            Box::new(|i| sim.particles().region[i] == FOUNDATION),
+        ),
+        _ => (
+            DVec2::new(35.0, -30.0),
+            Box::new(|i| !sim.particles().flags[i].is_free()),
+        ),
+    };
     let base = (0..p0.len())
-        .filter(|&i| !sim.particles().flags[i].is_free())
+        .filter(|&i| on_ground(i))
         .min_by(|&a, &b| {
-            (p0[a] - DVec2::new(35.0, -30.0))
+            (p0[a] - ground_at)
                 .length()
-                .total_cmp(&(p0[b] - DVec2::new(35.0, -30.0)).length())
+                .total_cmp(&(p0[b] - ground_at).length())
         })
         .ok_or("no base particle")?;
+    drop(on_ground);
     // About 4000 samples over the run, and at least one every 1000 steps
     // so that progress shows from the first seconds of a long run.
     let every = (steps_total / 4000).clamp(1, 1000);
@@ -393,7 +430,7 @@ fn simulate<Fs: FormulationSpec>(
     // is read there, not off the (fixed) base.
     let ground_probe = match k.foundation {
         Foundation::Rigid => Some(ground(&cfg)?),
-        Foundation::Flush => None,
+        Foundation::Flush | Foundation::Wide { .. } => None,
     };
     let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
     let outcome = sim.run_until(k.duration, every, |s| {

@@ -230,9 +230,11 @@ pub struct DamFlags {
     #[arg(long)]
     uplift: bool,
     /// What the dam stands on: flush (the seed's 70 × 30 m rock block,
-    /// its bottom driven; default) or rigid (the base row fixed, the
-    /// record as a body force).
-    #[arg(long, value_parser = ["flush", "rigid"])]
+    /// its bottom driven; default), rigid (the base row fixed, the record
+    /// as a body force) or wide (a block three times the base wide with
+    /// dashpots on its sides and bottom, the record coming in through
+    /// them; config key scene.foundation.wide.width for another width).
+    #[arg(long, value_parser = ["flush", "rigid", "wide"])]
     foundation: Option<String>,
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
@@ -363,6 +365,7 @@ impl DamFlags {
         }
         match self.foundation.as_deref() {
             Some("rigid") => cfg.scene.foundation = Foundation::Rigid,
+            Some("wide") => cfg.scene.foundation = Foundation::wide(&cfg.scene.section),
             Some(_) => cfg.scene.foundation = Foundation::Flush,
             None => {}
         }

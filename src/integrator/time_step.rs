@@ -29,7 +29,9 @@ pub struct StabilityLimit {
     /// (rad/s), by power iteration on its stiffness operator.
     pub omega_max: f64,
     /// Damping ratio at `omega_max` from stiffness-proportional damping,
-    /// mass damping and the linear part of the artificial viscosity.
+    /// mass damping, the linear part of the artificial viscosity and the
+    /// dashpots of an absorbing boundary (their largest rate
+    /// `Σ ρ c_p L / m` at one particle, as a mass damping).
     pub zeta: f64,
     /// Undamped central-difference limit `2 / ω_max` (s).
     pub undamped: f64,
@@ -63,6 +65,7 @@ pub fn predict_stability_limit<F: Formulation>(
     formulation: &mut F,
     particles: &Particles,
     mass_damping: f64,
+    dashpot_rate: f64,
     initial_accel: f64,
 ) -> Result<StabilityLimit> {
     let n = particles.len();
@@ -134,8 +137,11 @@ pub fn predict_stability_limit<F: Formulation>(
     let beta_av = formulation
         .viscosity()
         .map_or(0.0, |v| v.alpha * h / (8.0 * c_p));
-    let zeta =
+    let mut zeta =
         (formulation.stiffness_damping() + beta_av) * omega / 2.0 + mass_damping / (2.0 * omega);
+    if dashpot_rate > 0.0 {
+        zeta += dashpot_rate / (2.0 * omega);
+    }
     let undamped = 2.0 / omega;
     // `(2/ω)(sqrt(1 + ζ²) - ζ)` without its cancellation for large ζ.
     let damped = 2.0 / (omega * ((1.0 + zeta * zeta).sqrt() + zeta));

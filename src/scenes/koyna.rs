@@ -6,6 +6,7 @@ use crate::error::Result;
 use crate::excitation::Sinusoid;
 use crate::formulation::ArtificialViscosity;
 use crate::geometry::{GravityDamSection, Lattice, Polygon};
+use crate::integrator::{AbsorbingBoundary, FreeField};
 use crate::loads::RayleighDamping;
 use crate::material::ElasticMaterial;
 use crate::particles::{ParticleFlags, Particles};
@@ -18,7 +19,7 @@ pub const DAM: u32 = 0;
 pub const FOUNDATION: u32 = 1;
 
 /// What the dam stands on.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Foundation {
     /// The seed's elastic rock block, `foundation_width` by
@@ -30,14 +31,33 @@ pub enum Foundation {
     /// body force `-a_g(t)` on the dam ([`KoynaDam::dam_on_rigid_base`],
     /// `SimulationBuilder::rigid_base_excitation`).
     Rigid,
+    /// A block of the rock `width` (m) wide and `foundation_depth` deep,
+    /// centred under the dam, with Lysmer–Kuhlemeyer dashpots on its sides
+    /// and bottom ([`KoynaDam::foundation_dashpots`]): the record enters
+    /// through the bottom as an incident wave of half the surface motion
+    /// and the waves the dam sends down leave ([`KoynaDam::dam_on_wide_block`]).
+    Wide {
+        /// Width of the block (m); [`Foundation::wide`] takes three times
+        /// the dam's base.
+        width: f64,
+    },
 }
 
 impl Foundation {
-    /// The name the examples and `summary.json` use (`flush`, `rigid`).
+    /// The name the examples and `summary.json` use (`flush`, `rigid`,
+    /// `wide`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Flush => "flush",
             Self::Rigid => "rigid",
+            Self::Wide { .. } => "wide",
+        }
+    }
+
+    /// The wide block for `section`: three times its base wide.
+    pub fn wide(section: &GravityDamSection) -> Self {
+        Self::Wide {
+            width: 3.0 * section.base_width,
         }
     }
 }
@@ -166,6 +186,18 @@ impl KoynaDam {
                 "must lie in [0, 0.5) (a fraction of dx)",
             ));
         }
+        if let Foundation::Wide { width } = self.foundation {
+            if !(width.is_finite() && width > self.section.base_width) {
+                return Err(crate::error::Error::invalid(
+                    "wide foundation width",
+                    width,
+                    format!(
+                        "must be finite and wider than the dam's base ({} m)",
+                        self.section.base_width
+                    ),
+                ));
+            }
+        }
         self.reservoir.validate(&self.section)
     }
 
@@ -192,7 +224,47 @@ impl KoynaDam {
         match self.foundation {
             Foundation::Flush => self.dam_and_foundation(),
             Foundation::Rigid => self.dam_on_rigid_base(),
+            Foundation::Wide { width } => self.dam_on_wide_block(width),
         }
+    }
+
+    /// The dam on a rock block `width` (m) wide and `foundation_depth`
+    /// deep, centred under it: the scene of [`Foundation::Wide`], whose
+    /// dashpots are [`Self::foundation_dashpots`]. The block's bottom row
+    /// is fixed, to carry the static state; a run then hands it to the
+    /// dashpots with [`crate::Simulation::release_supports`].
+    pub fn dam_on_wide_block(&self, width: f64) -> Result<Particles> {
+        self.dam_on_block(width, ParticleFlags::FIXED)
+    }
+
+    /// The Lysmer–Kuhlemeyer dashpots of a [`Foundation::Wide`] scene's
+    /// `particles`: on the rock's sides and bottom, with the rock's
+    /// density and plane-strain wave speeds, the sides' acting relative to
+    /// the free field of the layer ([`FreeField`]). `None` for another
+    /// foundation.
+    pub fn foundation_dashpots(&self, particles: &Particles) -> Option<AbsorbingBoundary> {
+        let Foundation::Wide { width } = self.foundation else {
+            return None;
+        };
+        let x0 = 0.5 * (self.section.base_width - width);
+        let r = &self.rock;
+        let (g, lambda) = (r.shear_modulus(), r.lame_lambda());
+        let mut b = AbsorbingBoundary::block_sides_and_bottom(
+            particles,
+            |i| particles.region[i] == FOUNDATION,
+            x0,
+            x0 + width,
+            -self.foundation_depth,
+            self.dx,
+            r.density,
+            ((lambda + 2.0 * g) / r.density).sqrt(),
+            (g / r.density).sqrt(),
+        );
+        b.free_field = Some(FreeField {
+            surface_y: 0.0,
+            bottom_y: -self.foundation_depth,
+        });
+        Some(b)
     }
 
     /// The dam alone on a rigid base: particles of the section, the base
@@ -225,10 +297,17 @@ impl KoynaDam {
     /// dx above the interface belong to the foundation, and those within
     /// dx of its bottom are driven (about one row's worth).
     pub fn dam_and_foundation(&self) -> Result<Particles> {
+        self.dam_on_block(self.foundation_width, ParticleFlags::DRIVEN)
+    }
+
+    /// The dam on a rock block `width` (m) wide, its bottom row flagged
+    /// `bottom`.
+    fn dam_on_block(&self, width: f64, bottom: ParticleFlags) -> Result<Particles> {
         self.validate()?;
+        crate::error::require_positive("foundation width", width)?;
         let s = &self.section;
-        let x0 = 0.5 * (s.base_width - self.foundation_width);
-        let x1 = x0 + self.foundation_width;
+        let x0 = 0.5 * (s.base_width - width);
+        let x1 = x0 + width;
         let d = -self.foundation_depth;
         let mut outline = vec![DVec2::new(x0, d), DVec2::new(x1, d)];
         if x1 > s.base_width {
@@ -236,6 +315,8 @@ impl KoynaDam {
         }
         outline.extend_from_slice(&s.polygon()?.vertices()[1..]);
         if x0 < 0.0 {
+            // The heel, then the rock's surface upstream of it.
+            outline.push(DVec2::ZERO);
             outline.push(DVec2::new(x0, 0.0));
         }
         let system = Polygon::new(outline)?;
@@ -253,7 +334,7 @@ impl KoynaDam {
         };
         for i in 0..p.len() {
             if p.position[i].y < d + driven {
-                p.flags[i] = ParticleFlags::DRIVEN;
+                p.flags[i] = bottom;
             } else if self.lattice_jitter > 0.0 {
                 p.position[i] += self.jitter(i);
             }

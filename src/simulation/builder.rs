@@ -463,10 +463,20 @@ where
             },
             &particles,
         )?;
+        // The dashpots damp their particles like a mass damping of rate
+        // `Σ ρ c_p L / m` (1/s), on top of the Rayleigh `α`.
+        let dashpot_rate = common.absorbing.as_ref().map_or(0.0, |b| {
+            let mut rate = vec![0.0; particles.len()];
+            for (&i, &l) in b.particles.iter().zip(&b.length) {
+                rate[i] += b.density * b.p_wave_speed * l / particles.mass[i];
+            }
+            rate.into_iter().fold(0.0, f64::max)
+        });
         let limit = predict_stability_limit(
             &mut formulation,
             &particles,
             common.damping.alpha,
+            dashpot_rate,
             common.gravity.length(),
         )?;
         let dt = match common.time_step {
