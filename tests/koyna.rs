@@ -127,9 +127,10 @@ fn the_fundamental_frequency_falls_on_flexible_rock_and_with_the_reservoir() {
     // run at 2 m: the flush rock block's flexibility and the Westergaard
     // added mass of a full reservoir both lower it.
     use sph_fracture::scenes::{Foundation, Reservoir};
+    const DX: f64 = 2.0;
     let f1 = |foundation: Foundation, westergaard: bool| {
         let mut k = KoynaDam::seed_paper();
-        k.dx = 2.0;
+        k.dx = DX;
         k.foundation = foundation;
         if westergaard {
             k.reservoir = Reservoir {
@@ -145,10 +146,13 @@ fn the_fundamental_frequency_falls_on_flexible_rock_and_with_the_reservoir() {
     let rigid = f1(Foundation::Rigid, false);
     let flush = f1(Foundation::Flush, false);
     let water = f1(Foundation::Rigid, true);
+    let wide = f1(Foundation::Wide { width: 210.0 }, false);
     println!(
-        "Koyna f1 at dx = 2 m: rigid base {rigid:.3} Hz, flush rock block {flush:.3} Hz, \
+        "Koyna f1 at dx = {DX} m: rigid base {rigid:.3} Hz, flush rock block {flush:.3} Hz, \
+         wide block (bottom held, dashpots off) {wide:.3} Hz, \
          rigid base with Westergaard's added mass (91.75 m) {water:.3} Hz"
     );
+    assert!(wide < 0.97 * rigid, "wide {wide} Hz, rigid {rigid} Hz");
     let f_fe = KoynaDam::FE_FREQUENCIES_HZ[0];
     assert!((rigid / f_fe - 1.0).abs() < 0.1, "rigid {rigid} Hz");
     assert!(flush < 0.97 * rigid, "flush {flush} Hz, rigid {rigid} Hz");
