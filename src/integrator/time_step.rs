@@ -57,7 +57,9 @@ const POWER_TOLERANCE: f64 = 1e-6;
 ///
 /// `ω_max` comes from the power method on the linearised elastic operator
 /// (the formulation's `stiffness_action`), with fixed and driven particles
-/// held. Damping lowers the limit: `ζ = β ω/2 + α/(2ω) + ζ_av`, where the
+/// held. Damping lowers the limit: `ζ = β ω/2 + (α + γ)/(2ω) + ζ_av`,
+/// with `γ = dashpot_rate` (1/s) the largest damping rate of an absorbing
+/// boundary's dashpots at one particle (0 without one), and where the
 /// linear artificial viscosity acts like a kinematic viscosity
 /// `α_av h c / 8` (Monaghan's 2D estimate, taken with `c = c_p`, an upper
 /// bound), i.e. a stiffness-proportional coefficient `α_av h / (8 c_p)`.
