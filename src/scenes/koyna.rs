@@ -202,8 +202,8 @@ impl KoynaDam {
     }
 
     /// The reservoir's loads on `particles` (this scene's, from
-    /// [`Self::dam_and_foundation`] or [`Self::dam_on_rigid_base`]) under
-    /// gravity `g` (m/s²); empty without a reservoir.
+    /// [`Self::particles`]) under gravity `g` (m/s²); empty without a
+    /// reservoir.
     pub fn reservoir_loads(&self, particles: &Particles, g: f64) -> Result<ReservoirLoads> {
         self.reservoir
             .loads(particles, DAM, &self.section, self.dx, g)
