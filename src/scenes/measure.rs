@@ -127,31 +127,8 @@ impl KoynaDam {
         h_ratio: f64,
         duration: f64,
     ) -> Result<FreeVibration> {
-        let mut p = self.dam_on_rigid_base()?;
-        let h = self.section.height;
-        for i in 0..p.len() {
-            let y = p.position[i].y / h;
-            if p.flags[i].is_free() {
-                p.velocity[i] = DVec2::new(0.01 * y * y, 0.0);
-            }
-        }
-        let crest = (0..p.len())
-            .max_by(|&a, &b| {
-                (p.position[a].y + 1e-3 * p.position[a].x)
-                    .total_cmp(&(p.position[b].y + 1e-3 * p.position[b].x))
-            })
-            .ok_or_else(|| crate::Error::InvalidGeometry("the dam has no particle".into()))?;
-        free_vibration(
-            spec,
-            p,
-            self.dx,
-            h_ratio,
-            self.concrete_elastic(),
-            duration,
-            |x| x.x,
-            crest,
-            None,
-        )
+        let p = self.dam_on_rigid_base()?;
+        self.release_and_measure(spec, p, None, h_ratio, duration)
     }
 
     /// [`Self::measure_fundamental`] for the scene as it stands: on its
@@ -165,11 +142,25 @@ impl KoynaDam {
         h_ratio: f64,
         duration: f64,
     ) -> Result<FreeVibration> {
-        let mut p = self.particles()?;
+        let p = self.particles()?;
         let added = match self.reservoir.westergaard {
             true => self.reservoir_loads(&p, 9.81)?.added_mass,
             false => None,
         };
+        self.release_and_measure(spec, p, added, h_ratio, duration)
+    }
+
+    /// Releases the dam of `p` from `v_x = 0.01 (y/H)²` m/s (its free
+    /// particles above the base), with the `added` horizontal mass, and
+    /// measures its crest's period.
+    fn release_and_measure<Fs: FormulationSpec>(
+        &self,
+        spec: Fs,
+        mut p: crate::particles::Particles,
+        added: Option<HorizontalAddedMass>,
+        h_ratio: f64,
+        duration: f64,
+    ) -> Result<FreeVibration> {
         let h = self.section.height;
         for i in 0..p.len() {
             let y = p.position[i].y / h;
