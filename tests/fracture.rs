@@ -93,12 +93,9 @@ fn notched_plate_crack_runs_straight_from_the_tip() {
     assert!(dev <= 2.0 && reach >= 0.95, "UL: {dev} {reach}");
 }
 
-/// A column of particles with every bond across y = 0.5 cut, loaded by a
-/// piston at the bottom: returns the mean velocity (m/s) of the part above
-/// the crack after the pulse has had time to cross.
-fn across_crack(v_piston: f64) -> f64 {
-    let dx = 0.02;
-    let (nx, ny) = (11, 51);
+/// An `nx` × `ny` grid of concrete particles (2400 kg/m³) at spacing `dx`
+/// (m) from the origin, row by row, its lowest `held` rows flagged `flag`.
+fn grid(nx: usize, ny: usize, dx: f64, held: usize, flag: ParticleFlags) -> Particles {
     let mut p = Particles::new();
     for j in 0..ny {
         for i in 0..nx {
@@ -108,14 +105,20 @@ fn across_crack(v_piston: f64) -> f64 {
                 volume: dx * dx,
                 density: 2400.0,
                 region: 0,
-                flags: if j == 0 {
-                    ParticleFlags::DRIVEN
-                } else {
-                    ParticleFlags::NONE
-                },
+                flags: if j < held { flag } else { ParticleFlags::NONE },
             });
         }
     }
+    p
+}
+
+/// A column of particles with every bond across y = 0.5 cut, loaded by a
+/// piston at the bottom: returns the mean velocity (m/s) of the part above
+/// the crack after the pulse has had time to cross.
+fn across_crack(v_piston: f64) -> f64 {
+    let dx = 0.02;
+    let (nx, ny) = (11, 51);
+    let p = grid(nx, ny, dx, 1, ParticleFlags::DRIVEN);
     let m = FractureMaterial::koyna_concrete();
     let crack_y = 0.5 + 0.5 * dx;
     let mut sim = SimulationBuilder::new()
@@ -163,22 +166,7 @@ fn closed_crack_transmits_compression_but_not_tension() {
 fn slide_on_closed_crack(ratio: f64) -> (f64, f64) {
     let (dx, g) = (0.05, 981.0);
     let (nx, below, above) = (21, 3, 10);
-    let mut p = Particles::new();
-    for j in 0..below + above {
-        for i in 0..nx {
-            p.push(ParticleInit {
-                position: DVec2::new(i as f64, j as f64) * dx,
-                velocity: DVec2::ZERO,
-                volume: dx * dx,
-                density: 2400.0,
-                region: 0,
-                flags: match j < below {
-                    true => ParticleFlags::FIXED,
-                    false => ParticleFlags::NONE,
-                },
-            });
-        }
-    }
+    let p = grid(nx, below + above, dx, below, ParticleFlags::FIXED);
     let crack_y = (below as f64 - 0.5) * dx;
     let m = FractureMaterial::koyna_concrete();
     let mut sim = SimulationBuilder::new()

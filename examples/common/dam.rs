@@ -390,25 +390,23 @@ fn simulate<Fs: FormulationSpec>(
     // The ground: the driven or fixed particle nearest the middle of the
     // bottom; on the wide block (no support once released) the rock
     // under the middle of the dam's base.
-    let (ground_at, on_ground): (DVec2, Box<dyn Fn(usize) -> bool>) = match k.foundation {
-        Foundation::Wide { .. } => (
-            DVec2::new(0.5 * k.section.base_width, 0.0),
-            Box::new(|i| sim.particles().region[i] == FOUNDATION),
-        ),
-        _ => (
-            DVec2::new(35.0, -30.0),
-            Box::new(|i| !sim.particles().flags[i].is_free()),
-        ),
+    let wide = matches!(k.foundation, Foundation::Wide { .. });
+    let ground_at = match wide {
+        true => DVec2::new(0.5 * k.section.base_width, 0.0),
+        false => DVec2::new(35.0, -30.0),
     };
+    let p = sim.particles();
     let base = (0..p0.len())
-        .filter(|&i| on_ground(i))
+        .filter(|&i| match wide {
+            true => p.region[i] == FOUNDATION,
+            false => !p.flags[i].is_free(),
+        })
         .min_by(|&a, &b| {
             (p0[a] - ground_at)
                 .length()
                 .total_cmp(&(p0[b] - ground_at).length())
         })
         .ok_or("no base particle")?;
-    drop(on_ground);
     // About 4000 samples over the run, and at least one every 1000 steps
     // so that progress shows from the first seconds of a long run.
     let every = (steps_total / 4000).clamp(1, 1000);
