@@ -120,6 +120,56 @@ fn dam_examples_write_everything() {
     }
 }
 
+#[test]
+fn the_engineering_preset_runs_in_both_dam_examples() {
+    for name in ["koyna_earthquake", "niwa_sinusoidal"] {
+        let out = std::env::temp_dir().join(format!("sph_preset_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let summary = run_in(name, &out, &["--preset", "engineering"], &["summary.json"]);
+        let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        assert_eq!(v["completed"], true, "{name}");
+        for (key, value) in [
+            ("stress_split", "spectral"),
+            ("bond_rule", "tensile"),
+            ("tensile_break_multiple", "10"),
+            ("equivalent_strain", "modified-von-mises"),
+            ("plane", "strain"),
+            ("reservoir_level_m", "91.75"),
+            ("westergaard", "false"),
+            ("uplift", "false"),
+            ("foundation", "wide"),
+            ("time_step", "stable"),
+        ] {
+            assert_eq!(v["options"][key], value, "{name}: {key}");
+        }
+        // A flag changes the preset.
+        let summary = run_in(
+            name,
+            &out,
+            &[
+                "--preset",
+                "engineering",
+                "--bond-rule",
+                "max",
+                "--overwrite",
+            ],
+            &["summary.json"],
+        );
+        let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        assert_eq!(v["options"]["bond_rule"], "max", "{name}");
+        assert_eq!(v["options"]["stress_split"], "spectral", "{name}");
+        // A preset and a whole configuration do not mix.
+        let cfg = out.join("summary.json");
+        let e = run_failing(
+            name,
+            &out,
+            &["--preset", "seed", "--config", cfg.to_str().unwrap()],
+        );
+        assert!(e.contains("--config"), "{e}");
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
 /// The `--quick` summary of the seed preset, key by key, against the one
 /// the version before the model options wrote (`tests/fixtures`): every
 /// key it had, apart from the wall time and the configuration (which
@@ -160,8 +210,12 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["completed"], true, "{name}");
         for (key, _, value) in options {
             assert_eq!(v["options"][key], value, "{name}: {key}");
-            assert_eq!(v["config"][key], value, "{name}: {key} in the config");
         }
+        let model = &v["config"]["scene"]["model"];
+        assert_eq!(model["stress_split"], "Spectral", "{name}: {model}");
+        assert_eq!(model["bond_rule"]["Tensile"]["break_multiple"], 10.0);
+        assert_eq!(model["equivalent_strain"], "Rankine", "{name}: {model}");
+        assert_eq!(model["plane"], "Stress", "{name}: {model}");
         assert_eq!(v["options"]["tensile_break_multiple"], "10");
         assert_eq!(v["options"]["lattice_jitter"], "0.1");
         assert_eq!(v["config"]["scene"]["lattice_jitter"], 0.1);

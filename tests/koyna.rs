@@ -26,6 +26,37 @@ fn seed_scene_particle_counts() {
 }
 
 #[test]
+fn the_engineering_preset_differs_from_the_seed_only_in_its_model_water_and_rock() {
+    use sph_fracture::bonds::BondDamageRule;
+    use sph_fracture::damage::StressSplit;
+    use sph_fracture::scenes::{DamModel, Foundation};
+    let seed = KoynaDam::seed_paper();
+    let eng = KoynaDam::engineering();
+    eng.validate().unwrap();
+    assert_eq!(seed.model, DamModel::seed());
+    assert_eq!(eng.model.stress_split, StressSplit::Spectral);
+    assert_eq!(eng.model.bond_rule, BondDamageRule::TENSILE);
+    assert_eq!(eng.reservoir.level, 91.75);
+    assert!(!eng.reservoir.westergaard && !eng.reservoir.uplift);
+    assert_eq!(eng.foundation, Foundation::Wide { width: 210.0 });
+    // Everything else is the seed's.
+    let back = KoynaDam {
+        model: seed.model,
+        reservoir: seed.reservoir,
+        foundation: seed.foundation,
+        ..eng.clone()
+    };
+    assert_eq!(back, seed);
+    // A scene written before the model options existed reads as the seed's.
+    let mut v = serde_json::to_value(&seed).unwrap();
+    v.as_object_mut().unwrap().remove("model");
+    let old: KoynaDam = serde_json::from_value(v).unwrap();
+    assert_eq!(old, seed);
+    let round: KoynaDam = serde_json::from_value(serde_json::to_value(&eng).unwrap()).unwrap();
+    assert_eq!(round, eng);
+}
+
+#[test]
 fn a_jittered_lattice_moves_every_free_particle_a_little_and_repeats_with_its_seed() {
     let mut k = KoynaDam::seed_paper();
     k.dx = 2.0;

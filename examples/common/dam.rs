@@ -13,8 +13,7 @@ mod config;
 pub use config::{DamConfig, KoynaCli, Launch, NiwaCli, Study};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
-use sph_fracture::bonds::BondDamageRule;
-use sph_fracture::damage::{EquivalentStrain, Kurumatani, StressSplit};
+use sph_fracture::damage::Kurumatani;
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
@@ -221,35 +220,8 @@ fn simulate<Fs: FormulationSpec>(
         "stable" => TimeStep::StableFraction(0.5),
         other => return Err(format!("--dt {other}: use seed or stable").into()),
     };
-    let bond_rule = match cfg.bond_rule.as_str() {
-        "max" => BondDamageRule::Max,
-        "mean" => BondDamageRule::Mean,
-        "tensile" => BondDamageRule::Tensile {
-            break_multiple: cfg.tensile_break_multiple,
-        },
-        other => return Err(format!("--bond-rule {other}: use max, mean or tensile").into()),
-    };
-    let stress_split = match cfg.stress_split.as_str() {
-        "isotropic" => StressSplit::Isotropic,
-        "spectral" => StressSplit::Spectral,
-        other => return Err(format!("--stress-split {other}: use isotropic or spectral").into()),
-    };
-    let measure = match cfg.equivalent_strain.as_str() {
-        "modified-von-mises" => EquivalentStrain::ModifiedVonMises,
-        "rankine" => EquivalentStrain::Rankine,
-        "mazars" => EquivalentStrain::Mazars,
-        other => {
-            return Err(format!(
-                "--equivalent-strain {other}: use modified-von-mises, rankine or mazars"
-            )
-            .into())
-        }
-    };
-    let material = match cfg.plane.as_str() {
-        "strain" => LinearElastic::plane_strain(k.concrete_elastic())?,
-        "stress" => LinearElastic::plane_stress(k.concrete_elastic())?,
-        other => return Err(format!("--plane {other}: use strain or stress").into()),
-    };
+    let model = k.model;
+    let material = LinearElastic::new(k.concrete_elastic(), model.plane)?;
     let identity = checkpoint_identity(&cfg)?;
     let motion = ground(&cfg)?;
     let synthetic = motion.is_synthetic();
@@ -269,10 +241,10 @@ fn simulate<Fs: FormulationSpec>(
         .neighbour_search(CellGrid::new())
         .material(material)
         .formulation(spec)
-        .damage(Kurumatani::new(k.concrete)?.with_equivalent_strain(measure))
+        .damage(Kurumatani::new(k.concrete)?.with_equivalent_strain(model.equivalent_strain))
         .undamaged_region(FOUNDATION)
-        .bonds(bond_rule, DEFAULT_CRITICAL_DAMAGE)
-        .stress_split(stress_split)
+        .bonds(model.bond_rule, DEFAULT_CRITICAL_DAMAGE)
+        .stress_split(model.stress_split)
         .damping(k.damping)
         .gravity(DVec2::new(0.0, -9.81))
         .time_step(time_step)

@@ -3,6 +3,9 @@
 
 use crate::run_folder::FolderUse;
 use serde::{Deserialize, Serialize};
+use sph_fracture::bonds::BondDamageRule;
+use sph_fracture::damage::{EquivalentStrain, StressSplit};
+use sph_fracture::material::PlaneCondition;
 use sph_fracture::scenes::{Foundation, KoynaDam};
 use std::path::{Path, PathBuf};
 /// Which of the seed's two studies.
@@ -38,25 +41,6 @@ pub struct DamConfig {
     /// passing through each other.
     #[serde(default)]
     pub contact: f64,
-    /// How a bond's damage follows its two particles: `max` (the library's
-    /// default), `mean` or `tensile` (acting only while stretched).
-    #[serde(default = "max_bond_rule")]
-    pub bond_rule: String,
-    /// Under the `tensile` rule, the stretch at which a fully damaged bond
-    /// breaks, in threshold strains.
-    #[serde(default = "ten")]
-    pub tensile_break_multiple: f64,
-    /// How damage degrades the stress: `isotropic` (the default) or
-    /// `spectral` (tension only).
-    #[serde(default = "isotropic")]
-    pub stress_split: String,
-    /// The equivalent strain that drives damage: `modified-von-mises`
-    /// (the default), `rankine` or `mazars`.
-    #[serde(default = "modified_von_mises")]
-    pub equivalent_strain: String,
-    /// `strain` (plane strain, the default) or `stress` (plane stress).
-    #[serde(default = "plane_strain")]
-    pub plane: String,
     /// Horizontal record file (`.AT2` or two columns); Koyna only.
     pub record_horizontal: Option<String>,
     /// Vertical record file; Koyna only.
@@ -86,11 +70,6 @@ impl DamConfig {
             dt_policy: "seed".into(),
             hourglass: 0.0,
             contact: 0.0,
-            bond_rule: max_bond_rule(),
-            tensile_break_multiple: ten(),
-            stress_split: isotropic(),
-            equivalent_strain: modified_von_mises(),
-            plane: plane_strain(),
             record_horizontal: None,
             record_vertical: None,
             synthetic_seed: 1967,
@@ -107,19 +86,34 @@ impl DamConfig {
 }
 
 impl DamConfig {
+    /// The engineering preset of a study ([`KoynaDam::engineering`], the
+    /// time step at half the stable limit; docs/crack_study.md).
+    pub fn engineering(study: Study) -> Self {
+        Self {
+            scene: KoynaDam::engineering(),
+            dt_policy: "stable".into(),
+            out: match study {
+                Study::Niwa => "out/niwa_sinusoidal_engineering".into(),
+                Study::Koyna => "out/koyna_earthquake_engineering".into(),
+            },
+            ..Self::seed(study)
+        }
+    }
+
     /// Every model option of the run, by name, as `summary.json` lists
     /// them.
     pub fn options(&self) -> std::collections::BTreeMap<String, String> {
+        let m = &self.scene.model;
         [
             ("formulation", self.formulation.clone()),
             ("time_step", self.dt_policy.clone()),
             ("hourglass", self.hourglass.to_string()),
             ("contact", self.contact.to_string()),
-            ("bond_rule", self.bond_rule.clone()),
+            ("bond_rule", m.bond_rule.name().to_string()),
             ("damage_law", "kurumatani".into()),
-            ("equivalent_strain", self.equivalent_strain.clone()),
-            ("stress_split", self.stress_split.clone()),
-            ("plane", self.plane.clone()),
+            ("equivalent_strain", m.equivalent_strain.name().to_string()),
+            ("stress_split", m.stress_split.name().to_string()),
+            ("plane", m.plane_name().to_string()),
             ("h_over_dx", self.scene.h_ratio.to_string()),
             ("lattice_jitter", self.scene.lattice_jitter.to_string()),
             ("jitter_seed", self.scene.jitter_seed.to_string()),
@@ -135,35 +129,15 @@ impl DamConfig {
             ("uplift", self.scene.reservoir.uplift.to_string()),
             ("foundation", self.scene.foundation.name().to_string()),
         ])
-        .chain((self.bond_rule == "tensile").then(|| {
-            (
-                "tensile_break_multiple",
-                self.tensile_break_multiple.to_string(),
-            )
-        }))
+        .chain(match m.bond_rule {
+            BondDamageRule::Tensile { break_multiple } => {
+                Some(("tensile_break_multiple", break_multiple.to_string()))
+            }
+            BondDamageRule::Max | BondDamageRule::Mean => None,
+        })
         .map(|(k, v)| (k.to_string(), v))
         .collect()
     }
-}
-
-fn modified_von_mises() -> String {
-    "modified-von-mises".into()
-}
-
-fn plane_strain() -> String {
-    "strain".into()
-}
-
-fn ten() -> f64 {
-    10.0
-}
-
-fn isotropic() -> String {
-    "isotropic".into()
-}
-
-fn max_bond_rule() -> String {
-    "max".into()
 }
 
 /// The flags both dam studies take; each overrides the seed's value (or
@@ -253,6 +227,12 @@ pub struct DamFlags {
     /// --dx would otherwise run for days); default 20000000.
     #[arg(long, value_name = "N", default_value_t = 20_000_000)]
     max_steps: u64,
+    /// The set of options to start from: seed (the seed paper's, default)
+    /// or engineering (tension-only damage, bonds that carry compression,
+    /// the reservoir at 91.75 m, the wide foundation, the stable time
+    /// step; its output folder ends in _engineering). Flags change it.
+    #[arg(long, value_parser = ["seed", "engineering"], conflicts_with = "config")]
+    preset: Option<String>,
     /// Read the whole configuration from a JSON file (as in summary.json).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
@@ -319,9 +299,10 @@ impl DamFlags {
     /// The seed's configuration of `study` (or the `--config` file's), with
     /// these flags applied.
     fn config(self, study: Study) -> Result<(DamConfig, Launch), Box<dyn std::error::Error>> {
-        let mut cfg = match &self.config {
-            Some(path) => read_config(path)?,
-            None => DamConfig::seed(study),
+        let mut cfg = match (&self.config, self.preset.as_deref()) {
+            (Some(path), _) => read_config(path)?,
+            (None, Some("engineering")) => DamConfig::engineering(study),
+            (None, _) => DamConfig::seed(study),
         };
         if cfg.study != study {
             return Err(format!(
@@ -344,17 +325,31 @@ impl DamFlags {
         cfg.hourglass = self.hourglass.unwrap_or(cfg.hourglass);
         cfg.contact = self.contact.unwrap_or(cfg.contact);
         cfg.scene.h_ratio = self.h_ratio.unwrap_or(cfg.scene.h_ratio);
-        if let Some(r) = self.bond_rule {
-            cfg.bond_rule = r;
+        let model = &mut cfg.scene.model;
+        match self.bond_rule.as_deref() {
+            Some("max") => model.bond_rule = BondDamageRule::Max,
+            Some("mean") => model.bond_rule = BondDamageRule::Mean,
+            // A tensile rule of the configuration keeps its stretch to
+            // break.
+            Some(_) if matches!(model.bond_rule, BondDamageRule::Tensile { .. }) => {}
+            Some(_) => model.bond_rule = BondDamageRule::TENSILE,
+            None => {}
         }
-        if let Some(s) = self.stress_split {
-            cfg.stress_split = s;
+        match self.stress_split.as_deref() {
+            Some("spectral") => model.stress_split = StressSplit::Spectral,
+            Some(_) => model.stress_split = StressSplit::Isotropic,
+            None => {}
         }
-        if let Some(e) = self.equivalent_strain {
-            cfg.equivalent_strain = e;
+        match self.equivalent_strain.as_deref() {
+            Some("rankine") => model.equivalent_strain = EquivalentStrain::Rankine,
+            Some("mazars") => model.equivalent_strain = EquivalentStrain::Mazars,
+            Some(_) => model.equivalent_strain = EquivalentStrain::ModifiedVonMises,
+            None => {}
         }
-        if let Some(p) = self.plane {
-            cfg.plane = p;
+        match self.plane.as_deref() {
+            Some("stress") => model.plane = PlaneCondition::Stress,
+            Some(_) => model.plane = PlaneCondition::Strain,
+            None => {}
         }
         cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
         cfg.scene.lattice_rotation_deg = self

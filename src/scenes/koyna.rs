@@ -1,5 +1,6 @@
 //! The Koyna dam of the seed paper: every number it uses, named.
 
+use super::dam_model::DamModel;
 use super::reservoir::{Reservoir, ReservoirLoads};
 use crate::damage::FractureMaterial;
 use crate::error::Result;
@@ -117,6 +118,10 @@ pub struct KoynaDam {
     /// seed's analyses run with an empty reservoir).
     #[serde(default)]
     pub reservoir: Reservoir,
+    /// The model options: the seed's (the default) or the engineering
+    /// preset's ([`DamModel`]).
+    #[serde(default)]
+    pub model: DamModel,
 }
 
 impl KoynaDam {
@@ -141,6 +146,24 @@ impl KoynaDam {
             lattice_rotation_deg: 0.0,
             foundation: Foundation::Flush,
             reservoir: Reservoir::empty(),
+            model: DamModel::seed(),
+        }
+    }
+
+    /// The engineering preset (docs/crack_study.md): the seed's dam,
+    /// spacing and materials, with damage that degrades tension only and
+    /// bonds that carry compression ([`DamModel::engineering`]), the
+    /// reservoir full to the 1967 level (91.75 m, hydrostatic, no
+    /// Westergaard mass, no uplift), and the wide foundation with
+    /// absorbing sides and bottom ([`Foundation::wide`]). The crack study
+    /// ran it with the time step at half the stable limit.
+    pub fn engineering() -> Self {
+        let seed = Self::seed_paper();
+        Self {
+            foundation: Foundation::wide(&seed.section),
+            reservoir: Reservoir::hydrostatic(Reservoir::KOYNA_LEVEL_M),
+            model: DamModel::engineering(),
+            ..seed
         }
     }
 
