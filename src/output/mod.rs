@@ -1,5 +1,5 @@
 //! Writing results: CSV tables, VTK files for ParaView, PNG and SVG charts
-//! and field maps.
+//! and field maps, and sheets of several pictures.
 //!
 //! Charts draw their text with the DejaVu Sans font compiled into the
 //! library, so they look the same on every machine and need no system font.
@@ -10,6 +10,8 @@ mod chart;
 mod csv;
 #[cfg(feature = "plotting")]
 mod field_map;
+#[cfg(feature = "plotting")]
+mod image_sheet;
 mod vtk;
 
 #[cfg(feature = "plotting")]
@@ -17,6 +19,8 @@ pub use chart::{Axis, LineChart, Series};
 pub use csv::write_csv;
 #[cfg(feature = "plotting")]
 pub use field_map::{ColourScale, FieldMap};
+#[cfg(feature = "plotting")]
+pub use image_sheet::{ImageSheet, SheetPanel, MAX_SHEET_SIDE_PX};
 pub use vtk::{write_vtu, PointField, PvdSeries};
 
 use crate::error::{io_error, Result};
