@@ -184,6 +184,9 @@ pub struct DamFlags {
     /// Plane strain (default) or plane stress.
     #[arg(long, value_parser = ["strain", "stress"])]
     plane: Option<String>,
+    /// Tensile strength of the concrete (Pa); default 3.19e6, the seed's.
+    #[arg(long, value_name = "PA")]
+    tensile_strength: Option<f64>,
     /// Seeded jitter of the lattice, a fraction of dx in [0, 0.5); default
     /// 0 (the regular lattice). The seed is the config key
     /// scene.jitter_seed.
@@ -351,6 +354,9 @@ impl DamFlags {
             Some(_) => model.plane = PlaneCondition::Strain,
             None => {}
         }
+        cfg.scene.concrete.tensile_strength = self
+            .tensile_strength
+            .unwrap_or(cfg.scene.concrete.tensile_strength);
         cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
         cfg.scene.lattice_rotation_deg = self
             .lattice_rotation

@@ -46,6 +46,8 @@ pub struct Summary {
     pub dt_s: f64,
     pub stable_dt_limit_s: f64,
     pub wall_time_s: f64,
+    /// Worker threads the run had (rayon's pool).
+    pub threads: usize,
     pub base_reaction_over_weight: f64,
     /// With a reservoir: the static state's horizontal base reaction over
     /// the hydrostatic force on the face (1 when the water's load reaches
@@ -226,7 +228,16 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     if finite {
         // Maps of a state that went wrong may fail to draw: say so in the
         // summary rather than lose it.
-        if let Err(e) = write_maps(out, sim, &damage.damage, k.dx, &format!("{tag}{early}")) {
+        let maps = write_maps(
+            out,
+            sim,
+            &damage.damage,
+            r.p0,
+            k.section.base_width,
+            k.dx,
+            &format!("{tag}{early}"),
+        );
+        if let Err(e) = maps {
             let why = format!("the maps could not be drawn: {e}");
             stopped = Some(match stopped {
                 Some(s) => format!("{s}; {why}"),
@@ -274,6 +285,7 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         dt_s: sim.dt(),
         stable_dt_limit_s: sim.stability_limit().limit,
         wall_time_s: r.wall_time_s,
+        threads: rayon::current_num_threads(),
         base_reaction_over_weight: r.reaction,
         base_reaction_over_water_force: r.water_reaction,
         first_damage_time_s: r.first_damage.map(|f| f.0),
@@ -305,26 +317,44 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     Ok(summary)
 }
 
-/// The damage and principal-stress maps at the end (the seed's Figs. 3–6).
+/// How deep under the base (m) the maps show the rock.
+const MAP_ROCK_DEPTH_M: f64 = 5.0;
+
+/// The damage and principal-stress maps at the end (the seed's Figs. 3–6):
+/// the dam and the rock within [`MAP_ROCK_DEPTH_M`] of its base, chosen by
+/// where each particle started and drawn where it is, so that the maps of
+/// every foundation frame the dam alike and a particle that moved far
+/// stays in the picture.
 fn write_maps<F: Formulation, I: TimeIntegrator>(
     out: &Path,
     sim: &Simulation<F, I>,
     damage: &[f64],
+    p0: &[DVec2],
+    base_width: f64,
     dx: f64,
     tag: &str,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let p = sim.particles();
-    let s1: Vec<f64> = sim
-        .stress()
-        .iter()
-        .map(|t| t.principal().max / 1e6)
+    let shown: Vec<usize> = (0..p.len())
+        .filter(|&i| {
+            let x = p0[i];
+            p.region[i] == DAM
+                || (x.y > -MAP_ROCK_DEPTH_M
+                    && x.x > -MAP_ROCK_DEPTH_M
+                    && x.x < base_width + MAP_ROCK_DEPTH_M)
+        })
         .collect();
-    let s2: Vec<f64> = sim
-        .stress()
+    let positions: Vec<DVec2> = shown.iter().map(|&i| p.position[i]).collect();
+    let stress = sim.stress();
+    let s1: Vec<f64> = shown
         .iter()
-        .map(|t| t.principal().min / 1e6)
+        .map(|&i| stress[i].principal().max / 1e6)
         .collect();
-    let damage = damage.to_vec();
+    let s2: Vec<f64> = shown
+        .iter()
+        .map(|&i| stress[i].principal().min / 1e6)
+        .collect();
+    let damage: Vec<f64> = shown.iter().map(|&i| damage[i]).collect();
     for (file, title, label, values, scale, range) in [
         (
             "damage",
@@ -354,7 +384,7 @@ fn write_maps<F: Formulation, I: TimeIntegrator>(
         let map = FieldMap {
             title: format!("{title} at t = {:.2} s{tag}", sim.time()),
             label: label.into(),
-            positions: &p.position,
+            positions: &positions,
             values,
             dx,
             scale,

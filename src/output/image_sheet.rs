@@ -16,7 +16,7 @@ pub const MAX_SHEET_SIDE_PX: u32 = 16_000;
 /// Height (px) of the band above each panel that holds its title.
 const PANEL_TITLE_PX: u32 = 44;
 /// Height (px) of the band above the grid that holds the sheet's title.
-const SHEET_TITLE_PX: u32 = 48;
+const SHEET_TITLE_PX: u32 = 60;
 
 /// One panel of an [`ImageSheet`]: a PNG file and the title above it (one
 /// line, or two separated by `\n`).
@@ -33,7 +33,7 @@ pub struct SheetPanel {
 /// sheet's title on top.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImageSheet {
-    /// Title of the whole sheet.
+    /// Title of the whole sheet (one line, or two separated by `\n`).
     pub title: String,
     /// The panels, row by row.
     pub panels: Vec<SheetPanel>,
@@ -87,10 +87,9 @@ impl ImageSheet {
         let mut pictures = Vec::with_capacity(self.panels.len());
         for panel in &self.panels {
             let picture = read_png(&panel.image)?;
-            let h = (f64::from(picture.height()) * f64::from(w)
-                / f64::from(picture.width().max(1)))
-            .round()
-            .max(1.0) as u32;
+            let h = (f64::from(picture.height()) * f64::from(w) / f64::from(picture.width().max(1)))
+                .round()
+                .max(1.0) as u32;
             pictures.push(imageops::resize(
                 &picture,
                 w,
@@ -127,11 +126,13 @@ impl ImageSheet {
         }
         register_font();
         {
-            let root = BitMapBackend::with_buffer(sheet.as_mut(), (sheet_w, sheet_h))
-                .into_drawing_area();
-            let big = (FONT, 24).into_font().color(&BLACK);
-            root.draw(&Text::new(self.title.as_str(), (10, 12), big))
-                .map_err(|e| draw_error(path, e))?;
+            let root =
+                BitMapBackend::with_buffer(sheet.as_mut(), (sheet_w, sheet_h)).into_drawing_area();
+            let big = (FONT, 20).into_font().color(&BLACK);
+            for (line, text) in self.title.lines().take(2).enumerate() {
+                root.draw(&Text::new(text, (10, 6 + 26 * line as i32), big.clone()))
+                    .map_err(|e| draw_error(path, e))?;
+            }
             let small = (FONT, 15).into_font().color(&BLACK);
             for (k, panel) in self.panels.iter().enumerate() {
                 let (x, y) = origin(k);

@@ -1,0 +1,143 @@
+//! The crack study example: a small matrix at `--quick` writes its table
+//! and sheet, reads completed runs back instead of running them again, and
+//! refuses a matrix it cannot run before the first run starts.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn crack_study(args: &[&str]) -> (bool, String) {
+    let exe = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release/examples/crack_study");
+    let out = Command::new(&exe)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("{}: {e} (cargo build --release --examples)", exe.display()));
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.success(), text)
+}
+
+fn write_matrix(dir: &Path, name: &str, runs: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        format!(r#"{{"title": "test", "common": ["--dt", "stable"], "runs": [{runs}]}}"#),
+    )
+    .unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn a_quick_study_writes_its_table_and_sheet_and_goes_on_where_it_stopped() {
+    let dir = std::env::temp_dir().join(format!("sph_crack_study_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let runs = r#"{"label": "seed", "example": "koyna_earthquake", "args": []},
+        {"label": "eng, 1 thread", "example": "niwa_sinusoidal",
+         "args": ["--preset", "engineering"], "threads": 1}"#;
+    let matrix = write_matrix(&dir, "m.json", runs);
+    let out = dir.join("out");
+    let out_s = out.display().to_string();
+    let (ok, text) = crack_study(&["--quick", "--matrix", &matrix, "--out", &out_s]);
+    assert!(ok, "{text}");
+    let csv = std::fs::read_to_string(out.join("crack_study.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "label",
+        "stress_split",
+        "bond_rule",
+        "foundation",
+        "threads",
+        "neck_cut_through",
+        "base_crack_start_x_m",
+        "vertical_split_depth_m",
+        "dam_standing",
+        "wall_time_s",
+        "crack_class",
+    ] {
+        assert!(header.contains(&col), "no column {col}: {}", lines[0]);
+    }
+    let col = |row: &str, name: &str| -> String {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        // The second label holds a comma: quoted.
+        let cells: Vec<String> = if row.starts_with('"') {
+            let end = row[1..].find('"').unwrap() + 1;
+            std::iter::once(row[1..end].to_string())
+                .chain(row[end + 2..].split(',').map(String::from))
+                .collect()
+        } else {
+            row.split(',').map(String::from).collect()
+        };
+        cells[i].clone()
+    };
+    assert_eq!(col(lines[1], "stress_split"), "isotropic");
+    assert_eq!(col(lines[2], "label"), "eng, 1 thread");
+    assert_eq!(col(lines[2], "stress_split"), "spectral");
+    assert_eq!(col(lines[2], "foundation"), "wide");
+    assert_eq!(col(lines[2], "threads"), "1");
+    assert_eq!(col(lines[1], "completed"), "true");
+    let sheet = std::fs::metadata(out.join("crack_study_sheet.png")).unwrap();
+    assert!(sheet.len() > 1000);
+    // Run again: both runs are read back, not run.
+    let (ok, text) = crack_study(&["--quick", "--matrix", &matrix, "--out", &out_s]);
+    assert!(ok, "{text}");
+    assert_eq!(text.matches("read back").count(), 2, "{text}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("crack_study.csv")).unwrap(),
+        csv
+    );
+    // The same label with other flags is refused, not mixed in.
+    let changed = write_matrix(
+        &dir,
+        "changed.json",
+        r#"{"label": "seed", "example": "koyna_earthquake", "args": ["--plane", "stress"]}"#,
+    );
+    let (ok, text) = crack_study(&["--quick", "--matrix", &changed, "--out", &out_s]);
+    assert!(!ok && text.contains("another configuration"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_matrix_it_cannot_run_is_refused_before_any_run() {
+    let dir = std::env::temp_dir().join(format!("sph_crack_study_bad_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("out").display().to_string();
+    let good = r#"{"label": "a", "example": "koyna_earthquake", "args": []}"#;
+    for (runs, expect) in [
+        (format!("{good}, {good}"), "share the label"),
+        (
+            r#"{"label": "b", "example": "koyna_earthquake", "args": ["--out", "x"]}"#.into(),
+            "sets --out itself",
+        ),
+        (
+            format!(
+                r#"{good}, {{"label": "b", "example": "koyna_earthquake", "args": ["--bond-rule", "glue"]}}"#
+            ),
+            "glue",
+        ),
+        (
+            r#"{"label": "b", "example": "notched_plate", "args": []}"#.into(),
+            "notched_plate",
+        ),
+        (
+            r#"{"label": "b", "example": "koyna_earthquake", "threads": 0}"#.into(),
+            "at least 1",
+        ),
+        (String::new(), "1 to 1000 runs"),
+    ] {
+        let matrix = write_matrix(&dir, "m.json", &runs);
+        let (ok, text) = crack_study(&["--quick", "--matrix", &matrix, "--out", &out]);
+        assert!(!ok, "{runs}: accepted");
+        assert!(text.contains(expect), "{runs}: {text}");
+        // Nothing ran.
+        assert!(
+            !dir.join("out/a/summary.json").exists(),
+            "{runs}: a run started"
+        );
+    }
+    let (ok, text) = crack_study(&["--matrix", &dir.join("none.json").display().to_string()]);
+    assert!(!ok && text.contains("none.json"), "{text}");
+    std::fs::remove_dir_all(&dir).ok();
+}
