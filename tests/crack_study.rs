@@ -61,13 +61,14 @@ fn a_quick_study_writes_its_table_and_sheet_and_goes_on_where_it_stopped() {
     let col = |row: &str, name: &str| -> String {
         let i = header.iter().position(|h| *h == name).unwrap();
         // The second label holds a comma: quoted.
-        let cells: Vec<String> = if row.starts_with('"') {
-            let end = row[1..].find('"').unwrap() + 1;
-            std::iter::once(row[1..end].to_string())
-                .chain(row[end + 2..].split(',').map(String::from))
-                .collect()
-        } else {
-            row.split(',').map(String::from).collect()
+        let cells: Vec<String> = match row.strip_prefix('"') {
+            Some(rest) => {
+                let end = rest.find('"').unwrap();
+                std::iter::once(rest[..end].to_string())
+                    .chain(rest[end + 2..].split(',').map(String::from))
+                    .collect()
+            }
+            None => row.split(',').map(String::from).collect(),
         };
         cells[i].clone()
     };
