@@ -211,14 +211,8 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
         let mut loads = crate::loads::ParticleLoads::new();
         for i in (0..n).filter(|&i| release[i]) {
             loads.add(i, -(sys.acc[i] + g) * sys.particles.mass[i]);
-            sys.particles.flags[i] = crate::particles::ParticleFlags::NONE;
         }
-        sys.supported.retain(|&i| !release[i]);
-        match &mut sys.loads.particle_loads {
-            Some(l) => l.extend(&loads),
-            None => sys.loads.particle_loads = Some(loads.clone()),
-        }
-        sys.acc_valid = false;
+        sys.hold_released(&loads);
         Ok(loads)
     }
 

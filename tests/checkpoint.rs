@@ -348,3 +348,94 @@ fn batched_steps_equal_single_steps_updated_lagrangian_with_drift_correction() {
         "updated-lagrangian (seed, XSPH)",
     );
 }
+
+/// A run whose supports were released (a foundation handed to its
+/// dashpots) resumes with them released and held by the same loads, and
+/// ends bitwise equal to the uninterrupted run.
+#[test]
+fn a_run_with_released_supports_resumes_with_them_released() {
+    let path = std::env::temp_dir().join(format!("sph_ckpt_released_{}.json", std::process::id()));
+    let spec = TotalLagrangian::st_venant_kirchhoff();
+    let make = || {
+        builder(spec.clone(), TimeStep::StableFraction(0.5))
+            .build()
+            .unwrap()
+    };
+    // The driven particles of the lower edge.
+    let lower = |s: &sph_fracture::Simulation<_, _>| -> Vec<usize> {
+        let p = s.particles();
+        let y0 = (0..p.len())
+            .filter(|&i| !p.flags[i].is_free())
+            .map(|i| p.position[i].y)
+            .fold(f64::INFINITY, f64::min);
+        (0..p.len())
+            .filter(|&i| !p.flags[i].is_free() && p.position[i].y < y0 + 1e-9)
+            .collect()
+    };
+    let steps = 600;
+    let mut whole = make();
+    for _ in 0..100 {
+        whole.step().unwrap();
+    }
+    let bottom = lower(&whole);
+    assert!(bottom.len() > 5);
+    let held = whole.release_supports(&bottom).unwrap();
+    let mut first = make();
+    for _ in 0..100 {
+        first.step().unwrap();
+    }
+    first.release_supports(&bottom).unwrap();
+    for _ in 0..steps / 2 {
+        whole.step().unwrap();
+        first.step().unwrap();
+    }
+    first.write_checkpoint(&path, &config(7), &0u8).unwrap();
+    drop(first);
+    for _ in 0..steps / 2 {
+        whole.step().unwrap();
+    }
+    // A freshly built simulation: the bottom is supported until the
+    // checkpoint releases it again.
+    let mut second = make();
+    assert!(bottom
+        .iter()
+        .all(|&i| !second.particles().flags[i].is_free()));
+    let _: u8 = second.resume(&path, &config(7)).unwrap();
+    assert!(bottom
+        .iter()
+        .all(|&i| second.particles().flags[i].is_free()));
+    for _ in 0..steps / 2 {
+        second.step().unwrap();
+    }
+    let (a, b) = (whole.particles(), second.particles());
+    assert_eq!(a.position, b.position, "positions differ");
+    assert_eq!(a.velocity, b.velocity, "velocities differ");
+    assert_ne!(held.total(), DVec2::ZERO);
+    // The released particles moved: they are held by loads, not fixed.
+    let moved = bottom
+        .iter()
+        .filter(|&&i| {
+            let p0 = make().particles().position[i];
+            (b.position[i] - p0).length() > 0.0
+        })
+        .count();
+    assert!(moved > 0, "the released bottom did not move");
+    // A checkpoint that releases a particle this simulation does not
+    // support is refused, and leaves the simulation as it was.
+    let fresh = make();
+    let free = (0..b.len())
+        .find(|&i| fresh.particles().flags[i].is_free())
+        .unwrap();
+    rewrite(&path, |v| {
+        v["released"]["particles"][0] = serde_json::json!(free);
+    });
+    let mut third = make();
+    let before = third.particles().position.clone();
+    let e = third.resume::<_, u8>(&path, &config(7)).unwrap_err();
+    assert!(e.to_string().contains("released"), "{e}");
+    assert_eq!(third.particles().position, before);
+    assert!(bottom
+        .iter()
+        .all(|&i| !third.particles().flags[i].is_free()));
+    std::fs::remove_file(&path).ok();
+}

@@ -270,12 +270,25 @@ fn the_model_options_run_and_are_reported() {
         (w - 1.0).abs() < 0.01,
         "wide block: reaction / water force {w}"
     );
-    let e = run_failing(
+    // It resumes from a checkpoint written after its bottom was released,
+    // and ends where the whole run did.
+    let whole_crest = v["peak_crest_displacement_m"].clone();
+    let with_checkpoints = [&wide[..], &["--checkpoint-every", "1000", "--overwrite"]].concat();
+    run_in(
+        "koyna_earthquake",
+        &out,
+        &with_checkpoints,
+        &["checkpoint.json"],
+    );
+    let resumed = run_in(
         "koyna_earthquake",
         &out,
         &[&wide[..], &["--resume"]].concat(),
+        &["summary.json"],
     );
-    assert!(e.contains("cannot resume"), "{e}");
+    let r: serde_json::Value = serde_json::from_str(&resumed).unwrap();
+    assert_eq!(r["completed"], true);
+    assert_eq!(r["peak_crest_displacement_m"], whole_crest);
     std::fs::remove_dir_all(&out).ok();
     // Plane stress alone is softer than plane strain: a larger stable
     // step than the seed preset's.

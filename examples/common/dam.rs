@@ -296,13 +296,6 @@ fn simulate<Fs: FormulationSpec>(
     let p0 = sim.particles().position.clone();
     let checkpoint = out.join("checkpoint.json");
     let state: RunState = if resume {
-        if let Foundation::Wide { .. } = k.foundation {
-            return Err(
-                "a run on the wide foundation cannot resume: the forces that hold \
-                        its bottom after the static state are not in the checkpoint"
-                    .into(),
-            );
-        }
         let st: RunState = sim.resume(&checkpoint, &identity)?;
         println!(
             "resumed from {} at t = {:.4} s, step {}",

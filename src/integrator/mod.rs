@@ -60,6 +60,9 @@ pub struct System<F> {
     pub(crate) reaction: DVec2,
     /// The fixed and driven particles, in index order.
     pub(crate) supported: Vec<usize>,
+    /// The loads that hold the particles `Simulation::release_supports`
+    /// freed (also in `loads.particle_loads`); a checkpoint carries them.
+    pub(crate) released: ParticleLoads,
     /// Square of the speed (m²/s²) from which [`suspect`] flags a
     /// particle; infinite (no speed screen) unless the simulation sets it.
     pub(crate) screen_limit2: f64,
@@ -92,6 +95,24 @@ pub struct System<F> {
 }
 
 impl<F: Formulation> System<F> {
+    /// Frees the particles `holding` loads and holds each with its load
+    /// from now on: the second half of `Simulation::release_supports`, and
+    /// what a resumed checkpoint of a released run does again.
+    pub(crate) fn hold_released(&mut self, holding: &ParticleLoads) {
+        let mut freed = vec![false; self.particles.len()];
+        for &i in &holding.particles {
+            self.particles.flags[i] = ParticleFlags::NONE;
+            freed[i] = true;
+        }
+        self.supported.retain(|&i| !freed[i]);
+        match &mut self.loads.particle_loads {
+            Some(l) => l.extend(holding),
+            None => self.loads.particle_loads = Some(holding.clone()),
+        }
+        self.released.extend(holding);
+        self.acc_valid = false;
+    }
+
     pub(crate) fn new(particles: Particles, mut formulation: F, loads: Loads) -> Self {
         let n = particles.len();
         let mut reference: Arc<[DVec2]> = particles.position.as_slice().into();
@@ -109,6 +130,7 @@ impl<F: Formulation> System<F> {
         let supported = (0..n).filter(|&i| !particles.flags[i].is_free()).collect();
         Self {
             supported,
+            released: ParticleLoads::new(),
             particles,
             formulation,
             acc: vec![DVec2::ZERO; n],

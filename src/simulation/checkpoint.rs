@@ -12,6 +12,7 @@ use super::Simulation;
 use crate::error::{io_error, Error, Result};
 use crate::formulation::{from_checkpoint, Formulation};
 use crate::integrator::TimeIntegrator;
+use crate::loads::ParticleLoads;
 use crate::particles::{ParticleFlags, Particles};
 use glam::DVec2;
 use serde::de::DeserializeOwned;
@@ -171,6 +172,7 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             "acc_valid": self.system.acc_valid,
             "acc": self.system.acc,
             "reaction": self.system.reaction,
+            "released": self.system.released,
             "particles": self.system.particles,
             "state": self.system.formulation.checkpoint(),
         });
@@ -256,7 +258,38 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             return Err(bad(format!("it belongs to another run: {d}")));
         }
         let particles: Particles = from_checkpoint(&v, "particles")?;
-        check_particles(&particles, &self.system.particles).map_err(|e| bad(e.to_string()))?;
+        // Supports released before the checkpoint are released again,
+        // with the loads that held them: the checkpoint's particles are
+        // free there, the freshly built ones supported.
+        let released: ParticleLoads = match v.get("released") {
+            None | Some(Value::Null) => ParticleLoads::new(),
+            Some(_) => from_checkpoint(&v, "released")?,
+        };
+        released
+            .check(particles.len())
+            .map_err(|e| bad(format!("its released supports: {e}")))?;
+        let release_now = self.system.released != released;
+        let mut expected = self.system.particles.clone();
+        if release_now {
+            if !self.system.released.is_empty() {
+                return Err(bad(
+                    "it released other supports than this simulation already has".into(),
+                ));
+            }
+            if let Some(&i) = released
+                .particles
+                .iter()
+                .find(|&&i| i >= expected.len() || expected.flags[i].is_free())
+            {
+                return Err(bad(format!(
+                    "it released particle {i}, which is not supported in this simulation"
+                )));
+            }
+            for &i in &released.particles {
+                expected.flags[i] = ParticleFlags::NONE;
+            }
+        }
+        check_particles(&particles, &expected).map_err(|e| bad(e.to_string()))?;
         let acc: Vec<DVec2> = from_checkpoint(&v, "acc")?;
         let reaction: DVec2 = from_checkpoint(&v, "reaction")?;
         let time: f64 = from_checkpoint(&v, "time")?;
@@ -282,6 +315,9 @@ impl<F: Formulation, I: TimeIntegrator> Simulation<F, I> {
             .restore_checkpoint(&field("state"))
             .map_err(|e| bad(e.to_string()))?;
         self.system.particles = particles;
+        if release_now {
+            self.system.hold_released(&released);
+        }
         self.system.acc = acc;
         self.system.reaction = reaction;
         self.system.time = time;
