@@ -114,15 +114,24 @@ fn is_run_file(name: &str) -> bool {
         || frame.is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// A configuration as JSON without the keys that say where and how often
+/// a run writes (output folder, frame count, checkpoint interval): what
+/// is left shapes the run's state.
+pub fn without_output_keys(mut config: serde_json::Value) -> serde_json::Value {
+    if let Some(o) = config.as_object_mut() {
+        for k in ["out", "frames", "checkpoint_every"] {
+            o.remove(k);
+        }
+    }
+    config
+}
+
 /// The configuration a checkpoint must match: everything that shapes the
 /// state (not the output folder, frame count or checkpoint interval), with
 /// a digest of each record file's contents.
 fn checkpoint_identity(cfg: &DamConfig) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
-    let mut v = serde_json::to_value(cfg)?;
+    let mut v = without_output_keys(serde_json::to_value(cfg)?);
     if let Some(o) = v.as_object_mut() {
-        for k in ["out", "frames", "checkpoint_every"] {
-            o.remove(k);
-        }
         for (key, file) in [
             ("record_horizontal_digest", &cfg.record_horizontal),
             ("record_vertical_digest", &cfg.record_vertical),

@@ -153,17 +153,6 @@ impl Matrix {
     }
 }
 
-/// A configuration as JSON without the keys that do not shape the run.
-fn identity(cfg: &Value) -> Value {
-    let mut v = cfg.clone();
-    if let Some(o) = v.as_object_mut() {
-        for k in ["out", "frames", "checkpoint_every"] {
-            o.remove(k);
-        }
-    }
-    v
-}
-
 impl Plan {
     /// The command line, as a person would type it.
     pub fn command_line(&self) -> String {
@@ -186,9 +175,11 @@ impl Plan {
         if v["completed"] != Value::Bool(true) {
             return Ok(false);
         }
-        let mine = identity(&serde_json::to_value(&self.cfg)?);
+        let mine = dam::without_output_keys(serde_json::to_value(&self.cfg)?);
         let threads = v["threads"].as_u64().map(|t| t as usize);
-        if identity(&v["config"]) != mine || (self.threads.is_some() && threads != self.threads) {
+        if dam::without_output_keys(v["config"].clone()) != mine
+            || (self.threads.is_some() && threads != self.threads)
+        {
             return Err(format!(
                 "{} holds a completed run of another configuration than `{}` asks for: \
                  --overwrite to run it again, or give the run another label",
