@@ -42,6 +42,7 @@ pub mod output;
 pub(crate) mod parallel;
 pub mod particles;
 pub mod prelude;
+pub(crate) mod random;
 pub mod scenes;
 pub(crate) mod simd;
 pub mod simulation;

@@ -89,11 +89,11 @@ fn no_healing_on_unloading() {
     let law = Kurumatani::new(m).unwrap().with_band_width(0.5).unwrap();
     let mut h = DamageHistory::new(1, law.threshold());
     let e = m.young_modulus;
-    let d1 = h.update(&law, 0, &uniaxial(3.0 * m.tensile_strength), 0.0, 1.0);
+    let d1 = h.update(&law, 0, &uniaxial(3.0 * m.tensile_strength), 0.0, 0.0, 1.0);
     assert!(d1 > 0.0);
     let kappa = h.kappa[0];
     for s in [1.0e6, 0.0, -5.0e6, 2.0e6] {
-        let d = h.update(&law, 0, &uniaxial(s), 0.5 * s * s / e, 1.0);
+        let d = h.update(&law, 0, &uniaxial(s), 0.0, 0.5 * s * s / e, 1.0);
         assert_eq!(d, d1, "damage changed on unloading to {s} Pa");
         assert_eq!(h.kappa[0], kappa);
     }

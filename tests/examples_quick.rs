@@ -170,6 +170,56 @@ fn the_engineering_preset_runs_in_both_dam_examples() {
     }
 }
 
+#[test]
+fn the_damage_laws_are_chosen_and_reported_in_both_dam_examples() {
+    let gk = [
+        "--damage-law",
+        "grady-kipp",
+        "--stress-split",
+        "spectral",
+        "--flaw-seed",
+        "7",
+        "--tensile-strength",
+        "1.5e6",
+    ];
+    for name in ["koyna_earthquake", "niwa_sinusoidal"] {
+        let out = std::env::temp_dir().join(format!("sph_laws_{name}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let summary = run_in(name, &out, &gk, &["summary.json"]);
+        let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
+        assert_eq!(v["completed"], true, "{name}");
+        assert_eq!(v["options"]["damage_law"], "grady-kipp", "{name}");
+        assert_eq!(v["options"]["flaw_seed"], "7", "{name}");
+        assert_eq!(v["options"]["weibull_m"], "9", "{name}");
+        let law = &v["config"]["scene"]["model"]["damage_law"]["GradyKipp"];
+        assert_eq!(law["flaw_seed"], 7, "{name}: {law}");
+        if name == "niwa_sinusoidal" {
+            // The weakened concrete cracks under the 0.3 s of shaking.
+            let d = v["max_damage"].as_f64().unwrap();
+            assert!(d > 0.5, "{name}: max damage {d}");
+        }
+        // The configuration it wrote runs the same law again.
+        let cfg = out.join("summary.json");
+        let again = run_in(
+            name,
+            &out,
+            &["--config", cfg.to_str().unwrap(), "--overwrite"],
+            &["summary.json"],
+        );
+        let a: serde_json::Value = serde_json::from_str(&again).unwrap();
+        assert_eq!(a["max_damage"], v["max_damage"], "{name}");
+        // The law needs tension-only degradation; its seed needs the law;
+        // Oliver's law refuses a band wider than 2 ℓ_ch.
+        let e = run_failing(name, &out, &["--damage-law", "grady-kipp", "--overwrite"]);
+        assert!(e.contains("--stress-split spectral"), "{e}");
+        let e = run_failing(name, &out, &["--flaw-seed", "3", "--overwrite"]);
+        assert!(e.contains("--damage-law grady-kipp"), "{e}");
+        let e = run_failing(name, &out, &["--damage-law", "oliver", "--overwrite"]);
+        assert!(e.contains("snaps back"), "{e}");
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
 /// The `--quick` summary of the seed preset, key by key, against the one
 /// the version before the model options wrote (`tests/fixtures`): every
 /// key it had, apart from the wall time and the configuration (which

@@ -13,7 +13,7 @@ mod config;
 pub use config::{DamConfig, KoynaCli, Launch, NiwaCli, Study};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
-use sph_fracture::damage::Kurumatani;
+use sph_fracture::damage::{DamageLaw, GradyKipp, Kurumatani, Oliver, StressSplit};
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
@@ -23,7 +23,7 @@ use sph_fracture::material::LinearElastic;
 use sph_fracture::neighbour::CellGrid;
 use sph_fracture::output::PvdSeries;
 use sph_fracture::prelude::*;
-use sph_fracture::scenes::{Foundation, KoynaDam, DAM, FOUNDATION};
+use sph_fracture::scenes::{DamDamageLaw, Foundation, KoynaDam, DAM, FOUNDATION};
 use sph_fracture::simulation::{content_digest, DEFAULT_CRITICAL_DAMAGE};
 use sph_fracture::{Simulation, SimulationBuilder};
 use std::path::{Path, PathBuf};
@@ -186,6 +186,45 @@ fn check_memory(scene: &KoynaDam) -> Result<(), Box<dyn std::error::Error>> {
 /// Runs a study with its configuration, from the start or from the
 /// output folder's checkpoint.
 pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error::Error>> {
+    let k = &cfg.scene;
+    let model = k.model;
+    let measure = model.equivalent_strain;
+    match model.damage_law {
+        DamDamageLaw::Kurumatani => {
+            let law = Kurumatani::new(k.concrete)?.with_equivalent_strain(measure);
+            run_with(cfg, law, launch)
+        }
+        DamDamageLaw::Oliver => {
+            let law = Oliver::new(k.concrete)?.with_equivalent_strain(measure);
+            run_with(cfg, law, launch)
+        }
+        DamDamageLaw::GradyKipp { .. } if model.stress_split != StressSplit::Spectral => {
+            Err("--damage-law grady-kipp degrades tension only: add --stress-split spectral".into())
+        }
+        DamDamageLaw::GradyKipp {
+            weibull_m,
+            reference_volume_m3,
+            flaw_seed,
+        } => {
+            let law = GradyKipp::calibrated(
+                k.concrete,
+                k.density,
+                weibull_m,
+                reference_volume_m3,
+                flaw_seed,
+            )?
+            .with_equivalent_strain(measure);
+            run_with(cfg, law, launch)
+        }
+    }
+}
+
+/// [`run`] with the damage law `law`, for the configuration's formulation.
+fn run_with<D: DamageLaw>(
+    cfg: DamConfig,
+    law: D,
+    launch: Launch,
+) -> Result<(), Box<dyn std::error::Error>> {
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);
@@ -193,7 +232,7 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
             if cfg.contact != 0.0 {
                 tl = tl.with_contact(cfg.contact);
             }
-            simulate(cfg, tl, launch)
+            simulate(cfg, tl, law, launch)
         }
         "updated-lagrangian" if cfg.contact != 0.0 => Err(
             "--contact is a total-lagrangian option: the updated-lagrangian formulation \
@@ -203,20 +242,19 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
         "updated-lagrangian" => {
             let mut ul = UpdatedLagrangian::seed();
             ul.viscosity = Some(cfg.scene.viscosity);
-            simulate(cfg, ul, launch)
+            simulate(cfg, ul, law, launch)
         }
         other => Err(format!("unknown formulation `{other}` (try --help)").into()),
     }
 }
 
-type Sim<Fs> = Simulation<
-    <Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, Kurumatani>,
-    Leapfrog,
->;
+type Sim<Fs, D> =
+    Simulation<<Fs as FormulationSpec>::Solver<CubicSpline, LinearElastic, CellGrid, D>, Leapfrog>;
 
-fn simulate<Fs: FormulationSpec>(
+fn simulate<Fs: FormulationSpec, D: DamageLaw>(
     cfg: DamConfig,
     spec: Fs,
+    law: D,
     launch: Launch,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let started = Instant::now();
@@ -250,7 +288,7 @@ fn simulate<Fs: FormulationSpec>(
         .neighbour_search(CellGrid::new())
         .material(material)
         .formulation(spec)
-        .damage(Kurumatani::new(k.concrete)?.with_equivalent_strain(model.equivalent_strain))
+        .damage(law)
         .undamaged_region(FOUNDATION)
         .bonds(model.bond_rule, DEFAULT_CRITICAL_DAMAGE)
         .stress_split(model.stress_split)
@@ -271,7 +309,7 @@ fn simulate<Fs: FormulationSpec>(
     if let Some(m) = water.added_mass {
         builder = builder.horizontal_added_mass(m);
     }
-    let mut sim: Sim<Fs> = builder.build()?;
+    let mut sim: Sim<Fs, D> = builder.build()?;
     let steps_total = (k.duration / sim.dt()).ceil();
     if steps_total > launch.max_steps as f64 {
         return Err(format!(
@@ -404,7 +442,7 @@ fn simulate<Fs: FormulationSpec>(
         Foundation::Rigid => Some(ground(&cfg)?),
         Foundation::Flush | Foundation::Wide { .. } => None,
     };
-    let ground_ref = |s: &Sim<Fs>| s.particles().position[base] - p0[base];
+    let ground_ref = |s: &Sim<Fs, D>| s.particles().position[base] - p0[base];
     let outcome = sim.run_until(k.duration, every, |s| {
         let g = ground_ref(s);
         let c = s.particles().position[crest] - p0[crest] - g;

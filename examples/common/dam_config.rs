@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use sph_fracture::bonds::BondDamageRule;
 use sph_fracture::damage::{EquivalentStrain, StressSplit};
 use sph_fracture::material::PlaneCondition;
-use sph_fracture::scenes::{Foundation, KoynaDam};
+use sph_fracture::scenes::{DamDamageLaw, Foundation, KoynaDam};
 use std::path::{Path, PathBuf};
 /// Which of the seed's two studies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -110,7 +110,7 @@ impl DamConfig {
             ("hourglass", self.hourglass.to_string()),
             ("contact", self.contact.to_string()),
             ("bond_rule", m.bond_rule.name().to_string()),
-            ("damage_law", "kurumatani".into()),
+            ("damage_law", m.damage_law.name().to_string()),
             ("equivalent_strain", m.equivalent_strain.name().to_string()),
             ("stress_split", m.stress_split.name().to_string()),
             ("plane", m.plane_name().to_string()),
@@ -134,6 +134,21 @@ impl DamConfig {
                 Some(("tensile_break_multiple", break_multiple.to_string()))
             }
             BondDamageRule::Max | BondDamageRule::Mean => None,
+        })
+        .chain(match m.damage_law {
+            DamDamageLaw::GradyKipp {
+                weibull_m,
+                reference_volume_m3,
+                flaw_seed,
+            } => vec![
+                ("weibull_m", weibull_m.to_string()),
+                (
+                    "weibull_reference_volume_m3",
+                    reference_volume_m3.to_string(),
+                ),
+                ("flaw_seed", flaw_seed.to_string()),
+            ],
+            DamDamageLaw::Kurumatani | DamDamageLaw::Oliver => Vec::new(),
         })
         .map(|(k, v)| (k.to_string(), v))
         .collect()
@@ -181,6 +196,15 @@ pub struct DamFlags {
     /// (default), rankine (largest principal strain) or mazars.
     #[arg(long, value_parser = ["modified-von-mises", "rankine", "mazars"])]
     equivalent_strain: Option<String>,
+    /// The concrete's damage law: kurumatani (the seed's, default),
+    /// oliver (energy-exact; spacings below 0.61 m) or grady-kipp (seeded
+    /// flaws, Weibull modulus 9 calibrated on 1 m³; needs --stress-split
+    /// spectral; config key scene.model.damage_law).
+    #[arg(long, value_parser = ["kurumatani", "oliver", "grady-kipp"])]
+    damage_law: Option<String>,
+    /// With --damage-law grady-kipp: the seed of the flaws; default 1.
+    #[arg(long, value_name = "N")]
+    flaw_seed: Option<u64>,
     /// Plane strain (default) or plane stress.
     #[arg(long, value_parser = ["strain", "stress"])]
     plane: Option<String>,
@@ -348,6 +372,20 @@ impl DamFlags {
             Some("mazars") => model.equivalent_strain = EquivalentStrain::Mazars,
             Some(_) => model.equivalent_strain = EquivalentStrain::ModifiedVonMises,
             None => {}
+        }
+        match (self.damage_law.as_deref(), model.damage_law) {
+            (Some("kurumatani"), _) => model.damage_law = DamDamageLaw::Kurumatani,
+            (Some("oliver"), _) => model.damage_law = DamDamageLaw::Oliver,
+            // A Grady–Kipp law of the configuration keeps its constants.
+            (Some(_), DamDamageLaw::GradyKipp { .. }) => {}
+            (Some(_), _) => model.damage_law = DamDamageLaw::grady_kipp(1),
+            (None, _) => {}
+        }
+        if let Some(seed) = self.flaw_seed {
+            match &mut model.damage_law {
+                DamDamageLaw::GradyKipp { flaw_seed, .. } => *flaw_seed = seed,
+                _ => return Err("--flaw-seed is an option of --damage-law grady-kipp".into()),
+            }
         }
         match self.plane.as_deref() {
             Some("stress") => model.plane = PlaneCondition::Stress,

@@ -61,18 +61,30 @@ impl DamageHistory {
         }
     }
 
-    /// Updates particle `i` for its full strain `strain`, undamaged energy
-    /// density `y` (J/m³) and volume `volume` (m²); returns the damage.
+    /// Undamaged state for `n` particles, each with the history variable
+    /// `law` starts it with ([`DamageLaw::initial_kappa`]).
+    pub fn for_law<D: DamageLaw>(law: &D, n: usize) -> Self {
+        Self {
+            kappa: (0..n).map(|i| law.initial_kappa(i)).collect(),
+            ..Self::new(n, 0.0)
+        }
+    }
+
+    /// Updates particle `i` for its full strain `strain` over a step of
+    /// `dt` (s), undamaged energy density `y` (J/m³) and volume `volume`
+    /// (m²); returns the damage.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn update<D: DamageLaw>(
         &mut self,
         law: &D,
         i: usize,
         strain: &SymTensor2,
+        dt: f64,
         y: f64,
         volume: f64,
     ) -> f64 {
-        let (k, d) = step(law, self.kappa[i], self.damage[i], strain);
+        let (k, d) = law.advance(i, self.kappa[i], self.damage[i], strain, dt);
         self.dissipated[i] += y * (d - self.damage[i]) * volume;
         self.kappa[i] = k;
         self.damage[i] = d;
@@ -81,7 +93,7 @@ impl DamageHistory {
 
     /// Updates every particle from its in-plane small strain `strain[i]`
     /// (the out-of-plane part follows from `material`'s plane condition)
-    /// and volume `volume(i)` (m²), in parallel; particles with
+    /// over a step of `dt` (s) and volume `volume(i)` (m²), in parallel; particles with
     /// `can_damage[i] == false` stay undamaged. The dissipated energy
     /// counts the energy that `split` lets damage release.
     #[allow(clippy::too_many_arguments)]
@@ -91,6 +103,7 @@ impl DamageHistory {
         material: &C,
         split: StressSplit,
         strain: &[SymTensor2],
+        dt: f64,
         volume: V,
         can_damage: Option<&[bool]>,
     ) where
@@ -105,7 +118,17 @@ impl DamageHistory {
             if can_damage.is_some_and(|c| !c[i]) {
                 return;
             }
-            advance_particle(law, material, split, &strain[i], volume(i), k, d, w);
+            advance_particle(
+                law,
+                material,
+                split,
+                &strain[i],
+                (i, dt),
+                volume(i),
+                k,
+                d,
+                w,
+            );
         });
         self.kappa = kappa;
         self.damage = damage;
@@ -119,8 +142,9 @@ impl DamageHistory {
 }
 
 /// Updates one particle's history `kappa`, damage `damage` and dissipated
-/// energy `dissipated` (J/m) for its in-plane small strain `strain` and
-/// volume `volume` (m²); returns whether the damage changed. The energy
+/// energy `dissipated` (J/m) for its in-plane small strain `strain`, its
+/// index and the step `(particle, dt)` (dt in s) and volume `volume` (m²);
+/// returns whether the damage changed. The energy
 /// dissipated is `split`'s driving energy times the damage increment.
 ///
 /// The common case, a strain that does not raise the history variable, is
@@ -132,6 +156,7 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     material: &C,
     split: StressSplit,
     strain: &SymTensor2,
+    step: (usize, f64),
     volume: f64,
     kappa: &mut f64,
     damage: &mut f64,
@@ -143,7 +168,7 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
         return false;
     }
     grow_damage(
-        law, material, split, strain, volume, kappa, damage, dissipated,
+        law, material, split, strain, step, volume, kappa, damage, dissipated,
     )
 }
 
@@ -156,13 +181,14 @@ pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
     material: &C,
     split: StressSplit,
     strain: &SymTensor2,
+    step: (usize, f64),
     volume: f64,
     kappa: &mut f64,
     damage: &mut f64,
     dissipated: &mut f64,
 ) -> bool {
     let full = material.full_strain(strain);
-    let (k1, d1) = step(law, *kappa, *damage, &full);
+    let (k1, d1) = law.advance(step.0, *kappa, *damage, &full, step.1);
     *dissipated += split.driving_energy(material, strain) * (d1 - *damage) * volume;
     let changed = d1 != *damage;
     *kappa = k1;
@@ -170,10 +196,11 @@ pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
     changed
 }
 
-/// One update of `(κ, D)` for a strain: `κ ← max(κ, ε_eq)`, `D = D(κ)`,
-/// never below the previous damage.
+/// One update of a history law's `(κ, D)` for a strain: `κ ← max(κ,
+/// ε_eq)`, `D = D(κ)`, never below the previous damage
+/// ([`DamageLaw::advance`] of particle 0 over no time; a rate law's damage
+/// does not grow in it).
 #[inline]
 pub fn step<D: DamageLaw>(law: &D, kappa: f64, damage: f64, strain: &SymTensor2) -> (f64, f64) {
-    let k = kappa.max(law.equivalent_strain(strain));
-    (k, law.damage(k).max(damage))
+    law.advance(0, kappa, damage, strain, 0.0)
 }

@@ -1,13 +1,16 @@
 //! Damage: the laws that soften a material as it cracks, and the
 //! equivalent strain they are driven by.
 //!
-//! A law maps a history variable `κ` (the largest equivalent strain a
-//! particle has seen) to a damage `D ∈ [0, D_MAX]`; the stress is
-//! `σ = (1 - D) C : ε` (secant unloading, no healing). Laws are generic
+//! A history law maps a history variable `κ` (the largest equivalent
+//! strain a particle has seen) to a damage `D ∈ [0, D_MAX]`; a rate law
+//! ([`GradyKipp`]) grows the damage with time while its flaws are active.
+//! The stress is `σ = (1 - D) C : ε` (secant unloading, no healing), or its
+//! tension-only form ([`StressSplit::Spectral`]). Laws are generic
 //! parameters of the formulations: with [`NoDamage`] the damage work is
 //! compiled away.
 
 mod equivalent_strain;
+mod grady_kipp;
 pub(crate) mod history;
 mod kurumatani;
 mod no_damage;
@@ -15,6 +18,7 @@ mod oliver;
 mod stress_split;
 
 pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds, EquivalentStrain};
+pub use grady_kipp::GradyKipp;
 pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
 pub use no_damage::NoDamage;
@@ -70,8 +74,59 @@ pub trait DamageLaw: Clone + Send + Sync + std::fmt::Debug {
         })
     }
 
-    /// Damage for history variable `kappa` (dimensionless), in `[0, D_MAX]`.
+    /// Damage of a history law for history variable `kappa`
+    /// (dimensionless), in `[0, D_MAX]`. A rate law, whose damage is not a
+    /// function of `κ`, returns NaN.
     fn damage(&self, kappa: f64) -> f64;
+
+    /// One update of particle `particle`'s history `kappa` and damage
+    /// `damage` for its full strain `strain` over a step of `dt` (s);
+    /// returns the new `(κ, D)`, `D` never below `damage`. The formulations
+    /// call it only where [`DamageLaw::exceeds`] holds. The default is the
+    /// history law's: `κ ← max(κ, ε_eq)`, `D = max(D(κ), damage)`.
+    #[inline]
+    fn advance(
+        &self,
+        particle: usize,
+        kappa: f64,
+        damage: f64,
+        strain: &SymTensor2,
+        dt: f64,
+    ) -> (f64, f64) {
+        let _ = (particle, dt);
+        let k = kappa.max(self.equivalent_strain(strain));
+        (k, self.damage(k).max(damage))
+    }
+
+    /// The law prepared for the particles it acts on: their reference
+    /// volumes `volume` (m², per metre of thickness) and which may damage
+    /// (`None`: all). The formulations call it when they are built. The
+    /// default returns the law unchanged.
+    fn for_particles(self, volume: &[f64], can_damage: Option<&[bool]>) -> Result<Self> {
+        let _ = (volume, can_damage);
+        Ok(self)
+    }
+
+    /// The history variable `κ` particle `particle` starts with (the
+    /// threshold unless the law says otherwise).
+    fn initial_kappa(&self, particle: usize) -> f64 {
+        let _ = particle;
+        self.threshold()
+    }
+
+    /// Whether the damage grows with time at a fixed strain (a rate law):
+    /// such a law needs an integrator with one force evaluation per step,
+    /// which the builder checks. False unless the law says otherwise.
+    fn is_rate_law(&self) -> bool {
+        false
+    }
+
+    /// Whether the law is defined with tension-only degradation: the
+    /// builder then refuses any stress split but
+    /// [`StressSplit::Spectral`]. False unless the law says otherwise.
+    fn degrades_tension_only(&self) -> bool {
+        false
+    }
 
     /// Damage threshold `κ0` (dimensionless).
     fn threshold(&self) -> f64;

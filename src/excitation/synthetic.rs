@@ -93,7 +93,7 @@ impl SyntheticSpec {
     pub fn generate(&self, direction: DVec2) -> Result<Record> {
         self.validate()?;
         let n = (self.duration / self.dt).round() as usize + 1;
-        let mut rng = SplitMix64(self.seed);
+        let mut rng = crate::random::SplitMix64(self.seed);
         let (w, z) = (self.omega_g, self.zeta_g);
         let (mut x, mut v) = (0.0_f64, 0.0_f64);
         let mut acc = Vec::with_capacity(n);
@@ -136,28 +136,5 @@ impl SyntheticRecord {
             vertical: SyntheticSpec::firm_ground(0.312, 10.0, seed.wrapping_add(0x9E37_79B9))
                 .generate(DVec2::Y)?,
         })
-    }
-}
-
-/// SplitMix64 with Box–Muller normals: small, fast, and the same on every
-/// platform.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 }

@@ -169,10 +169,7 @@ pub fn predict_stability_limit<F: Formulation>(
 }
 
 /// A number in [0, 1) from an integer (SplitMix64).
-fn hash01(mut x: u64) -> f64 {
-    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^= x >> 31;
-    (x >> 11) as f64 / (1u64 << 53) as f64
+fn hash01(x: u64) -> f64 {
+    use crate::random::{mix64, unit, GOLDEN};
+    unit(mix64(x.wrapping_add(GOLDEN)))
 }

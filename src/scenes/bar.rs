@@ -52,6 +52,13 @@ pub fn pull_bar<D: DamageLaw>(
     }
     let dx = length / n as f64;
     let h = band_width.unwrap_or(dx);
+    let probe = make_law(material)?;
+    if probe.is_rate_law() {
+        return Err(Error::IncompatibleParts(format!(
+            "the quasi-static bar needs a history law, and {} is a rate law",
+            probe.name()
+        )));
+    }
     let mut weak = material;
     weak.tensile_strength *= 0.99;
     let law = make_law(weak)?.with_band_width(h)?;
@@ -100,8 +107,12 @@ pub enum StrainPath {
 /// Work per unit volume (J/m³) that a particle absorbs along `path` until
 /// `law` reaches its damage cap: the energy its crack band dissipates per
 /// unit volume. For uniaxial stress this is `G_f/h + f_t²/(2E)`
-/// (Kurumatani) or `G_f/h` (Oliver), less the tail beyond the cap.
+/// (Kurumatani) or `G_f/h` (Oliver), less the tail beyond the cap. NaN for
+/// a rate law, whose damage does not follow from the strain path alone.
 pub fn softening_work<D: DamageLaw>(law: &D, young: f64, poisson: f64, path: StrainPath) -> f64 {
+    if law.is_rate_law() {
+        return f64::NAN;
+    }
     walk_softening(law, young, poisson, path, |_, _| {})
 }
 

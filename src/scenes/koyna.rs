@@ -389,13 +389,11 @@ impl KoynaDam {
     fn jitter(&self, i: usize) -> DVec2 {
         // SplitMix64 of the seed and the index, one draw per component.
         let draw = |k: u64| {
-            let mut z = self
+            use crate::random::{mix64, unit, GOLDEN};
+            let z = self
                 .jitter_seed
-                .wrapping_add((2 * i as u64 + k).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                .wrapping_add((2 * i as u64 + k).wrapping_mul(GOLDEN));
+            unit(mix64(z)) - 0.5
         };
         DVec2::new(draw(0), draw(1)) * (self.lattice_jitter * self.dx)
     }

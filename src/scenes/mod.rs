@@ -18,7 +18,7 @@ pub use dam_cracks::{
     displaced_beyond, largest_displacement, BondDirections, DamCracks, CUT_THROUGH_M, INTERIOR_M,
     NECK_BAND_M,
 };
-pub use dam_model::DamModel;
+pub use dam_model::{DamDamageLaw, DamModel};
 pub use koyna::{Foundation, KoynaDam, DAM, FOUNDATION};
 pub use measure::FreeVibration;
 pub use notched::NotchedPlate;

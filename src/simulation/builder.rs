@@ -434,6 +434,23 @@ where
         if let Some(m) = &common.added_mass {
             m.check(particles.len())?;
         }
+        if self.damage.degrades_tension_only() && common.stress_split != StressSplit::Spectral {
+            return Err(Error::IncompatibleParts(format!(
+                "the {} damage law degrades tension only: set \
+                 `stress_split(StressSplit::Spectral)` (this simulation has the {} split)",
+                self.damage.name(),
+                common.stress_split.name()
+            )));
+        }
+        if self.damage.is_rate_law() && self.integrator.evaluations_per_step() != 1 {
+            return Err(Error::IncompatibleParts(format!(
+                "the {} damage law grows damage with time, once per step, and the {} \
+                 integrator evaluates the forces {} times a step: use Leapfrog",
+                self.damage.name(),
+                self.integrator.name(),
+                self.integrator.evaluations_per_step()
+            )));
+        }
         if common.stress_split != StressSplit::Isotropic && !D::ACTIVE {
             return Err(Error::IncompatibleParts(format!(
                 "the {} stress split degrades stress by damage, and this simulation has no \

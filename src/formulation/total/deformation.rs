@@ -266,6 +266,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                         &self.material,
                         self.split,
                         &strain_of(l),
+                        (i, self.damage_dt),
                         p.volume[i],
                         &mut out.kappa[row],
                         &mut out.damage[row],

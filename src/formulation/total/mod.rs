@@ -155,6 +155,9 @@ impl<BS: BondStore> FormulationSpec for TotalLagrangian<BS> {
 pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
     opts: TotalLagrangian<BS>,
     law: D,
+    /// The step (s) the next force evaluation advances a rate law's damage
+    /// by: set by `advance`, spent by `accelerations`.
+    damage_dt: f64,
     /// How damage degrades the stress.
     split: StressSplit,
     /// Whether the bond factors follow the bonds' stretch (the `Tensile`
@@ -265,6 +268,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         p: &Particles,
     ) -> Result<Self> {
         let n = p.len();
+        let law = parts
+            .damage
+            .clone()
+            .for_particles(&p.volume, parts.can_damage.as_deref())?;
         let has_extra_force = opts.hourglass > 0.0 || opts.contact_distance.is_some();
         let kernel = parts.kernel;
         let mut search = parts.search;
@@ -310,10 +317,11 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             parts.material.shear_modulus(),
         );
         let mut s = Self {
-            history: DamageHistory::new(n, parts.damage.threshold()),
+            history: DamageHistory::for_law(&law, n),
             can_damage: parts.can_damage.clone(),
             block_can_damage,
-            law: parts.damage,
+            law,
+            damage_dt: 0.0,
             split: parts.stress_split,
             reads_stretch: D::ACTIVE && parts.bond_rule.reads_stretch(),
             springs,
@@ -496,14 +504,21 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         Ok(())
     }
 
-    fn advance(&mut self, _dt: f64, _p: &mut Particles) {}
+    fn advance(&mut self, dt: f64, _p: &mut Particles) {
+        // The deformation is evaluated with the forces; a rate law's damage
+        // advances there by this step.
+        self.damage_dt = dt;
+    }
 
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         self.update_correction(p);
         if !std::mem::take(&mut self.displacement_current) {
             self.displacement.copy_from(p);
         }
-        if self.update_particles(p) > 0 || self.reads_stretch {
+        let changed = self.update_particles(p);
+        // A second evaluation without a step between adds no rate damage.
+        self.damage_dt = 0.0;
+        if changed > 0 || self.reads_stretch {
             self.update_bonds(p);
         }
         if self.has_extra_force {

@@ -303,6 +303,7 @@ fn lane_passes_in(build: lanes::Build) {
                     m,
                     split,
                     &e,
+                    (i, s.damage_dt),
                     p.volume[i],
                     &mut k,
                     &mut d,

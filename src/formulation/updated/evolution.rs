@@ -57,6 +57,9 @@ impl<
 
     fn advance(&mut self, dt: f64, p: &mut Particles) {
         use rayon::prelude::*;
+        // A rate law's damage advances by this step at the next force
+        // evaluation.
+        self.damage_dt = dt;
         (
             self.state.par_iter_mut(),
             self.state_rate.par_iter(),
@@ -80,6 +83,9 @@ impl<
     fn accelerations(&mut self, p: &Particles, acc: &mut [DVec2]) {
         if D::ACTIVE {
             self.update_damage(p);
+            // A second evaluation without a step between adds no rate
+            // damage.
+            self.damage_dt = 0.0;
         }
         let beta = self.beta;
         let mut stress = std::mem::take(&mut self.stress);

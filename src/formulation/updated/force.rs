@@ -408,6 +408,7 @@ impl<
             &self.material,
             self.split,
             &self.state,
+            self.damage_dt,
             |i| p.mass[i] / p.density[i],
             self.can_damage.as_deref(),
         );

@@ -221,6 +221,9 @@ pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos, BS = PseudoSprings
     /// The equation of state of [`UlStress::EosDeviator`].
     eos: E,
     law: D,
+    /// The step (s) the next force evaluation advances a rate law's damage
+    /// by: set by `advance`, spent by `accelerations`.
+    damage_dt: f64,
     /// How damage degrades the stress: [`StressSplit::Spectral`] degrades
     /// the tensile part; [`StressSplit::Isotropic`] leaves the stress
     /// whole (the bond factors carry the damage).
@@ -303,6 +306,10 @@ impl<
         p: &Particles,
     ) -> Result<Self> {
         let n = p.len();
+        let law = parts
+            .damage
+            .clone()
+            .for_particles(&p.volume, parts.can_damage.as_deref())?;
         let h = parts.kernel.smoothing_length();
         let rho0 = parts.material.density();
         let eos = match &opts.equation_of_state {
@@ -340,9 +347,10 @@ impl<
             None
         };
         let mut s = Self {
-            history: DamageHistory::new(n, parts.damage.threshold()),
+            history: DamageHistory::for_law(&law, n),
             can_damage: parts.can_damage.clone(),
-            law: parts.damage.clone(),
+            law,
+            damage_dt: 0.0,
             split: parts.stress_split,
             reads_stretch: D::ACTIVE && parts.bond_rule.reads_stretch(),
             springs,
