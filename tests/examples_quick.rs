@@ -624,6 +624,11 @@ fn dam_example_interrupted_writes_what_it_did() {
         "{summary}\n{rest:?}"
     );
     assert!(out.join("crest_and_base.csv").exists());
+    // A run that stopped early is not called standing or fallen.
+    assert!(
+        rest.iter().any(|l| l.contains("NOT JUDGED STANDING")),
+        "{rest:?}"
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -442,6 +442,11 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
     );
     match (s.dam_standing, s.largest_dam_displacement_m) {
         (true, Some(m)) => println!("the dam stands (largest dam displacement {m:.3} m)"),
+        (false, Some(m)) if !s.completed => println!(
+            "NOT JUDGED STANDING: the run stopped at t = {:.4} s, before its end (largest dam \
+             displacement then {m:.2} m; {} of {} dam particles beyond {STANDING_LIMIT_M} m)",
+            s.simulated_time_s, s.dam_particles_displaced, s.dam_particles
+        ),
         (false, Some(m)) => println!(
             "THE DAM DOES NOT STAND: a dam particle moved {m:.2} m relative to the base (limit {STANDING_LIMIT_M} m); {} of {} dam particles moved more than that",
             s.dam_particles_displaced, s.dam_particles
