@@ -142,3 +142,57 @@ fn a_matrix_it_cannot_run_is_refused_before_any_run() {
     assert!(!ok && text.contains("none.json"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The fields of a CSV line, split at commas outside double quotes (run
+/// labels hold commas).
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+#[test]
+fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
+    let dir = std::env::temp_dir().join(format!("sph_crack_study_gk_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let matrix =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/crack_study_grady_kipp.json");
+    let out = dir.display().to_string();
+    let (ok, text) = crack_study(&[
+        "--quick",
+        "--matrix",
+        matrix.to_str().unwrap(),
+        "--out",
+        &out,
+    ]);
+    assert!(ok, "{text}");
+    let csv = std::fs::read_to_string(dir.join("crack_study.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 7, "{csv}");
+    let header = csv_fields(lines[0]);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines[1..].iter().map(|l| csv_fields(l)).collect();
+    let laws: Vec<&str> = rows.iter().map(|r| r[col("damage_law")].as_str()).collect();
+    assert_eq!(
+        laws,
+        [
+            "grady-kipp",
+            "grady-kipp",
+            "kurumatani",
+            "grady-kipp",
+            "grady-kipp",
+            "grady-kipp"
+        ],
+        "{csv}"
+    );
+    assert_eq!(rows[1][col("flaw_seed")], "2", "{csv}");
+    assert_eq!(rows[3][col("synthetic_seed")], "1968", "{csv}");
+    std::fs::remove_dir_all(&dir).ok();
+}
