@@ -130,6 +130,7 @@ impl ImageSheet {
                 BitMapBackend::with_buffer(sheet.as_mut(), (sheet_w, sheet_h)).into_drawing_area();
             let big = (FONT, 20).into_font().color(&BLACK);
             for (line, text) in self.title.lines().take(2).enumerate() {
+                let text = fitted(&root, text, &big, sheet_w.saturating_sub(20));
                 root.draw(&Text::new(text, (10, 6 + 26 * line as i32), big.clone()))
                     .map_err(|e| draw_error(path, e))?;
             }
@@ -138,6 +139,7 @@ impl ImageSheet {
                 let (x, y) = origin(k);
                 for (line, text) in panel.title.lines().take(2).enumerate() {
                     let at = (x as i32 + 8, (y + 4) as i32 + 19 * line as i32);
+                    let text = fitted(&root, text, &small, w.saturating_sub(16));
                     root.draw(&Text::new(text, at, small.clone()))
                         .map_err(|e| draw_error(path, e))?;
                 }
@@ -146,6 +148,29 @@ impl ImageSheet {
         }
         sheet.save(path).map_err(|e| io_error(path, e))
     }
+}
+
+/// `text` as it fits in `width` px in `style`: whole, or cut and ended
+/// with "…", so that a long title does not run into its neighbour.
+fn fitted<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    style: &TextStyle,
+    width: u32,
+) -> String {
+    let fits = |s: &str| {
+        area.estimate_text_size(s, style)
+            .is_ok_and(|(w, _)| w <= width)
+    };
+    if fits(text) {
+        return text.to_string();
+    }
+    let chars: Vec<char> = text.chars().collect();
+    (0..chars.len())
+        .rev()
+        .map(|n| chars[..n].iter().collect::<String>() + "…")
+        .find(|s| fits(s))
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -205,6 +230,37 @@ mod tests {
             .flat_map(|x| (SHEET_TITLE_PX..top).map(move |y| (x, y)))
             .any(|(x, y)| back.get_pixel(x, y).0[0] < 128);
         assert!(inked, "no title drawn");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_long_title_is_cut_to_its_panel() {
+        let dir = std::env::temp_dir().join(format!("sph_sheet_long_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let white = png(&dir, "white.png", (100, 100), [255, 255, 255]);
+        let panel = |title: &str| SheetPanel {
+            title: title.into(),
+            image: white.clone(),
+        };
+        let sheet = ImageSheet {
+            title: "a sheet title much longer than the two narrow panels below it".into(),
+            panels: vec![panel(&"a long label ".repeat(8)), panel("")],
+            columns: 2,
+            panel_width: 120,
+        };
+        let out = dir.join("sheet.png");
+        sheet.write_png(&out).unwrap();
+        let back = image::open(&out).unwrap().to_rgb8();
+        // No ink from the first title in the second panel's title band.
+        let band = SHEET_TITLE_PX..SHEET_TITLE_PX + PANEL_TITLE_PX;
+        let spilled = (120..240)
+            .flat_map(|x| band.clone().map(move |y| (x, y)))
+            .any(|(x, y)| back.get_pixel(x, y).0[0] < 200);
+        assert!(!spilled, "the first panel's title ran into the second");
+        let inked = (0..120)
+            .flat_map(|x| band.clone().map(move |y| (x, y)))
+            .any(|(x, y)| back.get_pixel(x, y).0[0] < 128);
+        assert!(inked, "the cut title was not drawn");
         std::fs::remove_dir_all(&dir).ok();
     }
 
