@@ -185,10 +185,11 @@ impl GradyKipp {
     }
 
     /// Assigns the flaws to particles of volumes `volume` (m²: m³ per metre
-    /// of thickness), those with `can_damage[i] == false` excluded.
+    /// of thickness), those with `can_damage[i] == false` excluded
+    /// (`can_damage` as long as `volume`, which the caller checks).
     fn assign(&self, volume: &[f64], can_damage: Option<&[bool]>) -> Result<Flaws> {
         let n = volume.len();
-        let damageable = |i: usize| can_damage.is_none_or(|c| c.get(i).copied().unwrap_or(true));
+        let damageable = |i: usize| can_damage.is_none_or(|c| c[i]);
         let mut cumulative = Vec::new();
         let mut owner = Vec::new();
         let mut total = 0.0;

@@ -143,7 +143,7 @@ impl DamageHistory {
 
 /// Updates one particle's history `kappa`, damage `damage` and dissipated
 /// energy `dissipated` (J/m) for its in-plane small strain `strain`, its
-/// index and the step `(particle, dt)` (dt in s) and volume `volume` (m²);
+/// index and the step `at = (particle, dt)` (dt in s) and volume `volume` (m²);
 /// returns whether the damage changed. The energy
 /// dissipated is `split`'s driving energy times the damage increment.
 ///
@@ -156,7 +156,7 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
     material: &C,
     split: StressSplit,
     strain: &SymTensor2,
-    step: (usize, f64),
+    at: (usize, f64),
     volume: f64,
     kappa: &mut f64,
     damage: &mut f64,
@@ -168,7 +168,7 @@ pub fn advance_particle<D: DamageLaw, C: Constitutive>(
         return false;
     }
     grow_damage(
-        law, material, split, strain, step, volume, kappa, damage, dissipated,
+        law, material, split, strain, at, volume, kappa, damage, dissipated,
     )
 }
 
@@ -181,14 +181,14 @@ pub(crate) fn grow_damage<D: DamageLaw, C: Constitutive>(
     material: &C,
     split: StressSplit,
     strain: &SymTensor2,
-    step: (usize, f64),
+    at: (usize, f64),
     volume: f64,
     kappa: &mut f64,
     damage: &mut f64,
     dissipated: &mut f64,
 ) -> bool {
     let full = material.full_strain(strain);
-    let (k1, d1) = law.advance(step.0, *kappa, *damage, &full, step.1);
+    let (k1, d1) = law.advance(at.0, *kappa, *damage, &full, at.1);
     *dissipated += split.driving_energy(material, strain) * (d1 - *damage) * volume;
     let changed = d1 != *damage;
     *kappa = k1;

@@ -52,16 +52,15 @@ pub fn pull_bar<D: DamageLaw>(
     }
     let dx = length / n as f64;
     let h = band_width.unwrap_or(dx);
-    let probe = make_law(material)?;
-    if probe.is_rate_law() {
-        return Err(Error::IncompatibleParts(format!(
-            "the quasi-static bar needs a history law, and {} is a rate law",
-            probe.name()
-        )));
-    }
     let mut weak = material;
     weak.tensile_strength *= 0.99;
     let law = make_law(weak)?.with_band_width(h)?;
+    if law.is_rate_law() {
+        return Err(Error::IncompatibleParts(format!(
+            "the quasi-static bar needs a history law, and {} is a rate law",
+            law.name()
+        )));
+    }
     let e = material.young_modulus;
     let mut peak: f64 = 0.0;
     let mut curve = Vec::new();

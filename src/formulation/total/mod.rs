@@ -270,7 +270,6 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let n = p.len();
         let law = parts
             .damage
-            .clone()
             .for_particles(&p.volume, parts.can_damage.as_deref())?;
         let has_extra_force = opts.hourglass > 0.0 || opts.contact_distance.is_some();
         let kernel = parts.kernel;

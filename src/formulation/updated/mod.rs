@@ -308,7 +308,6 @@ impl<
         let n = p.len();
         let law = parts
             .damage
-            .clone()
             .for_particles(&p.volume, parts.can_damage.as_deref())?;
         let h = parts.kernel.smoothing_length();
         let rho0 = parts.material.density();
