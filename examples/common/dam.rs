@@ -435,7 +435,8 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
             Study::Koyna => "koyna",
         },
         k.duration,
-    );
+    )
+    .resuming_at(sim.time(), sim.steps());
     // On a rigid base the ground moves only in the record: its velocity
     // is read there, not off the (fixed) base.
     let ground_probe = match k.foundation {

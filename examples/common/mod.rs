@@ -67,6 +67,9 @@ pub struct Progress {
     last_line: Option<Instant>,
     label: String,
     total: f64,
+    /// The simulated time (s) and step count at which this timing began
+    /// (not zero for a resumed run).
+    from: (f64, u64),
 }
 
 /// Seconds between two plain progress lines when stderr is not a terminal.
@@ -92,6 +95,20 @@ impl Progress {
             last_line: None,
             label: label.into(),
             total,
+            from: (0.0, 0),
+        }
+    }
+
+    /// The same bar for a run that resumes at `done` simulated seconds
+    /// after `steps` steps: its rate and time left count only what this
+    /// process runs.
+    pub fn resuming_at(self, done: f64, steps: u64) -> Self {
+        let frac = (done / self.total).clamp(0.0, 1.0);
+        self.bar.set_position((frac * BAR_LENGTH as f64) as u64);
+        self.bar.reset_eta();
+        Self {
+            from: (done, steps),
+            ..self
         }
     }
 
@@ -109,6 +126,7 @@ impl Progress {
             last_line: None,
             label: label.into(),
             total: f64::NAN,
+            from: (0.0, 0),
         }
     }
 
@@ -141,14 +159,9 @@ impl Progress {
     pub fn update(&mut self, done: f64, steps: u64) {
         let elapsed = self.start.elapsed().as_secs_f64();
         let frac = (done / self.total).clamp(0.0, 1.0);
-        let rate = steps as f64 / elapsed.max(1e-9);
+        let (rate, eta) = rate_and_time_left(elapsed, self.from, (done, steps), self.total);
         let text = format!("t = {done:.4} s  {rate:.0} steps/s");
         if self.plain_line_due() {
-            let eta = if frac > 0.0 {
-                elapsed * (1.0 - frac) / frac
-            } else {
-                f64::NAN
-            };
             eprintln!(
                 "{}: {:5.1} %  {text}  ETA {}",
                 self.label,
@@ -165,6 +178,21 @@ impl Progress {
         self.bar.finish_and_clear();
         self.start.elapsed().as_secs_f64()
     }
+}
+
+/// Steps per second and wall seconds left of a run of `total` simulated
+/// seconds that went from `from` to `now` (simulated s, steps) in
+/// `elapsed` wall seconds; the time left is NaN before any progress.
+fn rate_and_time_left(elapsed: f64, from: (f64, u64), now: (f64, u64), total: f64) -> (f64, f64) {
+    let elapsed = elapsed.max(1e-9);
+    let rate = now.1.saturating_sub(from.1) as f64 / elapsed;
+    let done = now.0 - from.0;
+    let left = if done > 0.0 {
+        elapsed * (total - now.0).max(0.0) / done
+    } else {
+        f64::NAN
+    };
+    (rate, left)
 }
 
 /// `1h02m`, `3m05s` or `12s`.
@@ -216,4 +244,38 @@ pub fn write_text_csv(
         text.push('\n');
     }
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()).into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_fresh_run_is_timed_from_its_start() {
+        // 1 000 steps and 1 of 10 simulated seconds in 10 s of wall time.
+        let (rate, left) = rate_and_time_left(10.0, (0.0, 0), (1.0, 1000), 10.0);
+        assert_eq!(rate, 100.0);
+        assert_eq!(left, 90.0);
+    }
+
+    #[test]
+    fn a_resumed_run_counts_only_what_it_ran() {
+        // Resumed at 5 s after 50 000 steps; 1 000 steps and 0.1 s later,
+        // 10 s of wall time on: 100 steps/s and 49 s of simulated time
+        // left at 0.1 s per 10 s.
+        let (rate, left) = rate_and_time_left(10.0, (5.0, 50_000), (5.1, 51_000), 10.0);
+        assert_eq!(rate, 100.0);
+        assert!((left - 490.0).abs() < 1e-9, "{left}");
+        assert!(rate_and_time_left(1.0, (5.0, 50_000), (5.0, 50_000), 10.0)
+            .1
+            .is_nan());
+    }
+
+    #[test]
+    fn durations_read_as_hours_minutes_or_seconds() {
+        assert_eq!(format_duration(3720.0), "1h02m");
+        assert_eq!(format_duration(185.0), "3m05s");
+        assert_eq!(format_duration(12.0), "12s");
+        assert_eq!(format_duration(f64::NAN), "--");
+    }
 }
