@@ -196,3 +196,47 @@ fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
     assert_eq!(rows[3][col("synthetic_seed")], "1968", "{csv}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
+    let dir = std::env::temp_dir().join(format!("sph_crack_study_niwa_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let matrix = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/crack_study_niwa.json");
+    let out = dir.display().to_string();
+    let (ok, text) = crack_study(&[
+        "--quick",
+        "--matrix",
+        matrix.to_str().unwrap(),
+        "--out",
+        &out,
+    ]);
+    assert!(ok, "{text}");
+    let csv = std::fs::read_to_string(dir.join("crack_study.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 6, "{csv}");
+    let header = csv_fields(lines[0]);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<Vec<String>> = lines[1..].iter().map(|l| csv_fields(l)).collect();
+    let column =
+        |name: &str| -> Vec<String> { rows.iter().map(|r| r[col(name)].clone()).collect() };
+    assert!(
+        column("example").iter().all(|e| e == "niwa_sinusoidal"),
+        "{csv}"
+    );
+    assert_eq!(
+        column("reservoir_level_m"),
+        ["0", "91.75", "0", "0", "91.75"],
+        "{csv}"
+    );
+    assert_eq!(
+        column("foundation"),
+        ["wide", "flush", "flush", "flush", "wide"],
+        "{csv}"
+    );
+    assert_eq!(
+        column("stress_split"),
+        ["spectral", "spectral", "spectral", "isotropic", "spectral"],
+        "{csv}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
