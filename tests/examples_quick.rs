@@ -632,6 +632,78 @@ fn dam_example_interrupted_writes_what_it_did() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+#[cfg(unix)]
+#[test]
+fn an_interrupted_dam_run_writes_a_checkpoint_and_resumes_from_it() {
+    use std::io::{BufRead, BufReader, Read};
+    let out = std::env::temp_dir().join(format!("sph_quick_int_ckpt_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    // Checkpoints are on (the default every 100 000 steps), but the run is
+    // stopped long before the first one is due.
+    let args = ["--quick", "--duration", "3", "--out"];
+    let mut child = Command::new(example("niwa_sinusoidal"))
+        .args(args)
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Stopped once its first progress line says the run is under way.
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    loop {
+        line.clear();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "no progress line");
+        if line.starts_with("niwa:") && line.contains('%') {
+            break;
+        }
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    assert!(!child.wait().unwrap().success(), "{rest}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["completed"], false, "{summary}");
+    let stopped_at = summary["steps"].as_u64().unwrap();
+    assert!(
+        stopped_at > 0 && out.join("checkpoint.json").exists(),
+        "{rest}"
+    );
+    // The resumed run starts at the step where the interrupted one stopped
+    // and ends where an uninterrupted one does.
+    let resumed = Command::new(example("niwa_sinusoidal"))
+        .args(args)
+        .arg(&out)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&resumed.stdout);
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{said}\n{err}");
+    assert!(
+        said.contains(&format!("step {stopped_at}\n")),
+        "resumed elsewhere than step {stopped_at}: {said}"
+    );
+    let whole = run_in(
+        "niwa_sinusoidal",
+        &out.join("whole"),
+        &["--duration", "3"],
+        &[],
+    );
+    let done: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let whole: serde_json::Value = serde_json::from_str(&whole).unwrap();
+    for key in ["steps", "peak_crest_displacement_m", "completed"] {
+        assert_eq!(done[key], whole[key], "{key}");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
 #[test]
 fn command_lines_are_checked() {
     let all = [

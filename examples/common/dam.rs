@@ -468,7 +468,11 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
         if s.steps() % frame_every < every {
             write_fracture_frame(&mut series, s)?;
         }
-        if cfg.checkpoint_every > 0 && s.steps() % cfg.checkpoint_every < every {
+        // Ctrl-C stops the run after this step; with checkpoints on, it
+        // writes one first, so that `--resume` loses nothing.
+        let interrupted = run_folder::interrupted();
+        let due = s.steps() % cfg.checkpoint_every.max(1) < every;
+        if cfg.checkpoint_every > 0 && (due || interrupted) {
             let run_state = RunState {
                 history: history.clone(),
                 first_damage: first_damage.map(|(t, x)| (t, [x.x, x.y])),
@@ -480,7 +484,7 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
             s.write_checkpoint(&checkpoint, &identity, &run_state)?;
         }
         progress.update(s.time(), s.steps());
-        if run_folder::interrupted() {
+        if interrupted {
             return Err(sph_fracture::Error::Interrupted);
         }
         Ok(())

@@ -240,7 +240,8 @@ pub struct DamFlags {
     /// VTK frames over the run; default 40.
     #[arg(long, value_name = "N")]
     frames: Option<u64>,
-    /// Write OUT/checkpoint.json every N steps; default 100000, 0: never.
+    /// Write OUT/checkpoint.json every N steps and when Ctrl-C stops the
+    /// run; default 100000, 0: never.
     #[arg(long, value_name = "N")]
     checkpoint_every: Option<u64>,
     /// Continue from OUT/checkpoint.json (same configuration).
