@@ -381,3 +381,29 @@ fn the_spectral_split_keeps_a_damaged_particles_compression_and_no_tension() {
         }
     }
 }
+
+/// The correction matrix rule that docs/physics.md states: the exact
+/// inverse above the floor `|det M| > 1e-6 ‖M‖²`, the identity at or
+/// below it, and so an amplification up to about 10⁶ for a matrix just
+/// above it (docs/crack_study.md measures what that does to the dam).
+#[test]
+fn the_correction_is_the_inverse_above_its_floor_and_the_identity_below() {
+    // Whole support: M ≈ I, inverted exactly.
+    let m = DMat2::from_cols(DVec2::new(1.02, 0.03), DVec2::new(0.03, 0.97));
+    let b = invert_or_identity(m);
+    assert!((m * b).abs_diff_eq(DMat2::IDENTITY, 1e-14));
+    // Bonds on one line only (the x axis): singular, no correction.
+    let line = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::ZERO);
+    assert_eq!(invert_or_identity(line), DMat2::IDENTITY);
+    // The same with a nearly broken bond across (f = 0.001): just above
+    // the floor, so the across direction is scaled by 1/0.0005.
+    let weak = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::new(0.0, 5e-4));
+    assert!(weak.determinant() > 1e-6 * (0.36 + 2.5e-7));
+    assert!((invert_or_identity(weak).y_axis.y - 2000.0).abs() < 1e-9);
+    // Below the floor it is the identity again.
+    let weaker = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::new(0.0, 5e-7));
+    assert_eq!(invert_or_identity(weaker), DMat2::IDENTITY);
+    // A matrix with a non-finite entry is never inverted.
+    let bad = DMat2::from_cols(DVec2::new(f64::NAN, 0.0), DVec2::new(0.0, 1.0));
+    assert_eq!(invert_or_identity(bad), DMat2::IDENTITY);
+}
