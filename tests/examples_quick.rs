@@ -705,6 +705,41 @@ fn an_interrupted_dam_run_writes_a_checkpoint_and_resumes_from_it() {
 }
 
 #[test]
+fn the_summary_counts_the_nearly_cut_particles_whose_correction_is_amplified() {
+    let base = std::env::temp_dir().join(format!("sph_quick_amplified_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let amplified = |name: &str, folder: &str, args: &[&str]| -> serde_json::Value {
+        let s = run_in(name, &base.join(folder), args, &["summary.json"]);
+        let v: serde_json::Value = serde_json::from_str(&s).unwrap();
+        v["amplified_corrections"].clone()
+    };
+    // Undamaged: every correction is about the identity.
+    assert_eq!(amplified("niwa_sinusoidal", "whole", &[]), 0);
+    // Concrete three times weaker cracks at the neck within the 0.3 s,
+    // and some particles there are left with nearly cut bonds.
+    let out = base.join("weak");
+    let r = Command::new(example("niwa_sinusoidal"))
+        .args(["--quick", "--tensile-strength", "1.0e6", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(r.status.success());
+    let said = String::from_utf8_lossy(&r.stdout);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let n = v["amplified_corrections"].as_u64().unwrap();
+    assert!(n > 0, "{v}");
+    assert!(
+        said.contains(&format!("{n} dam particles end nearly cut")),
+        "{said}"
+    );
+    // The seed's updated-Lagrangian scheme does not correct its gradients.
+    let ul = ["--formulation", "updated-lagrangian"];
+    assert!(amplified("koyna_earthquake", "ul", &ul).is_null());
+    std::fs::remove_dir_all(&base).ok();
+}
+
+#[test]
 fn command_lines_are_checked() {
     let all = [
         "accuracy_vs_speed",

@@ -7,7 +7,7 @@
 
 use crate::common::write_fracture_frame;
 use crate::dam::{DamConfig, Study};
-use glam::DVec2;
+use glam::{DMat2, DVec2};
 use serde::Serialize;
 use sph_fracture::excitation::G;
 use sph_fracture::integrator::TimeIntegrator;
@@ -81,6 +81,13 @@ pub struct Summary {
     /// their place relative to the base (a few: loose fragments; many: a
     /// block that slid or fell).
     pub dam_particles_displaced: usize,
+    /// How many dam particles end with a kernel correction that amplifies
+    /// a gradient more than [`AMPLIFIED_CORRECTION`] times: nearly cut
+    /// particles whose last bonds the correction scales up, so that they
+    /// pass about as much force as whole ones (docs/crack_study.md, "How
+    /// much the result depends on the kernel correction"). `None` where
+    /// the formulation does not correct its gradients.
+    pub amplified_corrections: Option<usize>,
     /// Whether the neck crack cuts the section (see
     /// `sph_fracture::scenes::DamCracks`; cracked: D ≥ 0.9).
     pub neck_cut_through: bool,
@@ -95,6 +102,18 @@ pub struct Summary {
     /// Every model option that ran, by name.
     pub options: std::collections::BTreeMap<String, String>,
     pub config: DamConfig,
+}
+
+/// The amplification (largest singular value of the correction matrix,
+/// about 1 in whole material) beyond which `amplified_corrections` counts
+/// a particle.
+pub const AMPLIFIED_CORRECTION: f64 = 100.0;
+
+/// The largest singular value of `m`.
+fn largest_singular_value(m: DMat2) -> f64 {
+    let frob = m.x_axis.length_squared() + m.y_axis.length_squared();
+    let det = m.determinant();
+    (0.5 * (frob + (frob * frob - 4.0 * det * det).max(0.0).sqrt())).sqrt()
 }
 
 /// Displacement (m) relative to the base beyond which a dam particle shows
@@ -302,6 +321,17 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         dam_standing: standing,
         largest_dam_displacement_m: largest,
         dam_particles_displaced: displaced,
+        amplified_corrections: sim.formulation().kernel_corrections().map(|b| {
+            dam.iter()
+                .filter(|&&i| {
+                    b.get(i).is_some_and(|&m| {
+                        // A non-finite correction counts as amplified.
+                        let a = largest_singular_value(m);
+                        a > AMPLIFIED_CORRECTION || a.is_nan()
+                    })
+                })
+                .count()
+        }),
         neck_cut_through: cracks.neck_cut_through,
         neck_crack_downstream_y_m: cracks.neck_crack_downstream_y_m,
         neck_crack_upstream_y_m: cracks.neck_crack_upstream_y_m,
@@ -453,6 +483,12 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
         ),
         (_, None) => println!("THE DAM DOES NOT STAND: the state is not finite"),
     }
+    if let Some(n) = s.amplified_corrections.filter(|&n| n > 0) {
+        println!(
+            "{n} dam particles end nearly cut, with a kernel correction that amplifies more than \
+             {AMPLIFIED_CORRECTION}x: what they carry, the model does not state (docs/crack_study.md)"
+        );
+    }
     println!(
         "{} steps in {:.1} s; wrote {}{label}",
         s.steps,
@@ -499,5 +535,23 @@ impl Crack {
             length_m: x.len() as f64 * dx,
             extent_m,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_singular_value_is_the_largest_stretch() {
+        let d = DMat2::from_diagonal(DVec2::new(0.5, -3.0));
+        assert!((largest_singular_value(d) - 3.0).abs() < 1e-12);
+        // A rotation does not change it.
+        let r = DMat2::from_angle(0.7);
+        assert!((largest_singular_value(r * d * r.transpose()) - 3.0).abs() < 1e-12);
+        // The correction of a particle with one nearly cut direction.
+        let weak = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::new(0.0, 5e-4));
+        assert!((largest_singular_value(weak.inverse()) - 2000.0).abs() < 1e-9);
+        assert!((largest_singular_value(DMat2::IDENTITY) - 1.0).abs() < 1e-15);
     }
 }

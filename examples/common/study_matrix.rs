@@ -287,7 +287,7 @@ pub struct StudyRow {
 }
 
 /// The measures of `summary.json` the table keeps, in order.
-const MEASURES: [&str; 23] = [
+const MEASURES: [&str; 24] = [
     "completed",
     "stopped_because",
     "simulated_time_s",
@@ -308,6 +308,7 @@ const MEASURES: [&str; 23] = [
     "peak_crest_displacement_m",
     "dam_standing",
     "dam_particles_displaced",
+    "amplified_corrections",
     "largest_dam_displacement_m",
     "broken_bond_directions",
     "wall_time_s",

@@ -17,7 +17,7 @@ use crate::error::Result;
 use crate::neighbour::NeighbourList;
 use crate::particles::Particles;
 use crate::tensor::SymTensor2;
-use glam::DVec2;
+use glam::{DMat2, DVec2};
 
 /// The forces of a step: the two passes, the state advance between them,
 /// and the quantities the time-step limit reads.
@@ -145,6 +145,16 @@ pub trait Diagnostics {
 
     /// The bonds, where a damage law is active (or cracks are pre-cut).
     fn bonds(&self) -> Option<&Self::Bonds> {
+        None
+    }
+
+    /// Each particle's kernel-gradient correction matrix (dimensionless;
+    /// `B_i` or `L_i` of docs/physics.md) as the last force evaluation
+    /// used it, where the formulation corrects its gradients (`None`
+    /// otherwise). Its largest singular value says how much it amplifies
+    /// a gradient: about 1 in whole material, far more for a particle
+    /// whose bonds in some direction are nearly all cut.
+    fn kernel_corrections(&self) -> Option<&[DMat2]> {
         None
     }
 }

@@ -651,6 +651,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         self.springs.as_ref()
     }
 
+    fn kernel_corrections(&self) -> Option<&[DMat2]> {
+        Some(&self.b)
+    }
+
     fn stress(&self) -> &[SymTensor2] {
         self.stress.get_or_init(|| {
             let mut s = vec![SymTensor2::ZERO; self.f.len()];

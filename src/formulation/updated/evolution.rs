@@ -312,6 +312,10 @@ impl<
         self.springs.as_ref()
     }
 
+    fn kernel_corrections(&self) -> Option<&[DMat2]> {
+        self.opts.kernel_correction.then_some(&self.correction[..])
+    }
+
     fn stress(&self) -> &[SymTensor2] {
         &self.stress
     }
