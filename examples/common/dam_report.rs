@@ -5,9 +5,9 @@
 
 #![allow(dead_code)]
 
-use crate::common::write_fracture_frame;
+use crate::common::{largest_singular_value, write_fracture_frame};
 use crate::dam::{DamConfig, Study};
-use glam::{DMat2, DVec2};
+use glam::DVec2;
 use serde::Serialize;
 use sph_fracture::excitation::G;
 use sph_fracture::integrator::TimeIntegrator;
@@ -108,13 +108,6 @@ pub struct Summary {
 /// about 1 in whole material) beyond which `amplified_corrections` counts
 /// a particle.
 pub const AMPLIFIED_CORRECTION: f64 = 100.0;
-
-/// The largest singular value of `m`.
-fn largest_singular_value(m: DMat2) -> f64 {
-    let frob = m.x_axis.length_squared() + m.y_axis.length_squared();
-    let det = m.determinant();
-    (0.5 * (frob + (frob * frob - 4.0 * det * det).max(0.0).sqrt())).sqrt()
-}
 
 /// Displacement (m) relative to the base beyond which a dam particle shows
 /// that the dam no longer stands (a block sliding or falling): about ten
@@ -535,23 +528,5 @@ impl Crack {
             length_m: x.len() as f64 * dx,
             extent_m,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_largest_singular_value_is_the_largest_stretch() {
-        let d = DMat2::from_diagonal(DVec2::new(0.5, -3.0));
-        assert!((largest_singular_value(d) - 3.0).abs() < 1e-12);
-        // A rotation does not change it.
-        let r = DMat2::from_angle(0.7);
-        assert!((largest_singular_value(r * d * r.transpose()) - 3.0).abs() < 1e-12);
-        // The correction of a particle with one nearly cut direction.
-        let weak = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::new(0.0, 5e-4));
-        assert!((largest_singular_value(weak.inverse()) - 2000.0).abs() < 1e-9);
-        assert!((largest_singular_value(DMat2::IDENTITY) - 1.0).abs() < 1e-15);
     }
 }

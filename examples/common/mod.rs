@@ -195,6 +195,14 @@ fn rate_and_time_left(elapsed: f64, from: (f64, u64), now: (f64, u64), total: f6
     (rate, left)
 }
 
+/// The largest singular value of `m`: how much it stretches a vector at
+/// most.
+pub fn largest_singular_value(m: glam::DMat2) -> f64 {
+    let frob = m.x_axis.length_squared() + m.y_axis.length_squared();
+    let det = m.determinant();
+    (0.5 * (frob + (frob * frob - 4.0 * det * det).max(0.0).sqrt())).sqrt()
+}
+
 /// `1h02m`, `3m05s` or `12s`.
 pub fn format_duration(s: f64) -> String {
     if !s.is_finite() {
@@ -269,6 +277,20 @@ mod tests {
         assert!(rate_and_time_left(1.0, (5.0, 50_000), (5.0, 50_000), 10.0)
             .1
             .is_nan());
+    }
+
+    #[test]
+    fn the_largest_singular_value_is_the_largest_stretch() {
+        use glam::DMat2;
+        let d = DMat2::from_diagonal(DVec2::new(0.5, -3.0));
+        assert!((largest_singular_value(d) - 3.0).abs() < 1e-12);
+        // A rotation does not change it.
+        let r = DMat2::from_angle(0.7);
+        assert!((largest_singular_value(r * d * r.transpose()) - 3.0).abs() < 1e-12);
+        // The correction of a particle with one nearly cut direction.
+        let weak = DMat2::from_cols(DVec2::new(0.6, 0.0), DVec2::new(0.0, 5e-4));
+        assert!((largest_singular_value(weak.inverse()) - 2000.0).abs() < 1e-9);
+        assert!((largest_singular_value(DMat2::IDENTITY) - 1.0).abs() < 1e-15);
     }
 
     #[test]
