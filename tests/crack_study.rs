@@ -158,12 +158,15 @@ fn csv_fields(line: &str) -> Vec<String> {
     out
 }
 
-#[test]
-fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
-    let dir = std::env::temp_dir().join(format!("sph_crack_study_gk_{}", std::process::id()));
+/// Runs the matrix `examples/<file>` at `--quick` into a scratch folder
+/// and returns its table: the CSV text and, by column name, each row's
+/// values.
+fn quick_table(file: &str) -> (String, Vec<String>, Vec<Vec<String>>) {
+    let dir = std::env::temp_dir().join(format!("sph_crack_study_{file}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let matrix =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/crack_study_grady_kipp.json");
+    let matrix = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(file);
     let out = dir.display().to_string();
     let (ok, text) = crack_study(&[
         "--quick",
@@ -174,11 +177,18 @@ fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
     ]);
     assert!(ok, "{text}");
     let csv = std::fs::read_to_string(dir.join("crack_study.csv")).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 7, "{csv}");
     let header = csv_fields(lines[0]);
+    let rows = lines[1..].iter().map(|l| csv_fields(l)).collect();
+    (csv, header, rows)
+}
+
+#[test]
+fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
+    let (csv, header, rows) = quick_table("crack_study_grady_kipp.json");
+    assert_eq!(rows.len(), 6, "{csv}");
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines[1..].iter().map(|l| csv_fields(l)).collect();
     let laws: Vec<&str> = rows.iter().map(|r| r[col("damage_law")].as_str()).collect();
     assert_eq!(
         laws,
@@ -194,29 +204,13 @@ fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
     );
     assert_eq!(rows[1][col("flaw_seed")], "2", "{csv}");
     assert_eq!(rows[3][col("synthetic_seed")], "1968", "{csv}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
-    let dir = std::env::temp_dir().join(format!("sph_crack_study_niwa_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let matrix = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/crack_study_niwa.json");
-    let out = dir.display().to_string();
-    let (ok, text) = crack_study(&[
-        "--quick",
-        "--matrix",
-        matrix.to_str().unwrap(),
-        "--out",
-        &out,
-    ]);
-    assert!(ok, "{text}");
-    let csv = std::fs::read_to_string(dir.join("crack_study.csv")).unwrap();
-    let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 6, "{csv}");
-    let header = csv_fields(lines[0]);
+    let (csv, header, rows) = quick_table("crack_study_niwa.json");
+    assert_eq!(rows.len(), 5, "{csv}");
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines[1..].iter().map(|l| csv_fields(l)).collect();
     let column =
         |name: &str| -> Vec<String> { rows.iter().map(|r| r[col(name)].clone()).collect() };
     assert!(
@@ -238,5 +232,4 @@ fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
         ["spectral", "spectral", "spectral", "isotropic", "spectral"],
         "{csv}"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
