@@ -471,8 +471,7 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
         // Ctrl-C stops the run after this step; with checkpoints on, it
         // writes one first, so that `--resume` loses nothing.
         let interrupted = run_folder::interrupted();
-        let due = s.steps() % cfg.checkpoint_every.max(1) < every;
-        if cfg.checkpoint_every > 0 && (due || interrupted) {
+        if cfg.checkpoint_every > 0 && (interrupted || s.steps() % cfg.checkpoint_every < every) {
             let run_state = RunState {
                 history: history.clone(),
                 first_damage: first_damage.map(|(t, x)| (t, [x.x, x.y])),
