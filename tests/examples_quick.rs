@@ -808,3 +808,34 @@ fn a_long_run_shows_progress_from_its_first_seconds() {
     );
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_volumetric_deviatoric_split_is_chosen_reported_and_read_back() {
+    let out = std::env::temp_dir().join(format!("sph_quick_voldev_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let args = [
+        "--stress-split",
+        "volumetric-deviatoric",
+        "--tensile-strength",
+        "1.0e6",
+    ];
+    let v: serde_json::Value =
+        serde_json::from_str(&run_in("niwa_sinusoidal", &out, &args, &["summary.json"])).unwrap();
+    assert_eq!(v["completed"], true);
+    assert_eq!(v["options"]["stress_split"], "volumetric-deviatoric");
+    let model = &v["config"]["scene"]["model"];
+    assert_eq!(model["stress_split"], "VolumetricDeviatoric", "{model}");
+    // The weakened concrete cracks under the 0.3 s of shaking.
+    assert!(v["max_damage"].as_f64().unwrap() > 0.5, "{v}");
+    // Its configuration runs the same model again.
+    let cfg = out.join("summary.json");
+    let again = run_in(
+        "niwa_sinusoidal",
+        &out,
+        &["--config", cfg.to_str().unwrap(), "--overwrite"],
+        &["summary.json"],
+    );
+    let a: serde_json::Value = serde_json::from_str(&again).unwrap();
+    assert_eq!(a["max_damage"], v["max_damage"]);
+    std::fs::remove_dir_all(&out).ok();
+}

@@ -188,9 +188,10 @@ pub struct DamFlags {
     #[arg(long, value_parser = ["max", "mean", "tensile"])]
     bond_rule: Option<String>,
     /// How damage degrades the stress: isotropic (default; compression
-    /// too) or spectral (tension only; a damaged particle still carries
-    /// compression).
-    #[arg(long, value_parser = ["isotropic", "spectral"])]
+    /// too), spectral (tension only; a damaged particle still carries
+    /// compression) or volumetric-deviatoric (all but volumetric
+    /// compression: a damaged particle carries pressure, no shear).
+    #[arg(long, value_parser = ["isotropic", "spectral", "volumetric-deviatoric"])]
     stress_split: Option<String>,
     /// The equivalent strain that drives damage: modified-von-mises
     /// (default), rankine (largest principal strain) or mazars.
@@ -365,6 +366,7 @@ impl DamFlags {
         }
         match self.stress_split.as_deref() {
             Some("spectral") => model.stress_split = StressSplit::Spectral,
+            Some("volumetric-deviatoric") => model.stress_split = StressSplit::VolumetricDeviatoric,
             Some(_) => model.stress_split = StressSplit::Isotropic,
             None => {}
         }

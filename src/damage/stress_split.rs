@@ -1,5 +1,6 @@
-//! How a particle's damage degrades its stress: in every direction, or
-//! only in tension (a spectral split of the strain).
+//! How a particle's damage degrades its stress: in every direction, only
+//! in tension (a spectral split of the strain), or all but volumetric
+//! compression (a volumetric–deviatoric split).
 
 use crate::material::Constitutive;
 use crate::tensor::SymTensor2;
@@ -23,6 +24,14 @@ pub enum StressSplit {
     /// by the tensile energy `ψ⁺` only, and the stiffness-proportional
     /// damping stress is this split of the strain rate.
     Spectral,
+    /// `σ = K [(1 - D) ⟨tr ε⟩₊ + ⟨tr ε⟩₋] I + 2μ (1 - D) e`, with `K` the
+    /// bulk modulus and `e = ε - ⅓ tr ε I` the deviator (`ε_zz`
+    /// included; Amor, Marigo & Maurini 2009): a damaged particle keeps
+    /// only volumetric compression, so a crack band pushed shut carries
+    /// its compression (at the bulk modulus) but no shear, opened or
+    /// not. Damage is driven by `ψ⁺ = K/2 ⟨tr ε⟩₊² + μ e : e`, and the
+    /// damping stress is this split of the strain rate.
+    VolumetricDeviatoric,
 }
 
 impl StressSplit {
@@ -32,15 +41,22 @@ impl StressSplit {
         match self {
             Self::Isotropic => "isotropic",
             Self::Spectral => "spectral",
+            Self::VolumetricDeviatoric => "volumetric-deviatoric",
         }
+    }
+
+    /// Whether the split degrades a damaged particle's stress by parts
+    /// (every split but [`Self::Isotropic`]).
+    pub fn by_parts(self) -> bool {
+        self != Self::Isotropic
     }
 
     /// The degraded Cauchy stress (Pa), in-plane components and `zz`, of
     /// the in-plane small strain `strain` (its `zz` is ignored and set by
     /// the plane condition) at damage `d` ∈ [0, 1]. Isotropic:
-    /// `(1 - d)` times [`Constitutive::stress`]; spectral, undamaged:
-    /// [`Constitutive::stress`] itself (the split's value, which it
-    /// rounds differently).
+    /// `(1 - d)` times [`Constitutive::stress`]; the other splits,
+    /// undamaged: [`Constitutive::stress`] itself (the split's value,
+    /// which they round differently).
     pub fn stress<C: Constitutive>(self, material: &C, strain: &SymTensor2, d: f64) -> SymTensor2 {
         match self {
             Self::Isotropic => material.stress(strain) * (1.0 - d),
@@ -57,6 +73,18 @@ impl StressSplit {
                     a + m * (keep * p.yy + n.yy),
                     m * (keep * p.xy + n.xy),
                     a + m * (keep * p.zz + n.zz),
+                )
+            }
+            Self::VolumetricDeviatoric if d == 0.0 => material.stress(strain),
+            Self::VolumetricDeviatoric => {
+                let m = 2.0 * material.shear_modulus() * (1.0 - d);
+                let (tr, dev) = trace_and_deviator(&material.full_strain(strain));
+                let vol = material.bulk_modulus() * ((1.0 - d) * tr.max(0.0) + tr.min(0.0));
+                SymTensor2::new(
+                    vol + m * dev.xx,
+                    vol + m * dev.yy,
+                    m * dev.xy,
+                    vol + m * dev.zz,
                 )
             }
         }
@@ -77,12 +105,18 @@ impl StressSplit {
     }
 
     /// The energy density (J/m³) that damage dissipates as it grows: the
-    /// whole [`Constitutive::energy_density`] (isotropic) or its tensile
-    /// part `ψ⁺` (spectral).
+    /// whole [`Constitutive::energy_density`] (isotropic), its tensile
+    /// part `ψ⁺` (spectral) or all but its volumetric compression
+    /// (volumetric–deviatoric).
     pub fn driving_energy<C: Constitutive>(self, material: &C, strain: &SymTensor2) -> f64 {
         match self {
             Self::Isotropic => material.energy_density(strain),
             Self::Spectral => Self::energy_parts(material, strain).0,
+            Self::VolumetricDeviatoric => {
+                let (tr, dev) = trace_and_deviator(&material.full_strain(strain));
+                0.5 * material.bulk_modulus() * tr.max(0.0).powi(2)
+                    + material.shear_modulus() * dev.double_dot(&dev)
+            }
         }
     }
 }
@@ -92,6 +126,16 @@ impl StressSplit {
 fn lame<C: Constitutive>(material: &C) -> (f64, f64) {
     let mu = material.shear_modulus();
     (material.bulk_modulus() - 2.0 * mu / 3.0, mu)
+}
+
+/// The trace of the full strain `e` and its deviator `e - ⅓ tr e I`.
+fn trace_and_deviator(e: &SymTensor2) -> (f64, SymTensor2) {
+    let tr = e.xx + e.yy + e.zz;
+    let third = tr / 3.0;
+    (
+        tr,
+        SymTensor2::new(e.xx - third, e.yy - third, e.xy, e.zz - third),
+    )
 }
 
 /// A strain's trace and its positive and negative parts.
@@ -231,6 +275,39 @@ mod tests {
         assert_relative_eq!(p.min, lambda * tr + 2.0 * mu * e2, max_relative = 1e-12);
         assert_relative_eq!(p.max, lambda * tr, max_relative = 1e-12);
         assert_relative_eq!(sigma.zz, lambda * tr, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn the_volumetric_deviatoric_split_keeps_only_volumetric_compression() {
+        for m in models() {
+            let vd = StressSplit::VolumetricDeviatoric;
+            for e in strains() {
+                // Undamaged it is the material's stress; its driving
+                // energy and the kept volumetric compression's energy sum
+                // to the strain energy.
+                close(&vd.stress(&m, &e, 0.0), &m.stress(&e), 1e7);
+                let full = m.full_strain(&e);
+                let tr = full.xx + full.yy + full.zz;
+                let kept = 0.5 * m.bulk_modulus() * tr.min(0.0).powi(2);
+                let sum = vd.driving_energy(&m, &e) + kept;
+                assert_relative_eq!(sum, m.energy_density(&e), epsilon = 1e-9);
+                // Fully damaged: a pressure `K ⟨tr ε⟩₋`, no shear.
+                let s = vd.stress(&m, &e, 1.0);
+                let p = m.bulk_modulus() * tr.min(0.0);
+                close(&s, &SymTensor2::new(p, p, 0.0, p), 1e7);
+            }
+        }
+        // Shear alone: degraded by 1 - D whatever its sign (the spectral
+        // split keeps its compressive principal part).
+        let m = models()[0];
+        let shear = SymTensor2::new(0.0, 0.0, 1e-4, 0.0);
+        let s = StressSplit::VolumetricDeviatoric.stress(&m, &shear, 0.9);
+        assert_relative_eq!(s.xy, 0.1 * m.stress(&shear).xy, max_relative = 1e-12);
+        assert!(StressSplit::Spectral.stress(&m, &shear, 0.9).xy > 0.5 * m.stress(&shear).xy);
+        assert_eq!(
+            StressSplit::VolumetricDeviatoric.name(),
+            "volumetric-deviatoric"
+        );
     }
 
     #[test]

@@ -284,11 +284,10 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         } else {
             one - V::zero(cap)
         };
-        // The spectral split degrades by its own rule, lane by lane, where
+        // A split by parts degrades by its own rule, lane by lane, where
         // a row is damaged (undamaged, it is the material's stress).
-        let spectral = D::ACTIVE
-            && self.split == StressSplit::Spectral
-            && out.damage[r..r + n].iter().any(|&d| d != 0.0);
+        let spectral =
+            D::ACTIVE && self.split.by_parts() && out.damage[r..r + n].iter().any(|&d| d != 0.0);
         let mut s = if spectral {
             self.split_stress(strain, &out.damage[r..r + n], 1.0)
         } else {

@@ -40,7 +40,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// `damage`: `S = (1 - D) C : ε + β (1 - D) C : ε̇`, `P = S` or `F S`.
     fn reference_piola(&self, f: DMat2, f_dot: DMat2, damage: f64) -> DMat2 {
         let keep = 1.0 - damage;
-        let spectral = self.split == StressSplit::Spectral;
+        let spectral = self.split.by_parts();
         let split = |e: &SymTensor2| self.split.stress(&self.material, e, damage);
         let mut s = match spectral {
             true => split(&self.strain_of(f)).to_mat2(),

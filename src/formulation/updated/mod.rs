@@ -224,9 +224,10 @@ pub struct UpdatedLagrangianSolver<K, C, S, D, E = LinearEos, BS = PseudoSprings
     /// The step (s) the next force evaluation advances a rate law's damage
     /// by: set by `advance`, spent by `accelerations`.
     damage_dt: f64,
-    /// How damage degrades the stress: [`StressSplit::Spectral`] degrades
-    /// the tensile part; [`StressSplit::Isotropic`] leaves the stress
-    /// whole (the bond factors carry the damage).
+    /// How damage degrades the stress: [`StressSplit::Spectral`] and
+    /// [`StressSplit::VolumetricDeviatoric`] degrade it by parts;
+    /// [`StressSplit::Isotropic`] leaves the stress whole (the bond
+    /// factors carry the damage).
     split: StressSplit,
     /// Whether the bond factors follow the bonds' stretch (the `Tensile`
     /// rule, with a damage law).
@@ -463,11 +464,11 @@ impl<
         }
     }
 
-    /// Whether the stress is degraded by the spectral split (only with a
+    /// Whether the stress is degraded by a split by parts (only with a
     /// damage law).
     #[inline]
     fn spectral(&self) -> bool {
-        D::ACTIVE && self.split == StressSplit::Spectral
+        D::ACTIVE && self.split.by_parts()
     }
 }
 
