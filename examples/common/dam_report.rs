@@ -83,10 +83,11 @@ pub struct Summary {
     pub dam_particles_displaced: usize,
     /// How many dam particles end with a kernel correction that amplifies
     /// a gradient more than [`AMPLIFIED_CORRECTION`] times: nearly cut
-    /// particles whose last bonds the correction scales up, so that they
-    /// pass about as much force as whole ones (docs/crack_study.md, "How
-    /// much the result depends on the kernel correction"). `None` where
-    /// the formulation does not correct its gradients.
+    /// particles, whose gradient rests on bonds at `f ≈ 0.001`. The
+    /// correction is ill-conditioned there, which is what made a jittered
+    /// lattice unstable (docs/crack_study.md, "What carries the load
+    /// across a cut neck"). `None` where the formulation does not correct
+    /// its gradients.
     pub amplified_corrections: Option<usize>,
     /// Whether the neck crack cuts the section (see
     /// `sph_fracture::scenes::DamCracks`; cracked: D ≥ 0.9).
@@ -479,7 +480,7 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
     if let Some(n) = s.amplified_corrections.filter(|&n| n > 0) {
         println!(
             "{n} dam particles end nearly cut, with a kernel correction that amplifies more than \
-             {AMPLIFIED_CORRECTION}x: what they carry, the model does not state (docs/crack_study.md)"
+             {AMPLIFIED_CORRECTION}x: an ill-conditioned gradient (docs/crack_study.md)"
         );
     }
     println!(

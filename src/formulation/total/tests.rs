@@ -115,6 +115,14 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     }
 }
 
+/// Kurumatani damage of the Koyna concrete with a crack band `dx` (m) wide.
+fn koyna_law(dx: f64) -> Kurumatani {
+    Kurumatani::new(FractureMaterial::koyna_concrete())
+        .unwrap()
+        .with_band_width(dx)
+        .unwrap()
+}
+
 /// A 41 × 23 block, moved and shaken smoothly, with a pre-crack so that
 /// some rows are damaged and take the row-by-row path.
 fn solver(
@@ -140,10 +148,7 @@ fn solver_with(
 ) {
     let dx = 0.5;
     let mut p = concrete_block(dx, DVec2::new(20.5, 11.5));
-    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
-        .unwrap()
-        .with_band_width(dx)
-        .unwrap();
+    let law = koyna_law(dx);
     let parts = SolverParts {
         pre_cracks: vec![(DVec2::new(5.1, 6.1), DVec2::new(12.3, 6.3))],
         can_damage,
@@ -431,10 +436,7 @@ fn a_malformed_neighbour_list_is_an_error_not_a_panic() {
 #[test]
 fn a_fully_damaged_block_keeps_its_compression_only_with_the_spectral_split() {
     let dx = 0.5;
-    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
-        .unwrap()
-        .with_band_width(dx)
-        .unwrap();
+    let law = koyna_law(dx);
     for split in [StressSplit::Isotropic, StressSplit::Spectral] {
         for strain in [-1e-4, 1e-4] {
             let mut p = concrete_block(dx, DVec2::new(10.5, 5.5));
@@ -475,10 +477,7 @@ fn a_fully_damaged_block_keeps_its_compression_only_with_the_spectral_split() {
 #[test]
 fn tensile_bonds_of_a_damaged_block_hold_in_compression_and_break_when_pulled_apart() {
     let dx = 0.5;
-    let law = Kurumatani::new(FractureMaterial::koyna_concrete())
-        .unwrap()
-        .with_band_width(dx)
-        .unwrap();
+    let law = koyna_law(dx);
     let p0 = concrete_block(dx, DVec2::new(10.5, 5.5));
     let parts = SolverParts {
         bond_rule: BondDamageRule::TENSILE,
@@ -519,4 +518,102 @@ fn tensile_bonds_of_a_damaged_block_hold_in_compression_and_break_when_pulled_ap
     let b = springs(&s);
     assert_eq!(b.broken_fraction(), 1.0);
     assert!(b.factors().iter().all(|&f| f == 0.0));
+}
+
+/// The force (N per m of thickness) on the upper part of a 22 × 12 block
+/// (dx = 0.5 m) whose upper part is moved by `jump` (m) and whose middle
+/// row, at y = 3 m, by half of it; with `damaged`, that row is fully
+/// damaged (D = 0.999, the `Tensile` bond rule), so that it is a crack
+/// band whose bonds to both sides are stretched when `jump` opens it.
+fn force_across_band(jump: DVec2, damaged: bool, split: StressSplit) -> DVec2 {
+    let dx = 0.5;
+    let law = koyna_law(dx);
+    let p0 = concrete_block(dx, DVec2::new(10.5, 5.5));
+    let band = |y: f64| (y - 3.0).abs() < 0.25 * dx;
+    let parts = SolverParts {
+        bond_rule: BondDamageRule::TENSILE,
+        critical_damage: 0.999,
+        stress_split: split,
+        can_damage: Some(p0.position.iter().map(|x| band(x.y)).collect()),
+        ..concrete_parts(dx, 0.9, CellGrid::new(), law, 0.0)
+    };
+    let mut s = TotalLagrangian::small_strain()
+        .into_solver(parts, &p0)
+        .unwrap();
+    let mut p = p0.clone();
+    for (i, x) in p.position.iter_mut().enumerate() {
+        let y = p0.position[i].y;
+        if band(y) {
+            *x += 0.5 * jump;
+            if damaged {
+                s.history.damage[i] = 0.999;
+                s.history.kappa[i] = 1.0;
+                s.damage_changed[i] = true;
+            }
+        } else if y > 3.0 {
+            *x += jump;
+        }
+    }
+    s.update_bonds(&p);
+    let mut acc = vec![DVec2::ZERO; p.len()];
+    s.compute_rates(&p).unwrap();
+    s.accelerations(&p, &mut acc);
+    (0..p.len())
+        .filter(|&i| p0.position[i].y > 3.0 + 0.25 * dx)
+        .map(|i| acc[i] * p.mass[i])
+        .sum()
+}
+
+#[test]
+fn a_fully_damaged_band_passes_what_its_residual_stiffness_passes() {
+    let dx = 0.5;
+    let m = FractureMaterial::koyna_concrete();
+    let e0 = m.tensile_strength / m.young_modulus;
+    let force = |jump: DVec2, split: StressSplit| {
+        let cracked = force_across_band(jump, true, split);
+        let intact = force_across_band(jump, false, split);
+        println!("{split:?}, jump {jump:?} m: band {cracked:?} N/m, intact {intact:?} N/m");
+        (cracked, intact)
+    };
+    // Opened by 2 threshold strains of the two rows and slid by half as
+    // much: every bond across is stretched (f = 0.001, none broken). The
+    // correction restores the gradient the weak bonds sample, so what
+    // crosses is the band's degraded stress, (1 - D) of the intact, and
+    // as much again from its faces' own weak bonds (measured 2.0e-3).
+    let open = DVec2::new(0.5, 1.0) * (4.0 * e0 * dx);
+    let (cracked, intact) = force(open, StressSplit::Isotropic);
+    assert!(
+        cracked.length() < 3e-3 * intact.length(),
+        "an open band passes {cracked:?} N/m of the intact {intact:?}"
+    );
+    // Opened only, the spectral split degrades all of it too.
+    let (cracked, intact) = force(DVec2::new(0.0, open.y), StressSplit::Spectral);
+    assert!(cracked.length() < 3e-3 * intact.length(), "{cracked:?}");
+    // Pushed shut, the band carries the intact compression exactly.
+    let shut = DVec2::new(0.0, -4.0 * e0 * dx);
+    let (cracked, intact) = force(shut, StressSplit::Spectral);
+    assert!((cracked - intact).length() < 1e-6 * intact.length());
+    // Opened and slid, the spectral split keeps the compressive principal
+    // strain that the slip makes, and the band passes about a tenth of the
+    // intact shear (docs/physics.md, "Crack closure").
+    force(open, StressSplit::Spectral);
+    // The volumetric–deviatoric split keeps only the pressure: opened and
+    // slid, the band passes its residual, as the isotropic split does.
+    let vd = StressSplit::VolumetricDeviatoric;
+    let (cracked, intact) = force(open, vd);
+    assert!(cracked.length() < 3e-3 * intact.length(), "{cracked:?}");
+    // Pushed shut and slid by half as much, it passes the compression, at
+    // the bulk modulus where the intact row has the P-wave modulus
+    // (measured 0.67 of the intact force), and shear through the faces'
+    // bonds across it, whole while compressed (measured 0.34 of the intact
+    // shear): the closed band's interlock, not the split's.
+    let (cracked, intact) = force(DVec2::new(-0.5 * shut.y, shut.y), vd);
+    assert!(
+        cracked.y > 0.5 * intact.y && cracked.y < 0.8 * intact.y,
+        "{cracked:?}"
+    );
+    assert!(
+        cracked.x.abs() < 0.5 * intact.x.abs(),
+        "{cracked:?} {intact:?}"
+    );
 }
