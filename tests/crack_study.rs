@@ -233,3 +233,29 @@ fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
         "{csv}"
     );
 }
+
+#[test]
+fn the_volumetric_deviatoric_matrix_runs_at_quick_with_its_split_seeds_and_strengths() {
+    let (csv, header, rows) = quick_table("crack_study_voldev.json");
+    assert_eq!(rows.len(), 6, "{csv}");
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let column =
+        |name: &str| -> Vec<String> { rows.iter().map(|r| r[col(name)].clone()).collect() };
+    assert!(
+        column("stress_split")
+            .iter()
+            .all(|s| s == "volumetric-deviatoric"),
+        "{csv}"
+    );
+    assert_eq!(
+        column("synthetic_seed"),
+        ["1967", "1968", "1969", "1967", "1967", "1967"],
+        "{csv}"
+    );
+    let strengths: Vec<f64> = column("tensile_strength_pa")
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(strengths[3], 3_126_200.0, "{csv}");
+    assert_eq!(strengths[4], 3_253_800.0, "{csv}");
+}
