@@ -158,10 +158,25 @@ fn csv_fields(line: &str) -> Vec<String> {
     out
 }
 
+/// A crack study's table: the CSV text, its header and its rows.
+struct Table {
+    csv: String,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// Every row's value in the column `name`.
+    fn column(&self, name: &str) -> Vec<String> {
+        let c = self.header.iter().position(|h| h == name);
+        let c = c.unwrap_or_else(|| panic!("no column {name}: {}", self.csv));
+        self.rows.iter().map(|r| r[c].clone()).collect()
+    }
+}
+
 /// Runs the matrix `examples/<file>` at `--quick` into a scratch folder
-/// and returns its table: the CSV text and, by column name, each row's
-/// values.
-fn quick_table(file: &str) -> (String, Vec<String>, Vec<Vec<String>>) {
+/// and returns its table.
+fn quick_table(file: &str) -> Table {
     let dir = std::env::temp_dir().join(format!("sph_crack_study_{file}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let matrix = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -181,17 +196,16 @@ fn quick_table(file: &str) -> (String, Vec<String>, Vec<Vec<String>>) {
     let lines: Vec<&str> = csv.lines().collect();
     let header = csv_fields(lines[0]);
     let rows = lines[1..].iter().map(|l| csv_fields(l)).collect();
-    (csv, header, rows)
+    Table { csv, header, rows }
 }
 
 #[test]
 fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
-    let (csv, header, rows) = quick_table("crack_study_grady_kipp.json");
-    assert_eq!(rows.len(), 6, "{csv}");
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let laws: Vec<&str> = rows.iter().map(|r| r[col("damage_law")].as_str()).collect();
+    let t = quick_table("crack_study_grady_kipp.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 6, "{csv}");
     assert_eq!(
-        laws,
+        t.column("damage_law"),
         [
             "grady-kipp",
             "grady-kipp",
@@ -202,33 +216,31 @@ fn the_grady_kipp_matrix_runs_at_quick_and_names_its_laws() {
         ],
         "{csv}"
     );
-    assert_eq!(rows[1][col("flaw_seed")], "2", "{csv}");
-    assert_eq!(rows[3][col("synthetic_seed")], "1968", "{csv}");
+    assert_eq!(t.column("flaw_seed")[1], "2", "{csv}");
+    assert_eq!(t.column("synthetic_seed")[3], "1968", "{csv}");
 }
 
 #[test]
 fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
-    let (csv, header, rows) = quick_table("crack_study_niwa.json");
-    assert_eq!(rows.len(), 5, "{csv}");
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let column =
-        |name: &str| -> Vec<String> { rows.iter().map(|r| r[col(name)].clone()).collect() };
+    let t = quick_table("crack_study_niwa.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 5, "{csv}");
     assert!(
-        column("example").iter().all(|e| e == "niwa_sinusoidal"),
+        t.column("example").iter().all(|e| e == "niwa_sinusoidal"),
         "{csv}"
     );
     assert_eq!(
-        column("reservoir_level_m"),
+        t.column("reservoir_level_m"),
         ["0", "91.75", "0", "0", "91.75"],
         "{csv}"
     );
     assert_eq!(
-        column("foundation"),
+        t.column("foundation"),
         ["wide", "flush", "flush", "flush", "wide"],
         "{csv}"
     );
     assert_eq!(
-        column("stress_split"),
+        t.column("stress_split"),
         ["spectral", "spectral", "spectral", "isotropic", "spectral"],
         "{csv}"
     );
@@ -236,23 +248,22 @@ fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
 
 #[test]
 fn the_volumetric_deviatoric_matrix_runs_at_quick_with_its_split_seeds_and_strengths() {
-    let (csv, header, rows) = quick_table("crack_study_voldev.json");
-    assert_eq!(rows.len(), 6, "{csv}");
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let column =
-        |name: &str| -> Vec<String> { rows.iter().map(|r| r[col(name)].clone()).collect() };
+    let t = quick_table("crack_study_voldev.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 6, "{csv}");
     assert!(
-        column("stress_split")
+        t.column("stress_split")
             .iter()
             .all(|s| s == "volumetric-deviatoric"),
         "{csv}"
     );
     assert_eq!(
-        column("synthetic_seed"),
+        t.column("synthetic_seed"),
         ["1967", "1968", "1969", "1967", "1967", "1967"],
         "{csv}"
     );
-    let strengths: Vec<f64> = column("tensile_strength_pa")
+    let strengths: Vec<f64> = t
+        .column("tensile_strength_pa")
         .iter()
         .map(|s| s.parse().unwrap())
         .collect();
