@@ -78,7 +78,8 @@ impl StressSplit {
             Self::VolumetricDeviatoric if d == 0.0 => material.stress(strain),
             Self::VolumetricDeviatoric => {
                 let m = 2.0 * material.shear_modulus() * (1.0 - d);
-                let (tr, dev) = trace_and_deviator(&material.full_strain(strain));
+                let e = material.full_strain(strain);
+                let (tr, dev) = (e.trace(), e.deviatoric());
                 let vol = material.bulk_modulus() * ((1.0 - d) * tr.max(0.0) + tr.min(0.0));
                 SymTensor2::new(
                     vol + m * dev.xx,
@@ -113,7 +114,8 @@ impl StressSplit {
             Self::Isotropic => material.energy_density(strain),
             Self::Spectral => Self::energy_parts(material, strain).0,
             Self::VolumetricDeviatoric => {
-                let (tr, dev) = trace_and_deviator(&material.full_strain(strain));
+                let e = material.full_strain(strain);
+                let (tr, dev) = (e.trace(), e.deviatoric());
                 0.5 * material.bulk_modulus() * tr.max(0.0).powi(2)
                     + material.shear_modulus() * dev.double_dot(&dev)
             }
@@ -126,16 +128,6 @@ impl StressSplit {
 fn lame<C: Constitutive>(material: &C) -> (f64, f64) {
     let mu = material.shear_modulus();
     (material.bulk_modulus() - 2.0 * mu / 3.0, mu)
-}
-
-/// The trace of the full strain `e` and its deviator `e - ⅓ tr e I`.
-fn trace_and_deviator(e: &SymTensor2) -> (f64, SymTensor2) {
-    let tr = e.xx + e.yy + e.zz;
-    let third = tr / 3.0;
-    (
-        tr,
-        SymTensor2::new(e.xx - third, e.yy - third, e.xy, e.zz - third),
-    )
 }
 
 /// A strain's trace and its positive and negative parts.
