@@ -286,9 +286,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         };
         // A split by parts degrades by its own rule, lane by lane, where
         // a row is damaged (undamaged, it is the material's stress).
-        let spectral =
+        let by_parts =
             D::ACTIVE && self.split.by_parts() && out.damage[r..r + n].iter().any(|&d| d != 0.0);
-        let mut s = if spectral {
+        let mut s = if by_parts {
             self.split_stress(strain, &out.damage[r..r + n], 1.0)
         } else {
             let [sxx, syy, sxy] = self.material_stress(strain);
@@ -304,7 +304,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
             } else {
                 g_dot.symmetric_part()
             };
-            let damping = if spectral {
+            let damping = if by_parts {
                 self.split_stress(rate, &out.damage[r..r + n], self.beta)
             } else {
                 let [rxx, ryy, rxy] = self.material_stress(rate);

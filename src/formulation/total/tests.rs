@@ -40,9 +40,9 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// `damage`: `S = (1 - D) C : ε + β (1 - D) C : ε̇`, `P = S` or `F S`.
     fn reference_piola(&self, f: DMat2, f_dot: DMat2, damage: f64) -> DMat2 {
         let keep = 1.0 - damage;
-        let spectral = self.split.by_parts();
+        let by_parts = self.split.by_parts();
         let split = |e: &SymTensor2| self.split.stress(&self.material, e, damage);
-        let mut s = match spectral {
+        let mut s = match by_parts {
             true => split(&self.strain_of(f)).to_mat2(),
             false => (self.material.stress(&self.strain_of(f)) * keep).to_mat2(),
         };
@@ -53,7 +53,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                     SymTensor2::from_mat2_sym(f_dot.transpose() * f, 0.0)
                 }
             };
-            s += match spectral {
+            s += match by_parts {
                 true => (split(&rate) * self.beta).to_mat2(),
                 false => self.material.stress(&rate).to_mat2() * (self.beta * keep),
             };

@@ -441,7 +441,7 @@ impl<
     fn elastic_stress(&self, i: usize, rho: f64) -> SymTensor2 {
         let state = &self.state[i];
         match self.opts.stress {
-            UlStress::TotalStrain if self.spectral() => {
+            UlStress::TotalStrain if self.split_by_parts() => {
                 self.split
                     .stress(&self.material, state, self.history.damage[i])
             }
@@ -456,7 +456,7 @@ impl<
     #[inline]
     fn damping_stress(&self, i: usize) -> SymTensor2 {
         let rate = SymTensor2::from_mat2_sym(self.grad_v[i], 0.0);
-        if self.spectral() {
+        if self.split_by_parts() {
             self.split
                 .stress(&self.material, &rate, self.history.damage[i])
         } else {
@@ -467,7 +467,7 @@ impl<
     /// Whether the stress is degraded by a split by parts (only with a
     /// damage law).
     #[inline]
-    fn spectral(&self) -> bool {
+    fn split_by_parts(&self) -> bool {
         D::ACTIVE && self.split.by_parts()
     }
 }
