@@ -336,3 +336,40 @@ fn a_damage_law_of_another_material_is_refused() {
     other_nu.poisson_ratio = 0.3;
     assert!(build(other_nu).is_err());
 }
+
+#[test]
+fn the_frictional_split_is_refused_where_its_slip_cannot_be_kept() {
+    use sph_fracture::damage::{FractureMaterial, Kurumatani};
+    use sph_fracture::integrator::PredictorCorrector;
+    let concrete = FractureMaterial::koyna_concrete();
+    let damaged = |friction: f64| {
+        SimulationBuilder::new()
+            .particles(block(0.1))
+            .spacing(0.1)
+            .kernel(kernel(0.13))
+            .neighbour_search(CellGrid::new())
+            .material(LinearElastic::plane_strain(concrete.elastic(1000.0)).unwrap())
+            .formulation(TotalLagrangian::small_strain())
+            .damage(Kurumatani::new(concrete).unwrap())
+            .stress_split(StressSplit::Frictional { friction })
+    };
+    assert!(damaged(0.7).build().is_ok());
+    // A friction coefficient that is no number of one.
+    for bad in [-0.5, f64::NAN] {
+        let e = damaged(bad).build().unwrap_err();
+        assert!(e.to_string().contains("friction"), "{e}");
+    }
+    // The slip is measured from the reference configuration.
+    let e = damaged(0.7)
+        .formulation(UpdatedLagrangian::seed())
+        .build()
+        .unwrap_err();
+    assert!(e.to_string().contains("total-Lagrangian"), "{e}");
+    // A predicted state would slip for good.
+    let e = damaged(0.7)
+        .integrator(PredictorCorrector::new())
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, Error::IncompatibleParts(_)), "{e:?}");
+    assert!(e.to_string().contains("Leapfrog"), "{e}");
+}

@@ -4,9 +4,9 @@
 //! observations equal single steps.
 
 use glam::DVec2;
-use sph_fracture::damage::Kurumatani;
+use sph_fracture::damage::{Kurumatani, StressSplit};
 use sph_fracture::formulation::{
-    ArtificialViscosity, FormulationSpec, TotalLagrangian, UpdatedLagrangian,
+    ArtificialViscosity, FormulationSpec, StateIo, TotalLagrangian, UpdatedLagrangian,
 };
 use sph_fracture::integrator::TimeStep;
 use sph_fracture::kernel::{CubicSpline, Dimension};
@@ -438,4 +438,63 @@ fn a_run_with_released_supports_resumes_with_them_released() {
         .iter()
         .all(|&i| !third.particles().flags[i].is_free()));
     std::fs::remove_file(&path).ok();
+}
+
+/// The frictional split's slip is part of the state: a resumed run takes
+/// it up where it was, and a checkpoint without it, or with a slip of
+/// another length or not a number, is refused.
+#[test]
+fn the_rubbles_slip_is_saved_resumed_and_checked() {
+    let dir = std::env::temp_dir().join(format!("sph_ckpt_slip_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("checkpoint.json");
+    let build = || {
+        builder(
+            TotalLagrangian::small_strain(),
+            TimeStep::StableFraction(0.5),
+        )
+        .stress_split(StressSplit::Frictional { friction: 0.7 })
+        .build()
+        .unwrap()
+    };
+    let mut sim = build();
+    for _ in 0..1200 {
+        sim.step().unwrap();
+    }
+    sim.write_checkpoint(&path, &config(1967), &7u32).unwrap();
+    let state = sim.formulation().checkpoint();
+    let slipped = state["slip"].as_array().unwrap().iter().filter(|e| {
+        ["xx", "yy", "xy"]
+            .iter()
+            .any(|c| e[*c].as_f64().unwrap() != 0.0)
+    });
+    assert!(slipped.count() > 0, "the rubble should have slipped");
+    let mut resumed = build();
+    assert_eq!(resumed.resume::<_, u32>(&path, &config(1967)).unwrap(), 7);
+    assert_eq!(resumed.formulation().checkpoint(), state);
+    let original = std::fs::read(&path).unwrap();
+    let cases: [(&str, Edit); 3] = [
+        ("missing `slip`", |v| {
+            v["state"].as_object_mut().unwrap().remove("slip");
+        }),
+        ("entries for", |v| {
+            v["state"]["slip"].as_array_mut().unwrap().pop();
+        }),
+        ("invalid type", |v| {
+            v["state"]["slip"][4]["xy"] = "inf".into()
+        }),
+    ];
+    for (expect, edit) in cases {
+        std::fs::write(&path, &original).unwrap();
+        rewrite(&path, edit);
+        let e = build()
+            .resume::<_, u32>(&path, &config(1967))
+            .expect_err(expect)
+            .to_string();
+        assert!(
+            e.contains("slip") && e.contains(expect.trim_matches('`')),
+            "{e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }

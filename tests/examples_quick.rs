@@ -839,3 +839,46 @@ fn the_volumetric_deviatoric_split_is_chosen_reported_and_read_back() {
     assert_eq!(a["max_damage"], v["max_damage"]);
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn the_frictional_split_is_chosen_with_its_friction_reported_and_read_back() {
+    let out = std::env::temp_dir().join(format!("sph_quick_friction_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let args = [
+        "--stress-split",
+        "frictional",
+        "--friction",
+        "0.5",
+        "--tensile-strength",
+        "1.0e6",
+    ];
+    let v: serde_json::Value =
+        serde_json::from_str(&run_in("niwa_sinusoidal", &out, &args, &["summary.json"])).unwrap();
+    assert_eq!(v["completed"], true);
+    assert_eq!(v["options"]["stress_split"], "frictional");
+    assert_eq!(v["options"]["friction"], "0.5");
+    let model = &v["config"]["scene"]["model"];
+    assert_eq!(
+        model["stress_split"]["Frictional"]["friction"], 0.5,
+        "{model}"
+    );
+    assert!(v["max_damage"].as_f64().unwrap() > 0.5, "{v}");
+    let cfg = out.join("summary.json");
+    let again = run_in(
+        "niwa_sinusoidal",
+        &out,
+        &["--config", cfg.to_str().unwrap(), "--overwrite"],
+        &["summary.json"],
+    );
+    let a: serde_json::Value = serde_json::from_str(&again).unwrap();
+    assert_eq!(a["max_damage"], v["max_damage"]);
+    assert_eq!(a["options"]["friction"], "0.5");
+    // A friction without the split is a mistake, named before the run.
+    let e = run_failing(
+        "niwa_sinusoidal",
+        &out,
+        &["--friction", "0.5", "--overwrite"],
+    );
+    assert!(e.contains("--stress-split frictional"), "{e}");
+    std::fs::remove_dir_all(&out).ok();
+}

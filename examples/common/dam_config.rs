@@ -8,6 +8,11 @@ use sph_fracture::damage::{EquivalentStrain, StressSplit};
 use sph_fracture::material::PlaneCondition;
 use sph_fracture::scenes::{DamDamageLaw, Foundation, KoynaDam};
 use std::path::{Path, PathBuf};
+
+/// The rubble's friction coefficient of `--stress-split frictional`
+/// without `--friction`: 0.7, a common coefficient of a cracked concrete
+/// surface (on the range 0.6–1.0 of sliding concrete on concrete).
+pub const DEFAULT_FRICTION: f64 = 0.7;
 /// Which of the seed's two studies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Study {
@@ -113,6 +118,10 @@ impl DamConfig {
             ("damage_law", m.damage_law.name().to_string()),
             ("equivalent_strain", m.equivalent_strain.name().to_string()),
             ("stress_split", m.stress_split.name().to_string()),
+            (
+                "friction",
+                (m.stress_split.friction()).map_or("none".into(), |f| f.to_string()),
+            ),
             ("plane", m.plane_name().to_string()),
             ("h_over_dx", self.scene.h_ratio.to_string()),
             ("lattice_jitter", self.scene.lattice_jitter.to_string()),
@@ -189,10 +198,16 @@ pub struct DamFlags {
     bond_rule: Option<String>,
     /// How damage degrades the stress: isotropic (default; compression
     /// too), spectral (tension only; a damaged particle still carries
-    /// compression) or volumetric-deviatoric (all but volumetric
-    /// compression: a damaged particle carries pressure, no shear).
-    #[arg(long, value_parser = ["isotropic", "spectral", "volumetric-deviatoric"])]
+    /// compression), volumetric-deviatoric (all but volumetric
+    /// compression: a damaged particle carries pressure, no shear) or
+    /// frictional (volumetric-deviatoric, the damaged part sliding as
+    /// rubble with the --friction coefficient; total-Lagrangian only).
+    #[arg(long, value_parser = ["isotropic", "spectral", "volumetric-deviatoric", "frictional"])]
     stress_split: Option<String>,
+    /// With --stress-split frictional: the rubble's friction coefficient
+    /// in simple shear; default 0.7.
+    #[arg(long, value_name = "MU")]
+    friction: Option<f64>,
     /// The equivalent strain that drives damage: modified-von-mises
     /// (default), rankine (largest principal strain) or mazars.
     #[arg(long, value_parser = ["modified-von-mises", "rankine", "mazars"])]
@@ -367,8 +382,23 @@ impl DamFlags {
         match self.stress_split.as_deref() {
             Some("spectral") => model.stress_split = StressSplit::Spectral,
             Some("volumetric-deviatoric") => model.stress_split = StressSplit::VolumetricDeviatoric,
+            Some("frictional") => {
+                let friction = (self.friction)
+                    .or(model.stress_split.friction())
+                    .unwrap_or(DEFAULT_FRICTION);
+                model.stress_split = StressSplit::Frictional { friction };
+            }
             Some(_) => model.stress_split = StressSplit::Isotropic,
             None => {}
+        }
+        match (self.friction, model.stress_split) {
+            (Some(friction), StressSplit::Frictional { .. }) => {
+                model.stress_split = StressSplit::Frictional { friction };
+            }
+            (Some(_), _) => {
+                return Err("--friction is an option of --stress-split frictional".into());
+            }
+            (None, _) => {}
         }
         match self.equivalent_strain.as_deref() {
             Some("rankine") => model.equivalent_strain = EquivalentStrain::Rankine,

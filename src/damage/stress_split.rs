@@ -1,6 +1,7 @@
 //! How a particle's damage degrades its stress: in every direction, only
-//! in tension (a spectral split of the strain), or all but volumetric
-//! compression (a volumetric–deviatoric split).
+//! in tension (a spectral split of the strain), all but volumetric
+//! compression (a volumetric–deviatoric split), or that with the damaged
+//! part sliding as frictional rubble.
 
 use crate::material::Constitutive;
 use crate::tensor::SymTensor2;
@@ -9,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// How damage `D` degrades the stress of the strain `ε` (the out-of-plane
 /// strain `ε_zz` set by the material's plane condition; `λ`, `μ` the
 /// material's Lamé constants from its bulk and shear moduli).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub enum StressSplit {
     /// `σ = (1 - D) C : ε`: compression is degraded as much as tension.
     /// The total-Lagrangian default. The updated-Lagrangian formulation
@@ -32,16 +33,56 @@ pub enum StressSplit {
     /// not. Damage is driven by `ψ⁺ = K/2 ⟨tr ε⟩₊² + μ e : e`, and the
     /// damping stress is this split of the strain rate.
     VolumetricDeviatoric,
+    /// [`Self::VolumetricDeviatoric`] plus the damaged part's shear as
+    /// cohesionless frictional rubble: `σ = σ_vd + D s_r`, with the
+    /// rubble's deviatoric stress `s_r = 2μ (e - e_p)` held to
+    /// `‖s_r‖ ≤ √2 friction p` by a radial return that moves its slip
+    /// strain `e_p` (deviatoric, a history of each particle), and
+    /// `p = -K ⟨tr ε⟩₋ ≥ 0` (Pa) the pressure the split keeps. In simple
+    /// shear under a pressure `p` a fully damaged particle carries up to
+    /// `friction × p` and slides beyond it, dissipating `D s_r : Δe_p`
+    /// (J/m³); in tension it carries nothing, as the
+    /// volumetric–deviatoric split. Damage is driven as there, and the
+    /// damping stress is that split of the strain rate. Total-Lagrangian
+    /// only (the slip is measured from the reference configuration).
+    Frictional {
+        /// Friction coefficient of the rubble in simple shear (1), finite
+        /// and non-negative; 0 is the volumetric–deviatoric split.
+        friction: f64,
+    },
 }
 
 impl StressSplit {
     /// The name the examples and `summary.json` use (`isotropic`,
-    /// `spectral`).
+    /// `spectral`, `volumetric-deviatoric`, `frictional`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Isotropic => "isotropic",
             Self::Spectral => "spectral",
             Self::VolumetricDeviatoric => "volumetric-deviatoric",
+            Self::Frictional { .. } => "frictional",
+        }
+    }
+
+    /// The rubble's friction coefficient (1): that of
+    /// [`Self::Frictional`], none for the other splits.
+    pub fn friction(self) -> Option<f64> {
+        match self {
+            Self::Frictional { friction } => Some(friction),
+            _ => None,
+        }
+    }
+
+    /// Checks the split's parameters: a friction coefficient finite and
+    /// non-negative.
+    pub fn validate(self) -> crate::error::Result<()> {
+        match self.friction() {
+            Some(f) if !(f.is_finite() && f >= 0.0) => Err(crate::error::Error::invalid(
+                "friction",
+                f,
+                "must be finite and non-negative",
+            )),
+            _ => Ok(()),
         }
     }
 
@@ -56,7 +97,9 @@ impl StressSplit {
     /// the plane condition) at damage `d` ∈ [0, 1]. Isotropic:
     /// `(1 - d)` times [`Constitutive::stress`]; the other splits,
     /// undamaged: [`Constitutive::stress`] itself (the split's value,
-    /// which they round differently).
+    /// which they round differently). [`Self::Frictional`]: the
+    /// volumetric–deviatoric stress, without the rubble's shear (which
+    /// needs the slip: [`Self::sliding_stress`]).
     pub fn stress<C: Constitutive>(self, material: &C, strain: &SymTensor2, d: f64) -> SymTensor2 {
         match self {
             Self::Isotropic => material.stress(strain) * (1.0 - d),
@@ -75,8 +118,10 @@ impl StressSplit {
                     a + m * (keep * p.zz + n.zz),
                 )
             }
-            Self::VolumetricDeviatoric if d == 0.0 => material.stress(strain),
-            Self::VolumetricDeviatoric => {
+            Self::VolumetricDeviatoric | Self::Frictional { .. } if d == 0.0 => {
+                material.stress(strain)
+            }
+            Self::VolumetricDeviatoric | Self::Frictional { .. } => {
                 let m = 2.0 * material.shear_modulus() * (1.0 - d);
                 let e = material.full_strain(strain);
                 let (tr, dev) = (e.trace(), e.deviatoric());
@@ -89,6 +134,48 @@ impl StressSplit {
                 )
             }
         }
+    }
+
+    /// The degraded stress (Pa) of [`Self::stress`] with the rubble's shear
+    /// of [`Self::Frictional`] added for the slip strain `slip`
+    /// (deviatoric, `zz = -(xx + yy)`), which the radial return updates;
+    /// returns the stress and the energy density (J/m³) the slip
+    /// dissipated, `D s_r : Δe_p ≥ 0`. The other splits: [`Self::stress`],
+    /// the slip untouched, nothing dissipated. Undamaged (`d = 0`) the
+    /// slip is not moved.
+    pub fn sliding_stress<C: Constitutive>(
+        self,
+        material: &C,
+        strain: &SymTensor2,
+        d: f64,
+        slip: &mut SymTensor2,
+    ) -> (SymTensor2, f64) {
+        let base = self.stress(material, strain, d);
+        let Self::Frictional { friction } = self else {
+            return (base, 0.0);
+        };
+        if d == 0.0 {
+            return (base, 0.0);
+        }
+        let g2 = 2.0 * material.shear_modulus();
+        let e = material.full_strain(strain);
+        let trial = (e.deviatoric() - *slip) * g2;
+        let pressure = -material.bulk_modulus() * e.trace().min(0.0);
+        let cap = std::f64::consts::SQRT_2 * friction * pressure;
+        let norm = trial.double_dot(&trial).sqrt();
+        if norm <= cap {
+            return (base + trial * d, 0.0);
+        }
+        // Radial return onto the cap; the slip takes up the rest, which
+        // keeps it deviatoric (the trial stress is).
+        let rubble = if norm > 0.0 {
+            trial * (cap / norm)
+        } else {
+            trial
+        };
+        let step = (trial - rubble) * (1.0 / g2);
+        *slip += step;
+        (base + rubble * d, d * rubble.double_dot(&step))
     }
 
     /// The tensile and compressive parts `(ψ⁺, ψ⁻)` (J/m³) of the strain
@@ -113,7 +200,7 @@ impl StressSplit {
         match self {
             Self::Isotropic => material.energy_density(strain),
             Self::Spectral => Self::energy_parts(material, strain).0,
-            Self::VolumetricDeviatoric => {
+            Self::VolumetricDeviatoric | Self::Frictional { .. } => {
                 let e = material.full_strain(strain);
                 let (tr, dev) = (e.trace(), e.deviatoric());
                 0.5 * material.bulk_modulus() * tr.max(0.0).powi(2)
@@ -300,6 +387,108 @@ mod tests {
             StressSplit::VolumetricDeviatoric.name(),
             "volumetric-deviatoric"
         );
+    }
+
+    /// The pressure `p = -K ⟨tr ε⟩₋` and the deviatoric stress `s` of a
+    /// stress `sigma`.
+    fn pressure_and_deviator(sigma: &SymTensor2) -> (f64, SymTensor2) {
+        (-sigma.trace() / 3.0, sigma.deviatoric())
+    }
+
+    #[test]
+    fn fully_damaged_rubble_holds_shear_to_its_friction_and_slides_beyond() {
+        let m = models()[0];
+        let friction = 0.7;
+        let split = StressSplit::Frictional { friction };
+        // Compression, most across y, then simple shear growing past the
+        // cap.
+        let mut slip = SymTensor2::ZERO;
+        let (mut held, mut slid) = (false, false);
+        for k in 0..=40 {
+            let gamma = 2e-5 * k as f64;
+            let e = SymTensor2::new(-6e-5, -1e-4, 0.5 * gamma, 0.0);
+            let before = slip;
+            let (sigma, w) = split.sliding_stress(&m, &e, 1.0, &mut slip);
+            let (p, dev) = pressure_and_deviator(&sigma);
+            // A fully damaged particle's pressure is the split's.
+            let tr = m.full_strain(&e).trace();
+            assert_relative_eq!(p, -m.bulk_modulus() * tr, max_relative = 1e-12);
+            let (norm, cap) = (dev.double_dot(&dev).sqrt(), 2f64.sqrt() * friction * p);
+            assert!(norm <= cap * (1.0 + 1e-12), "{norm} > {cap} at γ = {gamma}");
+            if slip == before {
+                held = true;
+                assert_eq!(w, 0.0);
+            } else {
+                // Sliding: on the cap, dissipating, the slip deviatoric.
+                slid = true;
+                assert_relative_eq!(norm, cap, max_relative = 1e-12);
+                assert!(w > 0.0);
+                assert!(slip.trace().abs() < 1e-12 * slip.double_dot(&slip).sqrt());
+            }
+        }
+        assert!(held && slid);
+        // In tension it carries nothing but the residual (none at D = 1),
+        // and with no friction it is the volumetric–deviatoric split.
+        let t = SymTensor2::new(1e-4, 2e-5, 3e-5, 0.0);
+        let (sigma, _) = split.sliding_stress(&m, &t, 1.0, &mut SymTensor2::default());
+        close(&sigma, &SymTensor2::ZERO, 1e7);
+        let none = StressSplit::Frictional { friction: 0.0 };
+        let vd = StressSplit::VolumetricDeviatoric;
+        for e in strains() {
+            for d in [0.0, 0.3, 1.0] {
+                let (sigma, _) = none.sliding_stress(&m, &e, d, &mut SymTensor2::default());
+                close(&sigma, &vd.stress(&m, &e, d), 1e7);
+                // Undamaged it is the material, and the slip stays put.
+                let mut slip = SymTensor2::new(1e-5, -1e-5, 0.0, 0.0);
+                let (sigma, w) = split.sliding_stress(&m, &e, 0.0, &mut slip);
+                if d == 0.0 {
+                    close(&sigma, &m.stress(&e), 1e7);
+                    assert_eq!((w, slip.xx), (0.0, 1e-5));
+                }
+            }
+        }
+        assert_eq!(split.name(), "frictional");
+        assert!(split.validate().is_ok());
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            assert!(StressSplit::Frictional { friction: bad }
+                .validate()
+                .is_err());
+        }
+    }
+
+    #[test]
+    fn a_shear_cycle_under_compression_dissipates_the_work_the_rubble_takes() {
+        // Damage 0.8 under fixed compression, then the shear strain swings
+        // to ±2e-4 and back to zero: the work `∮ σ : dε` is the energy the
+        // slip reports dissipated plus the change of the rubble's stored
+        // energy `D s_r : s_r / 4μ` (the rest of the stress derives from a
+        // potential and gives back what it takes over a closed path).
+        for m in models() {
+            let (d, split) = (0.8, StressSplit::Frictional { friction: 0.7 });
+            let g2 = 2.0 * m.shear_modulus();
+            let strain = |gamma: f64| SymTensor2::new(-2e-5, -1e-4, 0.5 * gamma, 0.0);
+            let stored = |e: &SymTensor2, slip: &SymTensor2| {
+                let r = (m.full_strain(e).deviatoric() - *slip) * g2;
+                d * r.double_dot(&r) / (2.0 * g2)
+            };
+            let mut slip = SymTensor2::ZERO;
+            let (mut sigma, _) = split.sliding_stress(&m, &strain(0.0), d, &mut slip);
+            let start = stored(&strain(0.0), &slip);
+            let steps = 20_000;
+            let gamma = |k: usize| 2e-4 * (k as f64 / steps as f64 * std::f64::consts::TAU).sin();
+            let (mut work, mut dissipated) = (0.0, 0.0);
+            for k in 1..=steps {
+                let (e0, e1) = (strain(gamma(k - 1)), strain(gamma(k)));
+                let (next, w) = split.sliding_stress(&m, &e1, d, &mut slip);
+                let de = m.full_strain(&e1) - m.full_strain(&e0);
+                work += 0.5 * (sigma + next).double_dot(&de);
+                dissipated += w;
+                sigma = next;
+            }
+            let end = stored(&strain(0.0), &slip);
+            assert!(dissipated > 0.0);
+            assert_relative_eq!(work, dissipated + end - start, max_relative = 1e-3);
+        }
     }
 
     #[test]

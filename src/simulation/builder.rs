@@ -451,6 +451,16 @@ where
                 self.integrator.evaluations_per_step()
             )));
         }
+        common.stress_split.validate()?;
+        if common.stress_split.friction().is_some() && self.integrator.evaluations_per_step() != 1 {
+            return Err(Error::IncompatibleParts(format!(
+                "the frictional stress split moves its slip at every force evaluation, and \
+                 the {} integrator evaluates the forces {} times a step (a predicted state \
+                 would slip for good): use Leapfrog",
+                self.integrator.name(),
+                self.integrator.evaluations_per_step()
+            )));
+        }
         if common.stress_split != StressSplit::Isotropic && !D::ACTIVE {
             return Err(Error::IncompatibleParts(format!(
                 "the {} stress split degrades stress by damage, and this simulation has no \

@@ -20,15 +20,17 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let mut kappa = std::mem::take(&mut self.history.kappa);
         let mut damage = std::mem::take(&mut self.history.damage);
         let mut dissipated = std::mem::take(&mut self.history.dissipated);
+        let mut slip = std::mem::take(&mut self.slip);
         let mut changed = std::mem::take(&mut self.damage_changed);
         let kernel = UpdateRows { solver: &*self, p };
         let n = f.len();
         let [pa, pb, pc, pd] = &mut piola_b.e;
-        let (f_s, kappa_s, damage_s, dissipated_s, changed_s) = (
+        let (f_s, kappa_s, damage_s, dissipated_s, slip_s, changed_s) = (
             SharedSlice::new(&mut f),
             SharedSlice::new(&mut kappa),
             SharedSlice::new(&mut damage),
             SharedSlice::new(&mut dissipated),
+            SharedSlice::new(&mut slip),
             SharedSlice::new(&mut changed),
         );
         let pb_s = [pa, pb, pc, pd].map(|e| SharedSlice::new(e));
@@ -53,6 +55,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                         kappa: kappa_s.range_mut(rows.clone()),
                         damage: damage_s.range_mut(rows.clone()),
                         dissipated: dissipated_s.range_mut(rows.clone()),
+                        slip: slip_s.range_mut(rows.clone()),
                         changed: changed_s.range_mut(rows.clone()),
                     }
                 };
@@ -67,6 +70,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         self.history.kappa = kappa;
         self.history.damage = damage;
         self.history.dissipated = dissipated;
+        self.slip = slip;
         self.damage_changed = changed;
         count
     }
@@ -289,7 +293,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let by_parts =
             D::ACTIVE && self.split.by_parts() && out.damage[r..r + n].iter().any(|&d| d != 0.0);
         let mut s = if by_parts {
-            self.split_stress(strain, &out.damage[r..r + n], 1.0)
+            self.sliding_split_stress(p, i0, strain, out, r)
         } else {
             let [sxx, syy, sxy] = self.material_stress(strain);
             if D::ACTIVE {
@@ -386,20 +390,31 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// xy]`, one lane per row) at the rows' damage `damage`.
     #[inline(always)]
     fn split_stress<V: Lanes>(&self, e: [V; 3], damage: &[f64], scale: f64) -> LaneMat2<V> {
-        let cap = e[0].cap();
-        let e = [lanes_of(e[0]), lanes_of(e[1]), lanes_of(e[2])];
-        let s: [SymTensor2; 8] = std::array::from_fn(|l| match l < V::N {
-            true => {
-                let strain = SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0);
-                self.split.stress(&self.material, &strain, damage[l]) * scale
-            }
-            false => SymTensor2::ZERO,
-        });
-        LaneMat2::symmetric(
-            V::from_fn(cap, |l| s[l].xx),
-            V::from_fn(cap, |l| s[l].yy),
-            V::from_fn(cap, |l| s[l].xy),
-        )
+        lane_tensors(e, |l, strain| {
+            self.split.stress(&self.material, strain, damage[l]) * scale
+        })
+    }
+
+    /// The stress split's degraded in-plane stress with the rubble's shear
+    /// ([`StressSplit::sliding_stress`]) of the in-plane strains `e` of
+    /// the rows `i0..i0 + N` (rows `r..` of `out`): their slip moves, and
+    /// the energy it dissipates (J/m, times the reference volume) is added
+    /// to theirs.
+    #[inline(always)]
+    fn sliding_split_stress<V: Lanes>(
+        &self,
+        p: &Particles,
+        i0: usize,
+        e: [V; 3],
+        out: &mut UpdateOut<'_>,
+        r: usize,
+    ) -> LaneMat2<V> {
+        lane_tensors(e, |l, strain| {
+            let (d, slip) = (out.damage[r + l], &mut out.slip[r + l]);
+            let (s, w) = (self.split).sliding_stress(&self.material, strain, d, slip);
+            out.dissipated[r + l] += w * p.volume[i0 + l];
+            s
+        })
     }
 
     /// The strain measure of deformation gradient `f`.
@@ -452,6 +467,26 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     pub(super) fn is_reference_pair(&self, i: usize, j: u32) -> bool {
         self.neighbours.neighbours(i).binary_search(&j).is_ok()
     }
+}
+
+/// The in-plane stresses `stress(l, ε_l)` of the in-plane strains `e`
+/// (`[xx, yy, xy]`, one lane per row; `zz = 0`), as lanes.
+#[inline(always)]
+fn lane_tensors<V: Lanes>(
+    e: [V; 3],
+    mut stress: impl FnMut(usize, &SymTensor2) -> SymTensor2,
+) -> LaneMat2<V> {
+    let cap = e[0].cap();
+    let e = [lanes_of(e[0]), lanes_of(e[1]), lanes_of(e[2])];
+    let mut s = [SymTensor2::ZERO; 8];
+    for (l, sl) in s.iter_mut().enumerate().take(V::N) {
+        *sl = stress(l, &SymTensor2::new(e[0][l], e[1][l], e[2][l], 0.0));
+    }
+    LaneMat2::symmetric(
+        V::from_fn(cap, |l| s[l].xx),
+        V::from_fn(cap, |l| s[l].yy),
+        V::from_fn(cap, |l| s[l].xy),
+    )
 }
 
 /// The lanes of `v`, the first `N` of eight entries.

@@ -164,6 +164,10 @@ pub struct TotalLagrangianSolver<K, C, S, D, BS = PseudoSprings> {
     /// rule, with a damage law): read at every force evaluation.
     reads_stretch: bool,
     history: DamageHistory,
+    /// The rubble's slip strain of each particle (deviatoric; zero unless
+    /// the split is [`StressSplit::Frictional`], and then only where
+    /// damaged).
+    slip: Vec<SymTensor2>,
     can_damage: Option<Vec<bool>>,
     /// Per block of the lane table: whether a particle of it may be
     /// damaged (`None`: all may), so that the four-lane update skips the
@@ -317,6 +321,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         );
         let mut s = Self {
             history: DamageHistory::for_law(&law, n),
+            slip: vec![SymTensor2::ZERO; n],
             can_damage: parts.can_damage.clone(),
             block_can_damage,
             law,
@@ -383,24 +388,33 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         m
     }
 
-    /// Elastic stress for deformation gradient `f` and damage `damage`,
-    /// damping excluded: the Cauchy stress `σ = (1 - D) C : ε` for small
-    /// strain, the second Piola–Kirchhoff stress `S = (1 - D) C : E` for
-    /// Green–Lagrange (Pa), degraded as the stress split says.
+    /// Elastic stress for deformation gradient `f`, damage `damage` and
+    /// the rubble's slip `slip` (not moved), damping excluded: the Cauchy
+    /// stress `σ = (1 - D) C : ε` for small strain, the second
+    /// Piola–Kirchhoff stress `S = (1 - D) C : E` for Green–Lagrange (Pa),
+    /// degraded as the stress split says.
     #[inline]
-    fn elastic_stress(&self, strain: &SymTensor2, damage: f64) -> SymTensor2 {
+    fn elastic_stress(&self, strain: &SymTensor2, damage: f64, slip: SymTensor2) -> SymTensor2 {
         if D::ACTIVE {
-            self.split.stress(&self.material, strain, damage)
+            let mut slip = slip;
+            (self.split)
+                .sliding_stress(&self.material, strain, damage, &mut slip)
+                .0
         } else {
             self.material.stress(strain)
         }
     }
 
-    /// Cauchy stress (Pa) for deformation gradient `f` and damage
-    /// `damage`, damping excluded: `σ = F S Fᵀ / J` for Green–Lagrange.
+    /// Cauchy stress (Pa) of particle `i` for deformation gradient `f`,
+    /// damping excluded: `σ = F S Fᵀ / J` for Green–Lagrange.
     #[inline]
-    fn cauchy_of(&self, f: DMat2, damage: f64) -> SymTensor2 {
-        let s = self.elastic_stress(&self.strain_of(f), damage);
+    fn cauchy_of(&self, i: usize, f: DMat2) -> SymTensor2 {
+        let damage = if D::ACTIVE {
+            self.history.damage[i]
+        } else {
+            0.0
+        };
+        let s = self.elastic_stress(&self.strain_of(f), damage, self.slip[i]);
         match self.opts.strain {
             StrainMeasure::Small => s,
             StrainMeasure::GreenLagrange => {
@@ -409,6 +423,23 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
                 SymTensor2::from_mat2_sym(sig, s.zz / j)
             }
         }
+    }
+}
+
+/// Checks a rubble slip read from a checkpoint: one finite entry per
+/// particle (`n` of them).
+fn check_slip(slip: &[SymTensor2], n: usize) -> Result<()> {
+    let bad = |what: String| {
+        Err(crate::error::Error::IncompatibleParts(format!(
+            "the checkpoint's rubble slip {what}"
+        )))
+    };
+    if slip.len() != n {
+        return bad(format!("has {} entries for {n} particles", slip.len()));
+    }
+    match slip.iter().position(|e| !e.is_finite()) {
+        Some(i) => bad(format!("is not finite at particle {i}: {:?}", slip[i])),
+        None => Ok(()),
     }
 }
 
@@ -433,6 +464,7 @@ struct UpdateOut<'a> {
     kappa: &'a mut [f64],
     damage: &'a mut [f64],
     dissipated: &'a mut [f64],
+    slip: &'a mut [SymTensor2],
     changed: &'a mut [bool],
 }
 
@@ -609,11 +641,15 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     type Saved = ();
 
     fn checkpoint(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut state = serde_json::json!({
             "formulation": "total-lagrangian",
             "history": self.history,
             "springs": self.springs,
-        })
+        });
+        if self.split.friction().is_some() {
+            state["slip"] = serde_json::json!(self.slip);
+        }
+        state
     }
 
     fn restore_checkpoint(&mut self, state: &serde_json::Value) -> Result<()> {
@@ -621,8 +657,16 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let springs: Option<BS> = super::from_checkpoint(state, "springs")?;
         history.check_state(self.history.damage.len())?;
         super::check_springs_state(springs.as_ref(), self.springs.as_ref())?;
+        let slip = if self.split.friction().is_some() {
+            let slip: Vec<SymTensor2> = super::from_checkpoint(state, "slip")?;
+            check_slip(&slip, self.slip.len())?;
+            slip
+        } else {
+            vec![SymTensor2::ZERO; self.slip.len()]
+        };
         self.history = history;
         self.springs = springs;
+        self.slip = slip;
         self.stress = OnceLock::new();
         self.stale_all = true;
         self.stale_rows.clear();
@@ -658,10 +702,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     fn stress(&self) -> &[SymTensor2] {
         self.stress.get_or_init(|| {
             let mut s = vec![SymTensor2::ZERO; self.f.len()];
-            let damage = &self.history.damage;
-            parallel::fill(&mut s, |i| {
-                self.cauchy_of(self.f[i], if D::ACTIVE { damage[i] } else { 0.0 })
-            });
+            parallel::fill(&mut s, |i| self.cauchy_of(i, self.f[i]));
             s
         })
     }

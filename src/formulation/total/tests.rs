@@ -616,4 +616,28 @@ fn a_fully_damaged_band_passes_what_its_residual_stiffness_passes() {
         cracked.x.abs() < 0.5 * intact.x.abs(),
         "{cracked:?} {intact:?}"
     );
+    // The frictional split adds the band's rubble: opened and slid it
+    // passes nothing more; shut and slid, its shear grows with the
+    // friction, from the volumetric–deviatoric split's (none) to the
+    // intact block's (a friction the slip never reaches).
+    let rubble = |friction: f64| StressSplit::Frictional { friction };
+    let (cracked, intact) = force(open, rubble(0.7));
+    assert!(cracked.length() < 3e-3 * intact.length(), "{cracked:?}");
+    let shut_slid = DVec2::new(-0.5 * shut.y, shut.y);
+    let (without, _) = force(shut_slid, vd);
+    let (none, _) = force(shut_slid, rubble(0.0));
+    assert!((none - without).length() < 1e-9 * without.length());
+    let (stuck, intact) = force(shut_slid, rubble(1e3));
+    assert!(
+        (stuck - intact).length() < 1e-6 * intact.length(),
+        "{stuck:?}"
+    );
+    let (some, _) = force(shut_slid, rubble(0.7));
+    assert!(
+        some.x.abs() > 1.05 * without.x.abs() && some.x.abs() < 0.95 * intact.x.abs(),
+        "shear {} N/m between {} and {}",
+        some.x,
+        without.x,
+        intact.x
+    );
 }

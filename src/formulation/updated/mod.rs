@@ -175,6 +175,13 @@ impl<E: EquationOfState, BS: BondStore> FormulationSpec for UpdatedLagrangian<E,
         parts: SolverParts<K, C, S, D>,
         particles: &Particles,
     ) -> Result<Self::Solver<K, C, S, D>> {
+        if parts.stress_split.friction().is_some() {
+            return Err(Error::IncompatibleParts(
+                "the frictional stress split measures the rubble's slip from the reference \
+                 configuration: use the total-Lagrangian formulation"
+                    .into(),
+            ));
+        }
         if D::ACTIVE && self.stress == UlStress::EosDeviator {
             return Err(Error::IncompatibleParts(
                 "damage needs the total-strain stress (UlStress::TotalStrain): a rate-form \
