@@ -101,6 +101,7 @@ fn dam_examples_write_everything() {
         // not apply (no crack in 0.3 s) is null, not 0.
         assert_eq!(v["dam_standing"], true, "{name}");
         assert_eq!(v["dam_particles_displaced"], 0, "{name}");
+        assert_eq!(v["overlapping_dam_particles"], 0, "{name}");
         assert_eq!(v["neck_cut_through"], false, "{name}");
         for k in [
             "neck_crack_downstream_y_m",

@@ -89,6 +89,11 @@ pub struct Summary {
     /// across a cut neck"). `None` where the formulation does not correct
     /// its gradients.
     pub amplified_corrections: Option<usize>,
+    /// How many dam particles end closer than [`OVERLAP_DX`] dx to another
+    /// particle: matter passing through matter, what a particle that lost
+    /// every bond does when nothing else stops it (no `--contact`). `None`
+    /// where the state is not finite.
+    pub overlapping_dam_particles: Option<usize>,
     /// Whether the neck crack cuts the section (see
     /// `sph_fracture::scenes::DamCracks`; cracked: D ≥ 0.9).
     pub neck_cut_through: bool,
@@ -109,6 +114,10 @@ pub struct Summary {
 /// about 1 in whole material) beyond which `amplified_corrections` counts
 /// a particle.
 pub const AMPLIFIED_CORRECTION: f64 = 100.0;
+
+/// The distance, in spacings, below which two particles overlap
+/// (`overlapping_dam_particles`): lattice neighbours start dx apart.
+pub const OVERLAP_DX: f64 = 0.5;
 
 /// Displacement (m) relative to the base beyond which a dam particle shows
 /// that the dam no longer stands (a block sliding or falling): about ten
@@ -326,6 +335,9 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
                 })
                 .count()
         }),
+        overlapping_dam_particles: finite
+            .then(|| sph_fracture::scenes::overlapping(&p.position, &dam, OVERLAP_DX * k.dx).ok())
+            .flatten(),
         neck_cut_through: cracks.neck_cut_through,
         neck_crack_downstream_y_m: cracks.neck_crack_downstream_y_m,
         neck_crack_upstream_y_m: cracks.neck_crack_upstream_y_m,
@@ -476,6 +488,16 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
             s.dam_particles_displaced, s.dam_particles
         ),
         (_, None) => println!("THE DAM DOES NOT STAND: the state is not finite"),
+    }
+    if let Some(n) = s.overlapping_dam_particles.filter(|&n| n > 0) {
+        let why = if s.config.contact == 0.0 {
+            "particles that lost every bond pass through the rest without --contact"
+        } else {
+            "contact did not keep them apart"
+        };
+        println!(
+            "OVERLAP: {n} dam particles end within {OVERLAP_DX} dx of another particle: {why}"
+        );
     }
     if let Some(n) = s.amplified_corrections.filter(|&n| n > 0) {
         println!(

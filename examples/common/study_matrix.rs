@@ -287,7 +287,7 @@ pub struct StudyRow {
 }
 
 /// The measures of `summary.json` the table keeps, in order.
-const MEASURES: [&str; 24] = [
+const MEASURES: [&str; 25] = [
     "completed",
     "stopped_because",
     "simulated_time_s",
@@ -309,6 +309,7 @@ const MEASURES: [&str; 24] = [
     "dam_standing",
     "dam_particles_displaced",
     "amplified_corrections",
+    "overlapping_dam_particles",
     "largest_dam_displacement_m",
     "broken_bond_directions",
     "wall_time_s",

@@ -292,5 +292,29 @@ pub fn displaced_beyond(x: &[DVec2], x0: &[DVec2], base: DVec2, limit: f64) -> u
         .count()
 }
 
+/// How many of the particles `of` (indices into `x`) end closer than
+/// `distance` (m) to another particle of `x`: matter passing through
+/// matter. On a lattice of spacing `dx` no two particles of a solid come
+/// within about `dx / 2`, cracked or not, while particles that lost every
+/// bond and meet no contact force pass through the rest. Errors: a
+/// distance that is not positive and finite, a position that is not
+/// finite, or an index out of range.
+pub fn overlapping(x: &[DVec2], of: &[usize], distance: f64) -> Result<usize> {
+    use crate::neighbour::{CellGrid, NeighbourList, NeighbourSearch};
+    if let Some(&i) = of.iter().find(|&&i| i >= x.len()) {
+        return Err(Error::invalid(
+            "particle index",
+            i,
+            format!("must be below the particle count {}", x.len()),
+        ));
+    }
+    let mut list = NeighbourList::default();
+    CellGrid::new().search(x, distance, &mut list)?;
+    Ok(of
+        .iter()
+        .filter(|&&i| !list.neighbours(i).is_empty())
+        .count())
+}
+
 #[cfg(test)]
 mod tests;

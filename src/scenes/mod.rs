@@ -15,8 +15,8 @@ mod stability;
 
 pub use bar::{pull_bar, softening_work, BarResult, StrainPath};
 pub use dam_cracks::{
-    displaced_beyond, largest_displacement, BondDirections, DamCracks, CUT_THROUGH_M, INTERIOR_M,
-    NECK_BAND_M,
+    displaced_beyond, largest_displacement, overlapping, BondDirections, DamCracks, CUT_THROUGH_M,
+    INTERIOR_M, NECK_BAND_M,
 };
 pub use dam_model::{DamDamageLaw, DamModel};
 pub use koyna::{Foundation, KoynaDam, DAM, FOUNDATION};

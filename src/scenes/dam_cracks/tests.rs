@@ -268,3 +268,33 @@ fn a_one_particle_band_separates_the_lattice_at_0_and_90_degrees_but_not_at_45()
         assert_eq!(d, broken, "{name}: broken bonds by direction");
     }
 }
+
+#[test]
+fn overlapping_particles_are_those_within_the_distance_of_another() {
+    let (_, mut x) = koyna_sites();
+    let n = x.len();
+    let all: Vec<usize> = (0..n).collect();
+    // Lattice neighbours are dx apart: none within 0.99 dx, all within
+    // 1.01 dx.
+    assert_eq!(overlapping(&x, &all, 0.99).unwrap(), 0);
+    assert_eq!(overlapping(&x, &all, 1.01).unwrap(), n);
+    // Three particles moved into the body, one of them exactly onto a
+    // site, and one moved to open space beside the dam.
+    x[10] = x[500] + DVec2::new(0.2, 0.1);
+    x[11] = x[900];
+    x[12] = x[1500] + DVec2::new(-0.3, 0.0);
+    x[13] = DVec2::new(-30.0, 40.0);
+    let brute = |of: &[usize], d: f64| {
+        of.iter()
+            .filter(|&&i| (0..n).any(|j| j != i && (x[i] - x[j]).length() < d))
+            .count()
+    };
+    // Each moved particle and the one it landed on.
+    assert_eq!(overlapping(&x, &all, 0.5).unwrap(), 6);
+    assert_eq!(overlapping(&x, &[10, 13], 0.5).unwrap(), 1);
+    for d in [0.5, 0.9, 1.01] {
+        assert_eq!(overlapping(&x, &all, d).unwrap(), brute(&all, d), "{d}");
+    }
+    assert!(overlapping(&x, &[n], 0.5).is_err());
+    assert!(overlapping(&x, &all, 0.0).is_err());
+}
