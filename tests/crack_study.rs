@@ -246,22 +246,16 @@ fn the_niwa_matrix_runs_at_quick_and_varies_the_reservoir_and_the_foundation() {
     );
 }
 
-#[test]
-fn the_volumetric_deviatoric_matrix_runs_at_quick_with_its_split_seeds_and_strengths() {
-    let t = quick_table("crack_study_voldev.json");
+/// Runs a matrix of the engineering preset under the robustness table's
+/// changes with stress split `split` at `--quick`: every row has the
+/// split, the record seeds are `seeds`, and rows 3 and 4 have the tensile
+/// strength ±2 %. Returns its table.
+fn a_split_matrix_runs_the_robustness_changes(file: &str, split: &str, seeds: &[&str]) -> Table {
+    let t = quick_table(file);
     let csv = &t.csv;
-    assert_eq!(t.rows.len(), 6, "{csv}");
-    assert!(
-        t.column("stress_split")
-            .iter()
-            .all(|s| s == "volumetric-deviatoric"),
-        "{csv}"
-    );
-    assert_eq!(
-        t.column("synthetic_seed"),
-        ["1967", "1968", "1969", "1967", "1967", "1967"],
-        "{csv}"
-    );
+    assert_eq!(t.rows.len(), seeds.len(), "{csv}");
+    assert!(t.column("stress_split").iter().all(|s| s == split), "{csv}");
+    assert_eq!(t.column("synthetic_seed"), seeds, "{csv}");
     let strengths: Vec<f64> = t
         .column("tensile_strength_pa")
         .iter()
@@ -269,4 +263,24 @@ fn the_volumetric_deviatoric_matrix_runs_at_quick_with_its_split_seeds_and_stren
         .collect();
     assert_eq!(strengths[3], 3_126_200.0, "{csv}");
     assert_eq!(strengths[4], 3_253_800.0, "{csv}");
+    t
+}
+
+#[test]
+fn the_volumetric_deviatoric_matrix_runs_at_quick_with_its_split_seeds_and_strengths() {
+    a_split_matrix_runs_the_robustness_changes(
+        "crack_study_voldev.json",
+        "volumetric-deviatoric",
+        &["1967", "1968", "1969", "1967", "1967", "1967"],
+    );
+}
+
+#[test]
+fn the_frictional_matrix_runs_at_quick_with_its_friction_seeds_and_strengths() {
+    let t = a_split_matrix_runs_the_robustness_changes(
+        "crack_study_friction.json",
+        "frictional",
+        &["1967", "1968", "1969", "1967", "1967"],
+    );
+    assert!(t.column("friction").iter().all(|f| f == "0.7"), "{}", t.csv);
 }
