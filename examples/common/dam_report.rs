@@ -116,8 +116,11 @@ pub struct Summary {
 pub const AMPLIFIED_CORRECTION: f64 = 100.0;
 
 /// The distance, in spacings, below which two particles overlap
-/// (`overlapping_dam_particles`): lattice neighbours start dx apart.
-pub const OVERLAP_DX: f64 = 0.5;
+/// (`overlapping_dam_particles`): lattice neighbours start dx apart, and
+/// a particle that passes through the lattice is always within `dx/√2`
+/// of one of its sites (on a lattice jittered by less than a quarter of
+/// dx, no two particles start this close).
+pub const OVERLAP_DX: f64 = 0.75;
 
 /// Displacement (m) relative to the base beyond which a dam particle shows
 /// that the dam no longer stands (a block sliding or falling): about ten

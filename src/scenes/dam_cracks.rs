@@ -294,9 +294,10 @@ pub fn displaced_beyond(x: &[DVec2], x0: &[DVec2], base: DVec2, limit: f64) -> u
 
 /// How many of the particles `of` (indices into `x`) end closer than
 /// `distance` (m) to another particle of `x`: matter passing through
-/// matter. On a lattice of spacing `dx` no two particles of a solid come
-/// within about `dx / 2`, cracked or not, while particles that lost every
-/// bond and meet no contact force pass through the rest. Errors: a
+/// matter. On a lattice of spacing `dx` the particles of a solid stay
+/// about `dx` apart, cracked or not, while a particle that lost every
+/// bond and meets no contact force passes through the rest, always within
+/// `dx/√2` of one of its sites. Errors: a
 /// distance that is not positive and finite, a position that is not
 /// finite, or an index out of range.
 pub fn overlapping(x: &[DVec2], of: &[usize], distance: f64) -> Result<usize> {
