@@ -810,22 +810,23 @@ fn a_long_run_shows_progress_from_its_first_seconds() {
     std::fs::remove_dir_all(&out).ok();
 }
 
-#[test]
-fn the_volumetric_deviatoric_split_is_chosen_reported_and_read_back() {
-    let out = std::env::temp_dir().join(format!("sph_quick_voldev_{}", std::process::id()));
+/// Runs the Niwa example at `--quick` with a weakened concrete and the
+/// stress-split flags `split` into a scratch folder `name`: it completes,
+/// cracks, reports the split `reported`, and its configuration runs the
+/// same model again. Returns the first and the second `summary.json` and
+/// the folder.
+fn a_split_runs_and_reads_back(
+    name: &str,
+    split: &[&str],
+    reported: &str,
+) -> (serde_json::Value, serde_json::Value, PathBuf) {
+    let out = std::env::temp_dir().join(format!("sph_quick_{name}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let args = [
-        "--stress-split",
-        "volumetric-deviatoric",
-        "--tensile-strength",
-        "1.0e6",
-    ];
+    let args = [split, &["--tensile-strength", "1.0e6"]].concat();
     let v: serde_json::Value =
         serde_json::from_str(&run_in("niwa_sinusoidal", &out, &args, &["summary.json"])).unwrap();
     assert_eq!(v["completed"], true);
-    assert_eq!(v["options"]["stress_split"], "volumetric-deviatoric");
-    let model = &v["config"]["scene"]["model"];
-    assert_eq!(model["stress_split"], "VolumetricDeviatoric", "{model}");
+    assert_eq!(v["options"]["stress_split"], reported);
     // The weakened concrete cracks under the 0.3 s of shaking.
     assert!(v["max_damage"].as_f64().unwrap() > 0.5, "{v}");
     // Its configuration runs the same model again.
@@ -838,41 +839,28 @@ fn the_volumetric_deviatoric_split_is_chosen_reported_and_read_back() {
     );
     let a: serde_json::Value = serde_json::from_str(&again).unwrap();
     assert_eq!(a["max_damage"], v["max_damage"]);
+    (v, a, out)
+}
+
+#[test]
+fn the_volumetric_deviatoric_split_is_chosen_reported_and_read_back() {
+    let split = ["--stress-split", "volumetric-deviatoric"];
+    let (v, _, out) = a_split_runs_and_reads_back("voldev", &split, "volumetric-deviatoric");
+    let model = &v["config"]["scene"]["model"];
+    assert_eq!(model["stress_split"], "VolumetricDeviatoric", "{model}");
     std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
 fn the_frictional_split_is_chosen_with_its_friction_reported_and_read_back() {
-    let out = std::env::temp_dir().join(format!("sph_quick_friction_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let args = [
-        "--stress-split",
-        "frictional",
-        "--friction",
-        "0.5",
-        "--tensile-strength",
-        "1.0e6",
-    ];
-    let v: serde_json::Value =
-        serde_json::from_str(&run_in("niwa_sinusoidal", &out, &args, &["summary.json"])).unwrap();
-    assert_eq!(v["completed"], true);
-    assert_eq!(v["options"]["stress_split"], "frictional");
-    assert_eq!(v["options"]["friction"], "0.5");
+    let split = ["--stress-split", "frictional", "--friction", "0.5"];
+    let (v, a, out) = a_split_runs_and_reads_back("friction", &split, "frictional");
     let model = &v["config"]["scene"]["model"];
     assert_eq!(
         model["stress_split"]["Frictional"]["friction"], 0.5,
         "{model}"
     );
-    assert!(v["max_damage"].as_f64().unwrap() > 0.5, "{v}");
-    let cfg = out.join("summary.json");
-    let again = run_in(
-        "niwa_sinusoidal",
-        &out,
-        &["--config", cfg.to_str().unwrap(), "--overwrite"],
-        &["summary.json"],
-    );
-    let a: serde_json::Value = serde_json::from_str(&again).unwrap();
-    assert_eq!(a["max_damage"], v["max_damage"]);
+    assert_eq!(v["options"]["friction"], "0.5");
     assert_eq!(a["options"]["friction"], "0.5");
     // A friction without the split is a mistake, named before the run.
     let e = run_failing(
