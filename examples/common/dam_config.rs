@@ -382,10 +382,10 @@ impl DamFlags {
         match self.stress_split.as_deref() {
             Some("spectral") => model.stress_split = StressSplit::Spectral,
             Some("volumetric-deviatoric") => model.stress_split = StressSplit::VolumetricDeviatoric,
+            // A frictional split of the configuration keeps its friction
+            // (`--friction`, below, sets it).
             Some("frictional") => {
-                let friction = (self.friction)
-                    .or(model.stress_split.friction())
-                    .unwrap_or(DEFAULT_FRICTION);
+                let friction = model.stress_split.friction().unwrap_or(DEFAULT_FRICTION);
                 model.stress_split = StressSplit::Frictional { friction };
             }
             Some(_) => model.stress_split = StressSplit::Isotropic,

@@ -151,12 +151,10 @@ impl StressSplit {
         slip: &mut SymTensor2,
     ) -> (SymTensor2, f64) {
         let base = self.stress(material, strain, d);
-        let Self::Frictional { friction } = self else {
-            return (base, 0.0);
+        let friction = match self {
+            Self::Frictional { friction } if d != 0.0 => friction,
+            _ => return (base, 0.0),
         };
-        if d == 0.0 {
-            return (base, 0.0);
-        }
         let g2 = 2.0 * material.shear_modulus();
         let e = material.full_strain(strain);
         let trial = (e.deviatoric() - *slip) * g2;

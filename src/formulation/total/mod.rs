@@ -394,9 +394,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// Piola–Kirchhoff stress `S = (1 - D) C : E` for Green–Lagrange (Pa),
     /// degraded as the stress split says.
     #[inline]
-    fn elastic_stress(&self, strain: &SymTensor2, damage: f64, slip: SymTensor2) -> SymTensor2 {
+    fn elastic_stress(&self, strain: &SymTensor2, damage: f64, mut slip: SymTensor2) -> SymTensor2 {
         if D::ACTIVE {
-            let mut slip = slip;
             (self.split)
                 .sliding_stress(&self.material, strain, damage, &mut slip)
                 .0
