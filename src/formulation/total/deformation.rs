@@ -293,7 +293,8 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let by_parts =
             D::ACTIVE && self.split.by_parts() && out.damage[r..r + n].iter().any(|&d| d != 0.0);
         let mut s = if by_parts {
-            self.sliding_split_stress(p, i0, strain, out, r)
+            let det_f = green.then(|| lanes_of(f.determinant()));
+            self.sliding_split_stress(p, i0, strain, det_f, out, r)
         } else {
             let [sxx, syy, sxy] = self.material_stress(strain);
             if D::ACTIVE {
@@ -399,19 +400,25 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// ([`StressSplit::sliding_stress`]) of the in-plane strains `e` of
     /// the rows `i0..i0 + N` (rows `r..` of `out`): their slip moves, and
     /// the energy it dissipates (J/m, times the reference volume) is added
-    /// to theirs.
+    /// to theirs. With the rows' `det F` (`det_f`, for Green–Lagrange
+    /// strain), a damaged row's split reads [`area_exact_strain`].
     #[inline(always)]
     fn sliding_split_stress<V: Lanes>(
         &self,
         p: &Particles,
         i0: usize,
         e: [V; 3],
+        det_f: Option<[f64; 8]>,
         out: &mut UpdateOut<'_>,
         r: usize,
     ) -> LaneMat2<V> {
         lane_tensors(e, |l, strain| {
             let (d, slip) = (out.damage[r + l], &mut out.slip[r + l]);
-            let (s, w) = (self.split).sliding_stress(&self.material, strain, d, slip);
+            let strain = match det_f {
+                Some(j) if d != 0.0 => split_strain(j[l], strain),
+                _ => *strain,
+            };
+            let (s, w) = (self.split).sliding_stress(&self.material, &strain, d, slip);
             out.dissipated[r + l] += w * p.volume[i0 + l];
             s
         })
@@ -467,6 +474,29 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     pub(super) fn is_reference_pair(&self, i: usize, j: u32) -> bool {
         self.neighbours.neighbours(i).binary_search(&j).is_ok()
     }
+}
+
+/// The Green–Lagrange strain `E` (`[xx, yy, xy]`, one lane per row) as a
+/// stress split reads it: `E + ½ (det F − 1 − tr E) I`, whose in-plane
+/// trace is the exact area change `det F − 1` (`det_f`, lane by lane).
+/// `tr E` alone counts the second-order term of a shear as dilation (a
+/// simple shear `γ` has `tr E = γ²/2` at `det F = 1`): a damaged band
+/// sliding by a few per cent would read as opened and lose its pressure
+/// and friction. Both agree to first order, and exactly in a pure
+/// dilation, where `tr E = det F − 1` (plane strain).
+#[inline(always)]
+fn area_exact_strain<V: Lanes>(det_f: V, e: [V; 3]) -> [V; 3] {
+    let cap = det_f.cap();
+    let shift = (det_f - V::splat(cap, 1.0) - e[0] - e[1]) * V::splat(cap, 0.5);
+    [e[0] + shift, e[1] + shift, e[2]]
+}
+
+/// [`area_exact_strain`] of one in-plane strain (`zz` kept) for `det F =
+/// det_f`.
+#[inline(always)]
+pub(super) fn split_strain(det_f: f64, e: &SymTensor2) -> SymTensor2 {
+    let [xx, yy, xy] = area_exact_strain(det_f, [e.xx, e.yy, e.xy]);
+    SymTensor2::new(xx, yy, xy, e.zz)
 }
 
 /// The in-plane stresses `stress(l, ε_l)` of the in-plane strains `e`

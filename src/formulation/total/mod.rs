@@ -413,7 +413,12 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         } else {
             0.0
         };
-        let s = self.elastic_stress(&self.strain_of(f), damage, self.slip[i]);
+        let mut strain = self.strain_of(f);
+        let green = matches!(self.opts.strain, StrainMeasure::GreenLagrange);
+        if green && damage != 0.0 && self.split.by_parts() {
+            strain = deformation::split_strain(f.determinant(), &strain);
+        }
+        let s = self.elastic_stress(&strain, damage, self.slip[i]);
         match self.opts.strain {
             StrainMeasure::Small => s,
             StrainMeasure::GreenLagrange => {

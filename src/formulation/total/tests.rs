@@ -42,8 +42,15 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
         let keep = 1.0 - damage;
         let by_parts = self.split.by_parts();
         let split = |e: &SymTensor2| self.split.stress(&self.material, e, damage);
+        // A damaged particle's split reads the strain whose in-plane trace
+        // is the area change `det F - 1` (Green–Lagrange).
+        let mut e = self.strain_of(f);
+        if damage != 0.0 && matches!(self.opts.strain, StrainMeasure::GreenLagrange) {
+            let shift = (f.determinant() - 1.0 - e.xx - e.yy) * 0.5;
+            e = SymTensor2::new(e.xx + shift, e.yy + shift, e.xy, e.zz);
+        }
         let mut s = match by_parts {
-            true => split(&self.strain_of(f)).to_mat2(),
+            true => split(&e).to_mat2(),
             false => (self.material.stress(&self.strain_of(f)) * keep).to_mat2(),
         };
         if self.beta > 0.0 {
@@ -471,6 +478,63 @@ fn a_fully_damaged_block_keeps_its_compression_only_with_the_spectral_split() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn a_sheared_damaged_block_keeps_the_pressure_of_its_area_change() {
+    // Squeezed by 0.1 % along x and sheared by 10 %: the area shrinks
+    // (`det F = 0.999`), but `tr E = -c + c²/2 + γ²/2` is positive, so a
+    // split reading `tr E` would take the block for opened.
+    let (c, gamma) = (1e-3, 0.1);
+    let f = DMat2::from_cols(DVec2::new(1.0 - c, 0.0), DVec2::new(gamma, 1.0));
+    let dx = 0.5;
+    let mut p = concrete_block(dx, DVec2::new(10.5, 5.5));
+    let parts = SolverParts {
+        stress_split: StressSplit::VolumetricDeviatoric,
+        ..concrete_parts(dx, 0.9, CellGrid::new(), koyna_law(dx), 0.0)
+    };
+    let mut s = TotalLagrangian::st_venant_kirchhoff()
+        .into_solver(parts, &p)
+        .unwrap();
+    s.history.damage.fill(1.0);
+    s.history.kappa.fill(1.0);
+    for x in &mut p.position {
+        *x = f * *x;
+    }
+    let mut acc = vec![DVec2::ZERO; p.len()];
+    s.compute_rates(&p).unwrap();
+    s.accelerations(&p, &mut acc);
+    // Fully damaged, only the volumetric compression is left: `S = K (J -
+    // 1) I` in the plane, `σ = F S Fᵀ / J`.
+    let j = f.determinant();
+    let bulk = s.material.bulk_modulus();
+    let want = f * f.transpose() * (bulk * (j - 1.0) / j);
+    let tol = 1e-6 * bulk * c;
+    for (i, sigma) in s.stress().iter().enumerate() {
+        let d = [
+            sigma.xx - want.x_axis.x,
+            sigma.yy - want.y_axis.y,
+            sigma.xy - want.y_axis.x,
+        ];
+        assert!(
+            d.iter().all(|d| d.abs() < tol),
+            "particle {i} has {sigma:?}, want {want:?}"
+        );
+        // And the forces are those of the same stress: `P Bᵀ`, `P = F S`.
+        let piola = f * (bulk * (j - 1.0));
+        let got = s.piola_b.get(i);
+        let want_pb = piola * s.b[i].transpose();
+        let err = (got - want_pb).to_cols_array().map(f64::abs);
+        let scale = want_pb
+            .to_cols_array()
+            .map(f64::abs)
+            .into_iter()
+            .fold(0.0, f64::max);
+        assert!(
+            err.iter().all(|&e| e < 1e-6 * scale),
+            "P Bᵀ of particle {i}"
+        );
     }
 }
 
