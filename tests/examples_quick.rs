@@ -871,3 +871,14 @@ fn the_frictional_split_is_chosen_with_its_friction_reported_and_read_back() {
     assert!(e.contains("--stress-split frictional"), "{e}");
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn total_lagrangian_dam_frames_carry_the_kernel_correction_gain() {
+    let out = std::env::temp_dir().join(format!("sph_quick_gain_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_in("koyna_earthquake", &out, &[], &["dam_00000.vtu"]);
+    let frame = std::fs::read(out.join("dam_00000.vtu")).unwrap();
+    std::fs::remove_dir_all(&out).ok();
+    let header = String::from_utf8_lossy(&frame[..frame.len().min(4096)]).to_string();
+    assert!(header.contains("Name=\"correction_gain\""), "{header}");
+}

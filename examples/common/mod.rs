@@ -29,7 +29,9 @@ pub fn exit_on_error(result: Result<(), Box<dyn std::error::Error>>) {
 
 /// Writes one VTK frame of a fracturing scene: damage (zero without a
 /// damage law), principal stresses (Pa), the unit direction of the larger
-/// one, region id and velocity (m/s).
+/// one, region id, velocity (m/s) and, where the formulation has a kernel
+/// correction, its gain `correction_gain` (its largest singular value:
+/// about 1 in whole material, large where a particle is nearly cut).
 pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
     series: &mut PvdSeries,
     s: &Simulation<F, I>,
@@ -42,18 +44,22 @@ pub fn write_fracture_frame<F: Formulation, I: TimeIntegrator>(
     let s2: Vec<f64> = principal.iter().map(|q| q.min).collect();
     let dir1: Vec<DVec2> = principal.iter().map(|q| q.max_direction()).collect();
     let region: Vec<f64> = p.region.iter().map(|r| *r as f64).collect();
-    series.write_frame(
-        s.time(),
-        &p.position,
-        &[
-            PointField::Scalar("damage", d),
-            PointField::Scalar("sigma_1_pa", &s1),
-            PointField::Scalar("sigma_2_pa", &s2),
-            PointField::Vector("sigma_1_direction", &dir1),
-            PointField::Scalar("region", &region),
-            PointField::Vector("velocity", &p.velocity),
-        ],
-    )?;
+    let gain: Option<Vec<f64>> = s
+        .formulation()
+        .kernel_corrections()
+        .map(|b| b.iter().map(|&m| largest_singular_value(m)).collect());
+    let mut fields = vec![
+        PointField::Scalar("damage", d),
+        PointField::Scalar("sigma_1_pa", &s1),
+        PointField::Scalar("sigma_2_pa", &s2),
+        PointField::Vector("sigma_1_direction", &dir1),
+        PointField::Scalar("region", &region),
+        PointField::Vector("velocity", &p.velocity),
+    ];
+    if let Some(g) = &gain {
+        fields.push(PointField::Scalar("correction_gain", g));
+    }
+    series.write_frame(s.time(), &p.position, &fields)?;
     Ok(())
 }
 
