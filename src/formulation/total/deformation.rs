@@ -401,7 +401,7 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     /// the rows `i0..i0 + N` (rows `r..` of `out`): their slip moves, and
     /// the energy it dissipates (J/m, times the reference volume) is added
     /// to theirs. With the rows' `det F` (`det_f`, for Green–Lagrange
-    /// strain), a damaged row's split reads [`area_exact_strain`].
+    /// strain), a damaged row's split reads [`split_strain`].
     #[inline(always)]
     fn sliding_split_stress<V: Lanes>(
         &self,
@@ -476,27 +476,18 @@ impl<K: Kernel, C: Constitutive, S: NeighbourSearch, D: DamageLaw, BS: BondStore
     }
 }
 
-/// The Green–Lagrange strain `E` (`[xx, yy, xy]`, one lane per row) as a
-/// stress split reads it: `E + ½ (det F − 1 − tr E) I`, whose in-plane
-/// trace is the exact area change `det F − 1` (`det_f`, lane by lane).
+/// The Green–Lagrange strain `E` of a particle with `det F = det_f` as a
+/// stress split reads it: `E + ½ (det F − 1 − tr E) I` (in-plane `I`,
+/// `zz` kept), whose in-plane trace is the exact area change `det F − 1`.
 /// `tr E` alone counts the second-order term of a shear as dilation (a
 /// simple shear `γ` has `tr E = γ²/2` at `det F = 1`): a damaged band
 /// sliding by a few per cent would read as opened and lose its pressure
 /// and friction. Both agree to first order, and exactly in a pure
 /// dilation, where `tr E = det F − 1` (plane strain).
 #[inline(always)]
-fn area_exact_strain<V: Lanes>(det_f: V, e: [V; 3]) -> [V; 3] {
-    let cap = det_f.cap();
-    let shift = (det_f - V::splat(cap, 1.0) - e[0] - e[1]) * V::splat(cap, 0.5);
-    [e[0] + shift, e[1] + shift, e[2]]
-}
-
-/// [`area_exact_strain`] of one in-plane strain (`zz` kept) for `det F =
-/// det_f`.
-#[inline(always)]
 pub(super) fn split_strain(det_f: f64, e: &SymTensor2) -> SymTensor2 {
-    let [xx, yy, xy] = area_exact_strain(det_f, [e.xx, e.yy, e.xy]);
-    SymTensor2::new(xx, yy, xy, e.zz)
+    let shift = (det_f - 1.0 - e.xx - e.yy) * 0.5;
+    SymTensor2::new(e.xx + shift, e.yy + shift, e.xy, e.zz)
 }
 
 /// The in-plane stresses `stress(l, ε_l)` of the in-plane strains `e`
