@@ -276,6 +276,8 @@ fn the_model_options_run_and_are_reported() {
         assert_eq!(v["options"]["uplift"], "true");
         assert_eq!(v["options"]["contact"], "0.9");
         assert_eq!(v["options"]["foundation"], "flush");
+        assert_eq!(v["options"]["interface_strength"], "1");
+        assert!(v["config"]["scene"].get("interface_strength").is_none());
         assert_eq!(v["config"]["scene"]["reservoir"]["level"], 91.75);
         // The static state carries the water's force to the base.
         let w = v["base_reaction_over_water_force"].as_f64().unwrap();
@@ -285,12 +287,22 @@ fn the_model_options_run_and_are_reported() {
     // acceleration is the record's.
     let out = std::env::temp_dir().join(format!("sph_rigid_base_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let rigid = ["--foundation", "rigid", "--reservoir", "91.75", "--uplift"];
+    let rigid = [
+        "--foundation",
+        "rigid",
+        "--reservoir",
+        "91.75",
+        "--uplift",
+        "--interface-strength",
+        "0.5",
+    ];
     let summary = run_in("koyna_earthquake", &out, &rigid, &["summary.json"]);
     let csv = std::fs::read_to_string(out.join("crest_and_base.csv")).unwrap();
     std::fs::remove_dir_all(&out).ok();
     let v: serde_json::Value = serde_json::from_str(&summary).unwrap();
     assert_eq!(v["options"]["foundation"], "rigid");
+    assert_eq!(v["options"]["interface_strength"], "0.5");
+    assert_eq!(v["config"]["scene"]["interface_strength"], 0.5);
     assert_eq!(v["foundation_particles"], 0);
     let w = v["base_reaction_over_water_force"].as_f64().unwrap();
     assert!(
@@ -785,6 +797,11 @@ fn command_lines_are_checked() {
     // A value of the wrong kind or outside the choices.
     refused("koyna_earthquake", &["--dx", "half"], "--dx");
     refused("koyna_earthquake", &["--dt", "tiny"], "possible values");
+    refused(
+        "niwa_sinusoidal",
+        &["--interface-strength", "0", "--quick"],
+        "interface_strength",
+    );
 }
 
 #[test]

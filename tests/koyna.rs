@@ -57,6 +57,42 @@ fn the_engineering_preset_differs_from_the_seed_only_in_its_model_water_and_rock
 }
 
 #[test]
+fn a_weak_interface_is_the_dams_bottom_row_and_leaves_old_scenes_unchanged() {
+    let mut k = KoynaDam::engineering();
+    k.dx = 2.0;
+    let p = k.particles().unwrap();
+    // As strong as the concrete: no factors, and the key is not written,
+    // so a scene (and a checkpoint's identity) from before reads the same.
+    assert!(k.strength_factors(&p).is_empty());
+    let v = serde_json::to_value(&k).unwrap();
+    assert!(v.get("interface_strength").is_none());
+    assert_eq!(serde_json::from_value::<KoynaDam>(v).unwrap(), k);
+    k.interface_strength = 0.5;
+    let f = k.strength_factors(&p);
+    assert_eq!(f.len(), p.len());
+    // The weak particles are exactly the dam's lowest row (y = dx), across
+    // the whole base.
+    let bottom: Vec<usize> = (0..p.len())
+        .filter(|&i| p.region[i] == DAM && p.position[i].y == k.dx)
+        .collect();
+    let weak: Vec<usize> = (0..p.len()).filter(|&i| f[i] == 0.5).collect();
+    assert_eq!(weak, bottom);
+    assert!(f.iter().all(|&s| s == 0.5 || s == 1.0));
+    let span = weak.iter().map(|&i| p.position[i].x).fold(0.0, f64::max)
+        - weak
+            .iter()
+            .map(|&i| p.position[i].x)
+            .fold(f64::MAX, f64::min);
+    assert!(span > k.section.base_width - 3.0 * k.dx, "span {span} m");
+    let round: KoynaDam = serde_json::from_value(serde_json::to_value(&k).unwrap()).unwrap();
+    assert_eq!(round, k);
+    for bad in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+        k.interface_strength = bad;
+        assert!(k.validate().is_err(), "{bad}");
+    }
+}
+
+#[test]
 fn a_jittered_lattice_moves_every_free_particle_a_little_and_repeats_with_its_seed() {
     let mut k = KoynaDam::seed_paper();
     k.dx = 2.0;

@@ -13,7 +13,7 @@ mod config;
 pub use config::{DamConfig, KoynaCli, Launch, NiwaCli, Study};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
-use sph_fracture::damage::{DamageLaw, GradyKipp, Kurumatani, Oliver, StressSplit};
+use sph_fracture::damage::{DamageLaw, GradyKipp, Kurumatani, LocalStrength, Oliver, StressSplit};
 use sph_fracture::excitation::{GroundMotion, Record, Sinusoid, SyntheticRecord, TwoComponent};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UpdatedLagrangian};
 use sph_fracture::integrator::{Leapfrog, TimeStep};
@@ -189,14 +189,21 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
     let k = &cfg.scene;
     let model = k.model;
     let measure = model.equivalent_strain;
+    // The strength of each particle (the weak interface's), from the
+    // scene's particles.
+    let factors = if k.interface_strength == 1.0 {
+        Vec::new()
+    } else {
+        k.strength_factors(&k.particles()?)
+    };
     match model.damage_law {
         DamDamageLaw::Kurumatani => {
             let law = Kurumatani::new(k.concrete)?.with_equivalent_strain(measure);
-            run_with(cfg, law, launch)
+            run_with(cfg, law, &factors, launch)
         }
         DamDamageLaw::Oliver => {
             let law = Oliver::new(k.concrete)?.with_equivalent_strain(measure);
-            run_with(cfg, law, launch)
+            run_with(cfg, law, &factors, launch)
         }
         DamDamageLaw::GradyKipp { .. } if model.stress_split != StressSplit::Spectral => {
             Err("--damage-law grady-kipp degrades tension only: add --stress-split spectral".into())
@@ -214,17 +221,20 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
                 flaw_seed,
             )?
             .with_equivalent_strain(measure);
-            run_with(cfg, law, launch)
+            run_with(cfg, law, &factors, launch)
         }
     }
 }
 
-/// [`run`] with the damage law `law`, for the configuration's formulation.
+/// [`run`] with the damage law `law` and the particles' strength factors
+/// `factors` (empty: all 1), for the configuration's formulation.
 fn run_with<D: DamageLaw>(
     cfg: DamConfig,
     law: D,
+    factors: &[f64],
     launch: Launch,
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let law = LocalStrength::new(law, factors.to_vec())?;
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);

@@ -137,6 +137,10 @@ impl DamConfig {
             ("westergaard", self.scene.reservoir.westergaard.to_string()),
             ("uplift", self.scene.reservoir.uplift.to_string()),
             ("foundation", self.scene.foundation.name().to_string()),
+            (
+                "interface_strength",
+                self.scene.interface_strength.to_string(),
+            ),
         ])
         .chain(match m.bond_rule {
             BondDamageRule::Tensile { break_multiple } => {
@@ -227,6 +231,12 @@ pub struct DamFlags {
     /// Tensile strength of the concrete (Pa); default 3.19e6, the seed's.
     #[arg(long, value_name = "PA")]
     tensile_strength: Option<f64>,
+    /// Strength of the dam–rock interface (the dam's bottom row of
+    /// particles) as a fraction of the concrete's: tensile strength this
+    /// times f_t, fracture energy its square times G_f; default 1 (a
+    /// monolithic base). Config key scene.interface_strength.
+    #[arg(long, value_name = "FACTOR")]
+    interface_strength: Option<f64>,
     /// Seeded jitter of the lattice, a fraction of dx in [0, 0.5); default
     /// 0 (the regular lattice). The seed is the config key
     /// scene.jitter_seed.
@@ -428,6 +438,9 @@ impl DamFlags {
         cfg.scene.concrete.tensile_strength = self
             .tensile_strength
             .unwrap_or(cfg.scene.concrete.tensile_strength);
+        cfg.scene.interface_strength = self
+            .interface_strength
+            .unwrap_or(cfg.scene.interface_strength);
         cfg.scene.lattice_jitter = self.lattice_jitter.unwrap_or(cfg.scene.lattice_jitter);
         cfg.scene.lattice_rotation_deg = self
             .lattice_rotation

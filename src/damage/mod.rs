@@ -13,6 +13,7 @@ mod equivalent_strain;
 mod grady_kipp;
 pub(crate) mod history;
 mod kurumatani;
+mod local_strength;
 mod no_damage;
 mod oliver;
 mod stress_split;
@@ -21,6 +22,7 @@ pub use equivalent_strain::{modified_von_mises, modified_von_mises_exceeds, Equi
 pub use grady_kipp::GradyKipp;
 pub use history::{advance_particle, step, DamageHistory};
 pub use kurumatani::Kurumatani;
+pub use local_strength::LocalStrength;
 pub use no_damage::NoDamage;
 pub use oliver::Oliver;
 pub use stress_split::StressSplit;

@@ -122,6 +122,17 @@ pub struct KoynaDam {
     /// preset's ([`DamModel`]).
     #[serde(default)]
     pub model: DamModel,
+    /// Strength of the dam–rock interface relative to the concrete's
+    /// (1, the seed's monolithic base): the dam's particles less than
+    /// 1.5 dx above the rock's surface (its bottom row) get this factor
+    /// on their strength ([`Self::strength_factors`]), so their tensile
+    /// strength is this times `f_t` and their fracture energy its square
+    /// times `G_f`.
+    #[serde(
+        default = "KoynaDam::monolithic",
+        skip_serializing_if = "KoynaDam::is_monolithic"
+    )]
+    pub interface_strength: f64,
 }
 
 impl KoynaDam {
@@ -147,7 +158,40 @@ impl KoynaDam {
             foundation: Foundation::Flush,
             reservoir: Reservoir::empty(),
             model: DamModel::seed(),
+            interface_strength: 1.0,
         }
+    }
+
+    /// The interface strength of a monolithic base: 1.
+    fn monolithic() -> f64 {
+        1.0
+    }
+
+    /// Whether `factor` is the monolithic base's (1).
+    fn is_monolithic(factor: &f64) -> bool {
+        *factor == 1.0
+    }
+
+    /// The strength factor of each of `particles` (this scene's, from
+    /// [`Self::particles`]), for
+    /// [`LocalStrength`](crate::damage::LocalStrength):
+    /// [`Self::interface_strength`] for the dam's particles less than
+    /// 1.5 dx above the rock's surface (y = 0 m), 1 for the others; empty
+    /// when the interface is as strong as the concrete.
+    pub fn strength_factors(&self, particles: &Particles) -> Vec<f64> {
+        if Self::is_monolithic(&self.interface_strength) {
+            return Vec::new();
+        }
+        (0..particles.len())
+            .map(|i| {
+                let bottom = particles.position[i].y < 1.5 * self.dx;
+                if particles.region[i] == DAM && bottom {
+                    self.interface_strength
+                } else {
+                    1.0
+                }
+            })
+            .collect()
     }
 
     /// The engineering preset (docs/crack_study.md): the seed's dam,
@@ -195,6 +239,13 @@ impl KoynaDam {
             crate::error::require_positive(name, v)?;
         }
         self.concrete.validate()?;
+        if !(self.interface_strength.is_finite() && self.interface_strength > 0.0) {
+            return Err(crate::error::Error::invalid(
+                "interface_strength",
+                self.interface_strength,
+                "must be finite and positive (a factor on the concrete's strength)",
+            ));
+        }
         if !self.lattice_rotation_deg.is_finite() {
             return Err(crate::error::Error::invalid(
                 "lattice_rotation_deg",

@@ -705,3 +705,39 @@ fn a_fully_damaged_band_passes_what_its_residual_stiffness_passes() {
         intact.x
     );
 }
+
+#[test]
+fn a_weak_layer_damages_under_a_stretch_the_rest_of_the_block_carries() {
+    use crate::damage::LocalStrength;
+    let dx = 0.5;
+    let mut p = concrete_block(dx, DVec2::new(10.5, 5.5));
+    // The two bottom rows at half the concrete's strength.
+    let factors: Vec<f64> = p
+        .position
+        .iter()
+        .map(|x| if x.y < 0.75 { 0.5 } else { 1.0 })
+        .collect();
+    let law = LocalStrength::new(koyna_law(dx), factors.clone()).unwrap();
+    let parts = concrete_parts(dx, 0.9, CellGrid::new(), law, 0.0);
+    let mut s = TotalLagrangian::small_strain()
+        .into_solver(parts, &p)
+        .unwrap();
+    // A uniform pull along y to 3/4 of the concrete's threshold.
+    let k0 = koyna_law(dx).threshold();
+    let unit = s.material.full_strain(&SymTensor2::new(0.0, 1.0, 0.0, 0.0));
+    let strain = 0.75 * k0 / koyna_law(dx).equivalent_strain(&unit);
+    for x in &mut p.position {
+        x.y *= 1.0 + strain;
+    }
+    let mut acc = vec![DVec2::ZERO; p.len()];
+    s.compute_rates(&p).unwrap();
+    s.accelerations(&p, &mut acc);
+    for (i, &f) in factors.iter().enumerate() {
+        let d = s.history.damage[i];
+        if f < 1.0 {
+            assert!(d > 0.1, "weak particle {i} has damage {d}");
+        } else {
+            assert_eq!(d, 0.0, "particle {i} at {}", p.position[i]);
+        }
+    }
+}
