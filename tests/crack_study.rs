@@ -284,3 +284,21 @@ fn the_frictional_matrix_runs_at_quick_with_its_friction_seeds_and_strengths() {
     );
     assert!(t.column("friction").iter().all(|f| f == "0.7"), "{}", t.csv);
 }
+
+#[test]
+fn the_interface_matrix_runs_at_quick_with_its_strengths_and_seeds() {
+    let t = quick_table("crack_study_interface.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 4, "{csv}");
+    assert_eq!(
+        t.column("interface_strength"),
+        ["0.5", "0.5", "0.5", "0.3"],
+        "{csv}"
+    );
+    assert_eq!(
+        t.column("synthetic_seed"),
+        ["1967", "1968", "1969", "1967"],
+        "{csv}"
+    );
+    assert!(t.column("foundation").iter().all(|f| f == "wide"), "{csv}");
+}
