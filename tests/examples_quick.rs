@@ -746,6 +746,25 @@ fn the_summary_counts_the_nearly_cut_particles_whose_correction_is_amplified() {
         said.contains(&format!("{n} dam particles end nearly cut")),
         "{said}"
     );
+    // The crack cuts some particles loose from the rock; the body the
+    // bonds still hold moved no more than the farthest particle.
+    let loose = v["detached_dam_particles"].as_u64().unwrap();
+    assert!(
+        loose > 0 && loose < v["dam_particles"].as_u64().unwrap() / 10,
+        "{v}"
+    );
+    assert!(
+        said.contains(&format!("DETACHED: {loose} dam particles")),
+        "{said}"
+    );
+    let held = v["largest_attached_dam_displacement_m"].as_f64().unwrap();
+    assert!(
+        held <= v["largest_dam_displacement_m"].as_f64().unwrap(),
+        "{v}"
+    );
+    let whole = std::fs::read_to_string(base.join("whole").join("summary.json")).unwrap();
+    let whole: serde_json::Value = serde_json::from_str(&whole).unwrap();
+    assert_eq!(whole["detached_dam_particles"], 0, "{whole}");
     // The seed's updated-Lagrangian scheme does not correct its gradients.
     let ul = ["--formulation", "updated-lagrangian"];
     assert!(amplified("koyna_earthquake", "ul", &ul).is_null());

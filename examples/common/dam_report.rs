@@ -18,7 +18,7 @@ use sph_fracture::prelude::*;
 use sph_fracture::scenes::{
     cluster_labels, displaced_beyond, largest_displacement, BondDirections, DamCracks, DAM,
 };
-use sph_fracture::Simulation;
+use sph_fracture::{ParticleFlags, Simulation};
 use std::path::Path;
 
 /// One row of the crest and base history: time (s), crest displacement
@@ -81,6 +81,15 @@ pub struct Summary {
     /// their place relative to the base (a few: loose fragments; many: a
     /// block that slid or fell).
     pub dam_particles_displaced: usize,
+    /// How many dam particles no chain of unbroken bonds joins to the rock
+    /// (or the fixed base) at the end: fragments, or a block the cracks
+    /// cut loose (`sph_fracture::bonds::detached`). `None` without bonds.
+    pub detached_dam_particles: Option<usize>,
+    /// The largest displacement (m) relative to the base, at the end, of
+    /// the dam particles the bonds still hold to the rock: whether the
+    /// attached body stands, whatever its fragments do. `None` without
+    /// bonds or if a position is not finite.
+    pub largest_attached_dam_displacement_m: Option<f64>,
     /// How many dam particles end with a kernel correction that amplifies
     /// a gradient more than [`AMPLIFIED_CORRECTION`] times: nearly cut
     /// particles, whose gradient rests on bonds at `f ≈ 0.001`. The
@@ -209,6 +218,28 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
     let largest = largest_displacement(&xd, &x0d, base);
     let displaced = displaced_beyond(&xd, &x0d, base, STANDING_LIMIT_M);
     let standing = stopped.is_none() && largest.is_some_and(|m| m <= STANDING_LIMIT_M);
+    // The body the unbroken bonds hold to the rock (or the fixed base),
+    // told from what they cut loose.
+    let detached = match sim.formulation().bonds() {
+        Some(b) => {
+            let anchored: Vec<bool> = (0..p.len())
+                .map(|i| p.region[i] != DAM || p.flags[i].contains(ParticleFlags::FIXED))
+                .collect();
+            Some(sph_fracture::bonds::detached(b, &anchored)?)
+        }
+        None => None,
+    };
+    let detached_dam = detached
+        .as_ref()
+        .map(|d| dam.iter().filter(|&&i| d[i]).count());
+    let largest_attached = detached.as_ref().and_then(|d| {
+        let (x, x0): (Vec<DVec2>, Vec<DVec2>) = dam
+            .iter()
+            .filter(|&&i| !d[i])
+            .map(|&i| (p.position[i], p0[i]))
+            .unzip();
+        largest_displacement(&x, &x0, base)
+    });
     let fallen = if standing {
         String::new()
     } else {
@@ -327,6 +358,8 @@ pub fn write_report<F: Formulation, I: TimeIntegrator>(
         dam_standing: standing,
         largest_dam_displacement_m: largest,
         dam_particles_displaced: displaced,
+        detached_dam_particles: detached_dam,
+        largest_attached_dam_displacement_m: largest_attached,
         amplified_corrections: sim.formulation().kernel_corrections().map(|b| {
             dam.iter()
                 .filter(|&&i| {
@@ -491,6 +524,16 @@ pub fn print_summary(s: &Summary, out: &Path, label: &str) {
             s.dam_particles_displaced, s.dam_particles
         ),
         (_, None) => println!("THE DAM DOES NOT STAND: the state is not finite"),
+    }
+    if let Some(n) = s.detached_dam_particles.filter(|&n| n > 0) {
+        let held = s
+            .largest_attached_dam_displacement_m
+            .map_or("not finite".to_string(), |m| format!("{m:.3} m"));
+        println!(
+            "DETACHED: {n} dam particles are joined to the rock by no chain of unbroken bonds \
+             (fragments, or a block cut loose); the largest displacement of the attached body \
+             is {held}"
+        );
     }
     if let Some(n) = s.overlapping_dam_particles.filter(|&n| n > 0) {
         let why = if s.config.contact == 0.0 {

@@ -287,7 +287,7 @@ pub struct StudyRow {
 }
 
 /// The measures of `summary.json` the table keeps, in order.
-const MEASURES: [&str; 25] = [
+const MEASURES: [&str; 27] = [
     "completed",
     "stopped_because",
     "simulated_time_s",
@@ -308,6 +308,8 @@ const MEASURES: [&str; 25] = [
     "peak_crest_displacement_m",
     "dam_standing",
     "dam_particles_displaced",
+    "detached_dam_particles",
+    "largest_attached_dam_displacement_m",
     "amplified_corrections",
     "overlapping_dam_particles",
     "largest_dam_displacement_m",

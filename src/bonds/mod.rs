@@ -1,9 +1,11 @@
 //! Bonds between particles: the pseudo-springs that carry the interaction
 //! factor of each pair and break for good when the pair is damaged.
 
+mod connectivity;
 mod pseudo_springs;
 mod tensile;
 
+pub use connectivity::detached;
 pub use pseudo_springs::{BondDamageRule, PseudoSprings};
 
 use crate::error::{Error, Result};
