@@ -189,21 +189,14 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
     let k = &cfg.scene;
     let model = k.model;
     let measure = model.equivalent_strain;
-    // The strength of each particle (the weak interface's), from the
-    // scene's particles.
-    let factors = if k.interface_strength == 1.0 {
-        Vec::new()
-    } else {
-        k.strength_factors(&k.particles()?)
-    };
     match model.damage_law {
         DamDamageLaw::Kurumatani => {
             let law = Kurumatani::new(k.concrete)?.with_equivalent_strain(measure);
-            run_with(cfg, law, &factors, launch)
+            run_with(cfg, law, launch)
         }
         DamDamageLaw::Oliver => {
             let law = Oliver::new(k.concrete)?.with_equivalent_strain(measure);
-            run_with(cfg, law, &factors, launch)
+            run_with(cfg, law, launch)
         }
         DamDamageLaw::GradyKipp { .. } if model.stress_split != StressSplit::Spectral => {
             Err("--damage-law grady-kipp degrades tension only: add --stress-split spectral".into())
@@ -221,20 +214,17 @@ pub fn run((cfg, launch): (DamConfig, Launch)) -> Result<(), Box<dyn std::error:
                 flaw_seed,
             )?
             .with_equivalent_strain(measure);
-            run_with(cfg, law, &factors, launch)
+            run_with(cfg, law, launch)
         }
     }
 }
 
-/// [`run`] with the damage law `law` and the particles' strength factors
-/// `factors` (empty: all 1), for the configuration's formulation.
+/// [`run`] with the damage law `law`, for the configuration's formulation.
 fn run_with<D: DamageLaw>(
     cfg: DamConfig,
     law: D,
-    factors: &[f64],
     launch: Launch,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let law = LocalStrength::new(law, factors.to_vec())?;
     match cfg.formulation.as_str() {
         "total-lagrangian" => {
             let mut tl = TotalLagrangian::st_venant_kirchhoff().with_hourglass(cfg.hourglass);
@@ -285,6 +275,9 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
     let description = motion.describe();
     run_folder::prepare(&out, launch.folder, is_run_file)?;
     let particles = k.particles()?;
+    // Each particle's strength (the weak interface's; empty: all the
+    // concrete's).
+    let law = LocalStrength::new(law, k.strength_factors(&particles))?;
     let n_dam = particles.indices_in_region(DAM).len();
     let n_rock = particles.indices_in_region(FOUNDATION).len();
     let weight = particles.total_mass() * 9.81;
@@ -319,7 +312,7 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
     if let Some(m) = water.added_mass {
         builder = builder.horizontal_added_mass(m);
     }
-    let mut sim: Sim<Fs, D> = builder.build()?;
+    let mut sim: Sim<Fs, LocalStrength<D>> = builder.build()?;
     let steps_total = (k.duration / sim.dt()).ceil();
     if steps_total > launch.max_steps as f64 {
         return Err(format!(
@@ -453,7 +446,7 @@ fn simulate<Fs: FormulationSpec, D: DamageLaw>(
         Foundation::Rigid => Some(ground(&cfg)?),
         Foundation::Flush | Foundation::Wide { .. } => None,
     };
-    let ground_ref = |s: &Sim<Fs, D>| s.particles().position[base] - p0[base];
+    let ground_ref = |s: &Sim<Fs, LocalStrength<D>>| s.particles().position[base] - p0[base];
     let outcome = sim.run_until(k.duration, every, |s| {
         let g = ground_ref(s);
         let c = s.particles().position[crest] - p0[crest] - g;
