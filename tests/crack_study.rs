@@ -302,3 +302,38 @@ fn the_interface_matrix_runs_at_quick_with_its_strengths_and_seeds() {
     );
     assert!(t.column("foundation").iter().all(|f| f == "wide"), "{csv}");
 }
+
+#[test]
+fn the_flush_matrix_runs_the_engineering_preset_at_quick_on_the_flush_block() {
+    let t = quick_table("crack_study_flush.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 3, "{csv}");
+    assert!(t.column("foundation").iter().all(|f| f == "flush"), "{csv}");
+    assert!(
+        t.column("reservoir_level_m").iter().all(|l| l == "91.75"),
+        "{csv}"
+    );
+    assert_eq!(
+        t.column("synthetic_seed"),
+        ["1967", "1968", "1969"],
+        "{csv}"
+    );
+}
+
+#[test]
+fn the_lattice_matrix_runs_at_quick_with_its_rotations_and_seeds() {
+    let t = quick_table("crack_study_lattice.json");
+    let csv = &t.csv;
+    assert_eq!(t.rows.len(), 6, "{csv}");
+    assert_eq!(
+        t.column("lattice_rotation_deg"),
+        ["30", "30", "30", "15", "15", "15"],
+        "{csv}"
+    );
+    assert_eq!(
+        t.column("synthetic_seed"),
+        ["1967", "1968", "1969", "1967", "1968", "1969"],
+        "{csv}"
+    );
+    assert!(t.column("foundation").iter().all(|f| f == "wide"), "{csv}");
+}
