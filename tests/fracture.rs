@@ -7,7 +7,7 @@ use sph_fracture::bonds::BondStore;
 use sph_fracture::damage::DamageLaw;
 use sph_fracture::damage::{FractureMaterial, Kurumatani, NoDamage, Oliver};
 use sph_fracture::formulation::{FormulationSpec, TotalLagrangian, UlStress, UpdatedLagrangian};
-use sph_fracture::integrator::Leapfrog;
+use sph_fracture::integrator::{Leapfrog, TimeStep};
 use sph_fracture::kernel::{CubicSpline, Dimension};
 use sph_fracture::loads::ConstantVelocity;
 use sph_fracture::material::LinearElastic;
@@ -155,6 +155,84 @@ fn closed_crack_transmits_compression_but_not_tension() {
     assert!(
         pull.abs() < 0.02 * v,
         "tension transmitted across a cut crack: {pull}"
+    );
+}
+
+/// Two concrete blocks, 0.2 × 0.2 m at dx = 2 cm, one above the other
+/// across a pre-cut crack, meet at 1 m/s each and bounce apart. The cut
+/// bonds push through their closure springs alone (nothing else crosses a
+/// cut), which act only below a bond's rest length and store
+/// `c (r0 - r)² / (2 r0)`: they neither make nor lose energy, so once the
+/// blocks are apart their kinetic and strain energy is what they came
+/// with. A particle that lost every bond (the loose fragments of
+/// docs/crack_study.md) is moved by those springs alone.
+#[test]
+fn blocks_bounce_apart_across_a_cut_crack_with_the_energy_they_brought() {
+    let (dx, n, v) = (0.02, 10, 1.0);
+    let mut p = grid(11, 2 * n, dx, 0, ParticleFlags::NONE);
+    let start = p.position.clone();
+    for i in 0..p.len() {
+        p.velocity[i].y = if i < 11 * n { v } else { -v };
+    }
+    let crack_y = (n as f64 - 0.5) * dx;
+    let m = FractureMaterial::koyna_concrete();
+    let mut sim = SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(0.9 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(elastic(&m, 2400.0))
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0, crack_y))
+        .time_step(TimeStep::StableFraction(0.125))
+        .build()
+        .unwrap();
+    let brought = sim.kinetic_energy();
+    // The contact lasts about twice a block's height over the P-wave
+    // speed (0.11 ms); run four times that.
+    let mut deepest: f64 = 0.0;
+    while sim.time() < 4.0 * 2.0 * n as f64 * dx / 3612.0 {
+        sim.step().unwrap();
+        let lower = sim.particles().position[11 * (n - 1) + 5].y;
+        let upper = sim.particles().position[11 * n + 5].y;
+        deepest = deepest.max(dx - (upper - lower));
+    }
+    let p = sim.particles();
+    // They met and came apart: every pair across the crack is farther
+    // apart than at the start, and the blocks move away from each other.
+    assert!(
+        deepest > 1e-5,
+        "the blocks never pressed on the crack: {deepest} m"
+    );
+    for i in 0..11 * n {
+        for j in 11 * n..p.len() {
+            let r0 = (start[i] - start[j]).length();
+            if r0 < 2.0 * dx {
+                let r = (p.position[i] - p.position[j]).length();
+                assert!(
+                    r > r0,
+                    "particles {i} and {j} still in contact: {r} < {r0} m"
+                );
+            }
+        }
+    }
+    let mean_vy = |r: std::ops::Range<usize>| {
+        let k = r.len() as f64;
+        r.map(|i| p.velocity[i].y).sum::<f64>() / k
+    };
+    let (down, up) = (mean_vy(0..11 * n), mean_vy(11 * n..p.len()));
+    assert!(
+        down < -0.5 * v && up > 0.5 * v,
+        "no bounce: {down}, {up} m/s"
+    );
+    // At a quarter of the default step the leapfrog's own error is 6e-4
+    // here (5e-3 at the default step: it falls with the step squared, and
+    // two blocks that never part show the same).
+    let kept = (sim.kinetic_energy() + sim.strain_energy()) / brought;
+    println!("blocks across a cut crack: pressed {deepest:.2e} m, left at {down:.3} / {up:.3} m/s; energy kept {kept:.5}");
+    assert!(
+        (kept - 1.0).abs() < 2e-3,
+        "energy not kept: {kept} of what they brought"
     );
 }
 
