@@ -158,6 +158,25 @@ fn closed_crack_transmits_compression_but_not_tension() {
     );
 }
 
+/// A total-Lagrangian builder of concrete particles `p` at spacing `dx`
+/// (m) with the seed's `h = 0.9 dx`, every bond across `y = crack_y` (m)
+/// from `x = -dx` to `x_end` (m) cut before the start.
+fn across_cut(
+    p: Particles,
+    dx: f64,
+    crack_y: f64,
+    x_end: f64,
+) -> SimulationBuilder<CubicSpline, CellGrid, LinearElastic, TotalLagrangian> {
+    SimulationBuilder::new()
+        .particles(p)
+        .spacing(dx)
+        .kernel(CubicSpline::new(0.9 * dx, Dimension::Two).unwrap())
+        .neighbour_search(CellGrid::new())
+        .material(elastic(&FractureMaterial::koyna_concrete(), 2400.0))
+        .formulation(TotalLagrangian::st_venant_kirchhoff())
+        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(x_end, crack_y))
+}
+
 /// Two concrete blocks, 0.2 × 0.2 m at dx = 2 cm, one above the other
 /// across a pre-cut crack, meet at 1 m/s each and bounce apart. The cut
 /// bonds push through their closure springs alone (nothing else crosses a
@@ -174,16 +193,7 @@ fn blocks_bounce_apart_across_a_cut_crack_with_the_energy_they_brought() {
     for i in 0..p.len() {
         p.velocity[i].y = if i < 11 * n { v } else { -v };
     }
-    let crack_y = (n as f64 - 0.5) * dx;
-    let m = FractureMaterial::koyna_concrete();
-    let mut sim = SimulationBuilder::new()
-        .particles(p)
-        .spacing(dx)
-        .kernel(CubicSpline::new(0.9 * dx, Dimension::Two).unwrap())
-        .neighbour_search(CellGrid::new())
-        .material(elastic(&m, 2400.0))
-        .formulation(TotalLagrangian::st_venant_kirchhoff())
-        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0, crack_y))
+    let mut sim = across_cut(p, dx, (n as f64 - 0.5) * dx, 1.0)
         .time_step(TimeStep::StableFraction(0.125))
         .build()
         .unwrap();
@@ -245,16 +255,7 @@ fn slide_on_closed_crack(ratio: f64) -> (f64, f64) {
     let (dx, g) = (0.05, 981.0);
     let (nx, below, above) = (21, 3, 10);
     let p = grid(nx, below + above, dx, below, ParticleFlags::FIXED);
-    let crack_y = (below as f64 - 0.5) * dx;
-    let m = FractureMaterial::koyna_concrete();
-    let mut sim = SimulationBuilder::new()
-        .particles(p)
-        .spacing(dx)
-        .kernel(CubicSpline::new(0.9 * dx, Dimension::Two).unwrap())
-        .neighbour_search(CellGrid::new())
-        .material(elastic(&m, 2400.0))
-        .formulation(TotalLagrangian::st_venant_kirchhoff())
-        .pre_crack(DVec2::new(-dx, crack_y), DVec2::new(1.0 + dx, crack_y))
+    let mut sim = across_cut(p, dx, (below as f64 - 0.5) * dx, 1.0 + dx)
         .gravity(DVec2::new(ratio * g, -g))
         .build()
         .unwrap();
